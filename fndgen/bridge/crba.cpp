@@ -1,0 +1,16 @@
+#include "bridge.hpp"
+
+#include <pinocchio/algorithm/crba.hpp>
+
+namespace fndgen_bridge
+{
+  casadi::Function make_crba(const ADModel & model)
+  {
+    ADData data(model);
+    SX q = SX::sym("q", model.nq);
+    pinocchio::crba(model, data, to_eigen(q));
+    data.M.triangularView<Eigen::StrictlyLower>() =
+      data.M.transpose().triangularView<Eigen::StrictlyLower>();
+    return casadi::Function("crba", {q}, {to_casadi(data.M)}, {"q"}, {"M"});
+  }
+} // namespace fndgen_bridge

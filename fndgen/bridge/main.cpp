@@ -1,0 +1,81 @@
+// fndgen_bridge URDF OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]...
+// Loads the URDF with Pinocchio, locks joints (buildReducedModel), sets gravity, casts the model
+// to casadi::SX and saves kinematics, crba, coriolis, gravity and aba as casadi Function files.
+#include "bridge.hpp"
+
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/model.hpp>
+#include <pinocchio/parsers/urdf.hpp>
+
+#include <cstdlib>
+#include <iostream>
+#include <stdexcept>
+
+namespace
+{
+  int fail(const std::string & message)
+  {
+    std::cerr << "fndgen_bridge: " << message << std::endl;
+    return 1;
+  }
+} // namespace
+
+int main(int argc, char ** argv)
+{
+  using namespace fndgen_bridge;
+  try
+  {
+    if (argc < 8)
+      return fail("usage: fndgen_bridge URDF OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]...");
+    int a = 1;
+    const std::string urdf = argv[a++], outdir = argv[a++];
+    pinocchio::Model full;
+    pinocchio::urdf::buildModel(urdf, full);
+    full.gravity.linear() << std::atof(argv[a]), std::atof(argv[a + 1]), std::atof(argv[a + 2]);
+    a += 3;
+
+    const int nlocked = std::atoi(argv[a++]);
+    std::vector<pinocchio::JointIndex> locked;
+    Eigen::VectorXd q_ref = pinocchio::neutral(full);
+    for (int k = 0; k < nlocked; ++k, a += 2)
+    {
+      if (a + 1 >= argc)
+        return fail("missing locked joint value");
+      const std::string name = argv[a];
+      if (!full.existJointName(name))
+        return fail("unknown joint to lock: " + name);
+      const pinocchio::JointIndex id = full.getJointId(name);
+      if (full.joints[id].nq() != 1)
+        return fail("only 1-dof joints can be locked: " + name);
+      locked.push_back(id);
+      q_ref[full.joints[id].idx_q()] = std::atof(argv[a + 1]);
+    }
+    pinocchio::Model model =
+      locked.empty() ? full : pinocchio::buildReducedModel(full, locked, q_ref);
+
+    if (a >= argc)
+      return fail("missing frame count");
+    const int nframes = std::atoi(argv[a++]);
+    std::vector<std::string> frames;
+    for (int k = 0; k < nframes; ++k)
+    {
+      if (a >= argc)
+        return fail("missing frame name");
+      frames.push_back(argv[a++]);
+      if (!model.existFrame(frames.back()))
+        return fail("unknown frame: " + frames.back());
+    }
+
+    const ADModel ad_model = model.cast<SX>();
+    make_kinematics(ad_model, frames).save(outdir + "/kinematics.casadi");
+    make_crba(ad_model).save(outdir + "/crba.casadi");
+    make_coriolis(ad_model).save(outdir + "/coriolis.casadi");
+    make_gravity(ad_model).save(outdir + "/gravity.casadi");
+    make_aba(ad_model).save(outdir + "/aba.casadi");
+  }
+  catch (const std::exception & e)
+  {
+    return fail(e.what());
+  }
+  return 0;
+}

@@ -1,0 +1,71 @@
+"""Control laws of Table I, one module each, and the list of generated entry points."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from . import fnd
+from .inputs import LawInputs
+from .task_space import TaskSpaceDynamics
+
+__all__ = ["EntryPoint", "LawInputs", "Port", "TaskSpaceDynamics", "entry_points"]
+
+
+@dataclass
+class Port:
+    name: str
+    expr: ca.SX
+    doc: str = ""
+
+
+@dataclass
+class EntryPoint:
+    """One generated C function `<robot>_<name>(inputs..., outputs...)`."""
+
+    name: str
+    inputs: list[Port]
+    outputs: list[Port]
+    doc: str
+
+
+def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
+    q = Port("q", ts.q, "joint positions [rad | m]")
+    dq = Port("dq", ts.dq, "joint velocities [rad/s | m/s]")
+    refs = [Port("x_d", u.x_d, "desired task coordinates (8)"),
+            Port("dx_d", u.dx_d, "desired task velocities"),
+            Port("ddx_d", u.ddx_d, "desired task accelerations")]
+    ext = [Port("F_ext", u.F_ext, "external task-space forces (12)"),
+           Port("tau_ext", u.tau_ext, "external joint torques (1)"),
+           Port("alpha", u.alpha, "1: feed back external forces, 0: do not (25)")]
+    gains = [Port("K", u.K, "stiffness (26), n x n, only diagonal blocks read"),
+             Port("D", u.D, "damping (27), n x n, only diagonal blocks read")]
+    tau = ca.SX.sym("tau", ts.spec.dof)
+    return [
+        EntryPoint("dynamics", [q, dq], [Port("M", ts.M, "inertia matrix (1)"),
+                                         Port("C", ts.C, "Coriolis matrix, dM/dt = C + C^T"),
+                                         Port("g", ts.g, "gravity torques")],
+                   "Joint-space dynamics (1) from Pinocchio's crba, computeCoriolisMatrix, computeGeneralizedGravity."),
+        EntryPoint("tasks", [q, dq], [Port("x", ts.x, "task coordinates (7)"),
+                                      Port("J", ts.J, "augmented Jacobian (10)"),
+                                      Port("Jdot_dq", ts.Jdot_dq, "dJ/dt dq of (4)")],
+                   "Task kinematics (2)-(4)."),
+        EntryPoint("inertia", [q], [Port("Omega", ts.Omega, "task-space inertia (15)"),
+                                    Port("Omega_d", ts.Omega_d, "desired inertia diag(Omega_ii) (19)")],
+                   "Task-space inertia (15) and its block diagonal (19)."),
+        EntryPoint("coriolis", [q, dq], [Port("mu", ts.mu, "task-space Coriolis matrix (17)"),
+                                         Port("mu_d", ts.mu_d, "block diagonal of mu (23)"),
+                                         Port("mu_hat", ts.mu_hat(), "Omega_d (J M^-1 C - Jdot) J^-1 (21)")],
+                   "Task-space Coriolis/centrifugal matrices (17), (21), (23)."),
+        EntryPoint("fnd", [q, dq, *refs, *ext, *gains], [Port("tau", fnd.torque(ts, u), "joint torques (25)")],
+                   "Full natural decoupling control law (25)."),
+        EntryPoint("scaling_fnd", [q], [Port("S", fnd.scaling(ts), "J^T Omega Omega_d^-1")],
+                   "FND feedback scaling matrix (Table I, third column)."),
+        EntryPoint("storage", [q, dq, refs[0], refs[1], gains[0]],
+                   [Port("V", fnd.storage(ts, u), "per-task summands of the storage function (30)")],
+                   "Storage function (30), one summand per task."),
+        EntryPoint("forward_dynamics", [q, dq, Port("tau", tau, "joint torques")],
+                   [Port("ddq", ts.dyn.forward_dynamics(ts.q, ts.dq, tau), "joint accelerations")],
+                   "Forward dynamics (1) from Pinocchio's aba (for simulation)."),
+    ]

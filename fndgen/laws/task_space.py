@@ -1,0 +1,68 @@
+"""Task-space dynamics (14)-(24): Ω, μ, Ω_d, μ_d, μ̂ from M, C and J.
+
+J is square (Section II-B), so Ω = (J M⁻¹ Jᵀ)⁻¹ = J⁻ᵀ M J⁻¹ and Jᵀ Ω = M J⁻¹: no M⁻¹ is formed.
+J⁻¹ comes from one linear solve J X = I, shared by every quantity and law below.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+from ..dynamics import SymbolicDynamics
+from ..spec import RobotSpec
+from ..tasks import SymbolicTasks
+
+
+def block_diagonal(A: ca.SX, slices: list[slice]) -> ca.SX:
+    """diag(A_11, ..., A_rr) as in (19), (23), (26), (27)."""
+    return ca.diagcat(*[A[s, s] for s in slices])
+
+
+def solve_block_diagonal(A: ca.SX, slices: list[slice], b: ca.SX) -> ca.SX:
+    """A_d⁻¹ b for A_d = diag(A_11, ..., A_rr), one small solve per block."""
+    return ca.vertcat(*[ca.solve(A[s, s], b[s, :]) for s in slices])
+
+
+@dataclass
+class TaskSpaceDynamics:
+    spec: RobotSpec
+    dyn: SymbolicDynamics
+    tasks: SymbolicTasks
+    slices: list[slice] = field(init=False)
+
+    def __post_init__(self):
+        d, t = self.dyn, self.tasks
+        n = self.spec.dof
+        self.slices = self.spec.task_slices()
+        self.q, self.dq, self.M, self.C, self.g = d.q, d.dq, d.M, d.C, d.g
+        self.x, self.J, self.Jdot, self.Jdot_dq = t.x, t.J, t.Jdot, t.Jdot_dq
+        self.xdot = ca.mtimes(self.J, self.dq)                             # (3)
+        self.Jinv = ca.solve(self.J, ca.SX.eye(n))                         # one factorization of J
+        self.MJinv = ca.mtimes(self.M, self.Jinv)                          # = Jᵀ Ω
+        self.Omega = ca.mtimes(self.Jinv.T, self.MJinv)                    # (15)
+        self.Omega_d = block_diagonal(self.Omega, self.slices)             # (19)
+        self.mu = ca.mtimes(self.Jinv.T,                                   # (17)
+                            ca.mtimes(self.C - ca.mtimes(self.MJinv, self.Jdot), self.Jinv))
+        self.mu_d = block_diagonal(self.mu, self.slices)                   # (23)
+
+    def Omega_d_solve(self, b: ca.SX) -> ca.SX:
+        """Ω_d⁻¹ b."""
+        return solve_block_diagonal(self.Omega, self.slices, b)
+
+    def JT_Omega(self, v: ca.SX) -> ca.SX:
+        """Jᵀ Ω v = M J⁻¹ v."""
+        return ca.mtimes(self.MJinv, v)
+
+    def JT_Omega_mu_hat_xdot(self) -> ca.SX:
+        """Jᵀ Ω Ω_d⁻¹ μ̂ ẋ with μ̂ of (21): = Jᵀ Ω (J M⁻¹ C − J̇) q̇ = C q̇ − M J⁻¹ J̇ q̇."""
+        return ca.mtimes(self.C, self.dq) - ca.mtimes(self.MJinv, self.Jdot_dq)
+
+    def mu_hat(self) -> ca.SX:
+        """μ̂ = Ω_d (J M⁻¹ C − J̇) J⁻¹ (21), with M⁻¹ C J⁻¹ as a linear solve (diagnostics only)."""
+        inner = ca.mtimes(self.J, ca.solve(self.M, ca.mtimes(self.C, self.Jinv))) - ca.mtimes(self.Jdot, self.Jinv)
+        return ca.mtimes(self.Omega_d, inner)
+
+    def block(self, A: ca.SX) -> ca.SX:
+        return block_diagonal(A, self.slices)

@@ -1,0 +1,97 @@
+"""`fndgen build`: spec -> dynamics -> tasks -> laws -> codegen, into a fresh folder swapped in at the end."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from . import codegen, dynamics, spec as spec_mod, tasks as tasks_mod
+from .errors import FndgenError
+from .laws import LawInputs, TaskSpaceDynamics, entry_points
+
+#: σ_min(J(q0)) below this is reported as a singular reference configuration.
+SINGULAR_THRESHOLD = 1e-6
+
+
+def _say(msg: str, quiet: bool) -> None:
+    if not quiet:
+        print(f"fndgen: {msg}", file=sys.stderr, flush=True)
+
+
+def check_output_folder(out: Path) -> None:
+    """Refuse an -o that is a file, unwritable, or a folder holding anything but an fndgen build."""
+    if out.exists() and not out.is_dir():
+        raise FndgenError(f"{out}: output path exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        manifest = out / codegen.MANIFEST
+        try:
+            ok = json.loads(manifest.read_text()).get("generator") == codegen.GENERATOR
+        except (OSError, ValueError, AttributeError):
+            ok = False
+        if not ok:
+            raise FndgenError(f"{out}: folder is not empty and holds no earlier fndgen build; refusing to replace it")
+    parent = out.resolve().parent
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise FndgenError(f"{out}: output location is not writable")
+
+
+def check_reference_configuration(spec, ts) -> None:
+    """Assumption 4 at q0: J(q0) must be invertible; name the tasks along the weakest direction."""
+    J = np.array(ca.Function("J", [ts.q], [ts.J])(spec.q0))
+    U, s, _ = np.linalg.svd(J)
+    if s[-1] < SINGULAR_THRESHOLD * max(1.0, s[0]):
+        weak = U[:, -1]
+        involved = [t.name for t, sl in zip(spec.tasks, spec.task_slices()) if np.linalg.norm(weak[sl]) > 0.1]
+        raise FndgenError(f"{spec.tasks_path}: J is singular at q0 (sigma_min = {s[-1]:.3g}); "
+                          f"tasks involved: {', '.join(involved)}")
+
+
+def _swap_in(tmp: Path, out: Path) -> None:
+    old = None
+    if out.exists():
+        old = out.with_name(f".{out.name}.old-{os.getpid()}")
+        os.replace(out, old)
+    os.replace(tmp, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False) -> dict:
+    """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`."""
+    out = Path(out)
+    start = time.monotonic()
+    check_output_folder(out)
+    spec = spec_mod.load(urdf, tasks_file)
+    _say(f"{spec.name}: {spec.dof} DOF, {len(spec.tasks)} tasks; symbolic dynamics from Pinocchio", quiet)
+    dyn = dynamics.build(spec)
+    ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
+    check_reference_configuration(spec, ts)
+    entries = entry_points(ts, LawInputs.symbols(spec.dof))
+    out.resolve().parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.resolve().parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)
+    try:
+        _say(f"generating C ({time.monotonic() - start:.1f} s)", quiet)
+        manifest = codegen.generate(spec, entries, tmp)
+        if compile:
+            _say(f"compiling {len(manifest['sources'])} C files ({time.monotonic() - start:.1f} s)", quiet)
+            codegen.compile_library(tmp, manifest)
+        _swap_in(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    _say(f"wrote {out} ({time.monotonic() - start:.1f} s)", quiet)
+    return manifest

@@ -1,0 +1,157 @@
+"""Thin ctypes wrapper that runs the compiled C of a build folder.
+
+`Controller(path)` reads `manifest.json`, loads `lib<name>.so` (compiling it from the C sources
+into a cache folder when the build folder has none, e.g. the committed `generated/`), and
+exposes every entry point with shape-checked numpy arguments.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import codegen
+from .bridge_build import cache_root
+from .errors import FndgenError
+
+_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+def _library_path(folder: Path, manifest: dict) -> Path:
+    lib = folder / manifest["library"]
+    sources = [folder / s for s in manifest["sources"]]
+    if lib.exists() and all(lib.stat().st_mtime >= s.stat().st_mtime for s in sources):
+        return lib
+    digest = codegen.sources_digest(folder, manifest["sources"])
+    cached = cache_root() / "libs" / f"{manifest['name']}-{digest}" / manifest["library"]
+    if not cached.exists():
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        codegen.compile_library(folder, manifest, target=cached)
+    return cached
+
+
+class EntryPoint:
+    """One compiled function: inputs (arrays or scalars) -> outputs (numpy arrays)."""
+
+    def __init__(self, lib: ctypes.CDLL, info: dict):
+        self.name, self.c_name = info["name"], info["c_name"]
+        self.inputs = [(p["name"], tuple(p["shape"])) for p in info["inputs"]]
+        self.outputs = [(p["name"], tuple(p["shape"])) for p in info["outputs"]]
+        self._fn = getattr(lib, self.c_name)
+        self._fn.restype = ctypes.c_int
+        self._fn.argtypes = [ctypes.c_double if shape == (1, 1) else _DOUBLE_P for _, shape in self.inputs] + \
+                            [_DOUBLE_P] * len(self.outputs)
+
+    def _prepare(self, name: str, shape: tuple, value):
+        if shape == (1, 1):
+            arr = np.asarray(value, dtype=float)
+            if arr.size != 1:
+                raise ValueError(f"{self.name}: '{name}' must be a scalar, got shape {arr.shape}")
+            return float(arr.reshape(-1)[0]), None
+        rows, cols = shape
+        arr = np.asarray(value, dtype=float)
+        want = (rows,) if cols == 1 else (rows, cols)
+        if arr.shape != want and not (cols == 1 and arr.shape == (rows, 1)):
+            raise ValueError(f"{self.name}: '{name}' must have shape {want}, got {arr.shape}")
+        arr = np.asfortranarray(arr)
+        return arr.ctypes.data_as(_DOUBLE_P), arr
+
+    def __call__(self, *args):
+        if len(args) != len(self.inputs):
+            raise TypeError(f"{self.name} takes {len(self.inputs)} inputs "
+                            f"({', '.join(n for n, _ in self.inputs)}), got {len(args)}")
+        c_args, keep = [], []
+        for (name, shape), value in zip(self.inputs, args):
+            ptr, arr = self._prepare(name, shape, value)
+            c_args.append(ptr)
+            keep.append(arr)
+        outs = [np.zeros(shape if shape[1] != 1 else shape[0], order="F") for _, shape in self.outputs]
+        status = self._fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
+        if status != 0:
+            raise FndgenError(f"{self.c_name} returned status {status}")
+        return outs[0] if len(outs) == 1 else tuple(outs)
+
+
+class Controller:
+    """The generated controllers of one build folder, run through the compiled C."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        try:
+            self.manifest = json.loads((self.path / codegen.MANIFEST).read_text())
+        except OSError:
+            raise FndgenError(f"{self.path}: no {codegen.MANIFEST}; not an fndgen build folder") from None
+        if self.manifest.get("generator") != codegen.GENERATOR:
+            raise FndgenError(f"{self.path}: {codegen.MANIFEST} was not written by fndgen")
+        self.library_path = _library_path(self.path, self.manifest)
+        self._lib = ctypes.CDLL(os.fspath(self.library_path))
+        self.functions = {e["name"]: EntryPoint(self._lib, e) for e in self.manifest["entry_points"]}
+        self.n = self.manifest["dof"]
+        self.K0 = np.array(self.manifest["default_gains"]["K"])
+        self.D0 = np.array(self.manifest["default_gains"]["D"])
+        self.task_slices = [slice(t["start"], t["stop"]) for t in self.manifest["tasks"]]
+        self.task_names = [t["name"] for t in self.manifest["tasks"]]
+
+    def __repr__(self):
+        return f"<fndgen.Controller {self.manifest['name']}: {self.n} DOF, tasks {', '.join(self.task_names)}>"
+
+    def _gains(self, K, D):
+        K = self.K0 if K is None else np.asarray(K, dtype=float)
+        D = self.D0 if D is None else np.asarray(D, dtype=float)
+        for label, G in (("K", K), ("D", D)):
+            if G.shape != (self.n, self.n):
+                raise ValueError(f"{label} must have shape ({self.n}, {self.n}), got {G.shape}")
+            mask = np.ones_like(G, dtype=bool)
+            for s in self.task_slices:
+                mask[s, s] = False
+            if np.any(G[mask] != 0):
+                raise ValueError(f"{label} must be block-diagonal per task (26)-(27); off-block entries are nonzero")
+        return K, D
+
+    def _zeros(self, v):
+        return np.zeros(self.n) if v is None else v
+
+    def fnd(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None):
+        """FND torque τ of (25)."""
+        if alpha not in (0, 1):
+            raise ValueError(f"alpha must be 0 or 1 (25), got {alpha!r}")
+        K, D = self._gains(K, D)
+        return self.functions["fnd"](q, dq, x_d, dx_d, ddx_d, self._zeros(F_ext), self._zeros(tau_ext),
+                                     alpha, K, D)
+
+    def dynamics(self, q, dq):
+        """(M, C, g) of (1)."""
+        return self.functions["dynamics"](q, dq)
+
+    def tasks(self, q, dq):
+        """(x, J, J̇q̇) of (2)-(4)."""
+        return self.functions["tasks"](q, dq)
+
+    def inertia(self, q):
+        """(Ω, Ω_d) of (15), (19)."""
+        return self.functions["inertia"](q)
+
+    def coriolis(self, q, dq):
+        """(μ, μ_d, μ̂) of (17), (23), (21)."""
+        return self.functions["coriolis"](q, dq)
+
+    def scaling(self, name, q):
+        """Feedback scaling matrix of controller `name` (Table I, third column)."""
+        key = f"scaling_{name}"
+        if key not in self.functions:
+            known = sorted(k[len("scaling_"):] for k in self.functions if k.startswith("scaling_"))
+            raise ValueError(f"no scaling matrix for controller {name!r} (known: {', '.join(known)})")
+        return self.functions[key](q)
+
+    def storage(self, q, dq, x_d, dx_d, K=None):
+        """Per-task summands of V (30)."""
+        K, _ = self._gains(K, None)
+        return self.functions["storage"](q, dq, x_d, dx_d, K)
+
+    def forward_dynamics(self, q, dq, tau):
+        """q̈ from Pinocchio's aba, compiled."""
+        return self.functions["forward_dynamics"](q, dq, tau)

@@ -1,0 +1,341 @@
+"""Load and validate a robot (URDF) and its tasks (YAML) into a `RobotSpec`.
+
+Every problem raises `FndgenError` with a one-line message naming the file (and line).
+Task semantics follow Section II-B of the paper: r tasks, dimensions m_i adding up to n.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import keyword
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .errors import FndgenError
+
+AXES = ("x", "y", "z")
+ORIENTATION_COORDINATES = ("euler_xyz", "x", "y", "z")
+TASK_TYPES = ("position", "orientation", "joint")
+_C_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class Task:
+    """One task x_i = f_i(q) of dimension m_i with its default gains K_ii, D_ii (26)-(27)."""
+
+    name: str
+    kind: str
+    dim: int
+    K: np.ndarray
+    D: np.ndarray
+    frame: str | None = None
+    axes: tuple[str, ...] = ()
+    coordinates: str | None = None
+    joints: tuple[str, ...] = ()
+    description: str = ""
+    line: int = 0
+
+    def units(self) -> list[str]:
+        if self.kind == "position":
+            return ["m"] * self.dim
+        if self.kind == "orientation":
+            return ["rad"] * self.dim
+        return list(self.joint_units)
+
+    joint_units: tuple[str, ...] = ()
+
+
+@dataclass
+class RobotSpec:
+    """Everything downstream stages need: the (reduced) model facts and the task list."""
+
+    name: str
+    urdf_path: Path
+    tasks_path: Path
+    gravity: np.ndarray
+    locked_joints: dict[str, float]
+    joint_names: list[str]
+    joint_types: list[str]
+    lower: np.ndarray
+    upper: np.ndarray
+    effort: np.ndarray
+    velocity: np.ndarray
+    q0: np.ndarray
+    tasks: list[Task]
+    frames: list[str] = field(default_factory=list)
+
+    @property
+    def dof(self) -> int:
+        return len(self.joint_names)
+
+    def task_slices(self) -> list[slice]:
+        out, start = [], 0
+        for t in self.tasks:
+            out.append(slice(start, start + t.dim))
+            start += t.dim
+        return out
+
+    def default_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """Block-diagonal K and D of (26)-(27) from the YAML."""
+        n = self.dof
+        K, D = np.zeros((n, n)), np.zeros((n, n))
+        for t, s in zip(self.tasks, self.task_slices()):
+            K[s, s], D[s, s] = t.K, t.D
+        return K, D
+
+    def input_hashes(self) -> dict[str, str]:
+        return {
+            self.urdf_path.name: hashlib.sha256(self.urdf_path.read_bytes()).hexdigest(),
+            self.tasks_path.name: hashlib.sha256(self.tasks_path.read_bytes()).hexdigest(),
+        }
+
+
+# ----------------------------------------------------------------------------- YAML with lines
+class _LineLoader(yaml.SafeLoader):
+    """SafeLoader whose mappings remember the line of each key (1-based)."""
+
+
+class _Map(dict):
+    line = 0
+    key_lines: dict
+
+
+def _construct_mapping(loader, node, deep=False):
+    loader.flatten_mapping(node)
+    out = _Map()
+    out.line = node.start_mark.line + 1
+    out.key_lines = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if key in out:
+            raise FndgenError(f"{loader.name}:{key_node.start_mark.line + 1}: duplicate key '{key}'")
+        out[key] = loader.construct_object(value_node, deep=True)
+        out.key_lines[key] = key_node.start_mark.line + 1
+    return out
+
+
+_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _read_yaml(path: Path) -> _Map:
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise FndgenError(f"{path}: cannot read tasks file ({e.strerror})") from None
+    loader = _LineLoader(text)
+    loader.name = str(path)
+    try:
+        data = loader.get_single_data()
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        line = f":{mark.line + 1}" if mark else ""
+        raise FndgenError(f"{path}{line}: malformed YAML: {e.problem or e.context}") from None
+    except yaml.YAMLError as e:
+        raise FndgenError(f"{path}: malformed YAML: {e}") from None
+    finally:
+        loader.dispose()
+    if not isinstance(data, _Map):
+        raise FndgenError(f"{path}: expected a mapping with a 'tasks' list at the top level")
+    return data
+
+
+class _Where:
+    """Formats `file:line:` prefixes for errors about one mapping."""
+
+    def __init__(self, path: Path, node: _Map):
+        self.path, self.node = path, node
+
+    def __call__(self, key: str | None = None) -> str:
+        line = self.node.key_lines.get(key, self.node.line) if key else self.node.line
+        return f"{self.path}:{line}"
+
+    def fail(self, key: str | None, message: str):
+        raise FndgenError(f"{self(key)}: {message}")
+
+
+# ----------------------------------------------------------------------------- URDF
+def _load_urdf(path: Path):
+    import pinocchio as pin
+
+    if not path.is_file():
+        raise FndgenError(f"{path}: URDF file not found")
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as e:
+        raise FndgenError(f"{path}:{e.position[0]}: malformed URDF XML: {e.msg if hasattr(e, 'msg') else e}") from None
+    if root.tag != "robot":
+        raise FndgenError(f"{path}: not a URDF: the root element is <{root.tag}>, expected <robot>")
+    try:
+        return pin.buildModelFromUrdf(str(path)), root
+    except Exception as e:  # pinocchio raises plain RuntimeError/ValueError with its own text
+        raise FndgenError(f"{path}: Pinocchio cannot load this URDF: {str(e).strip().splitlines()[0]}") from None
+
+
+def _gain(where: _Where, task: _Map, key: str, dim: int) -> np.ndarray:
+    if key not in task:
+        where.fail(None, f"task '{task.get('name')}' has no {key} (a scalar, {dim} diagonal values or a {dim}x{dim} matrix)")
+    raw = task[key]
+    try:
+        a = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        where.fail(key, f"{key} must be numbers, got {raw!r}")
+    if a.ndim == 0:
+        m = float(a) * np.eye(dim)
+    elif a.shape == (dim,):
+        m = np.diag(a)
+    elif a.shape == (dim, dim):
+        m = a
+    else:
+        where.fail(key, f"{key} of task '{task.get('name')}' has shape {a.shape}; expected a scalar, {dim} values or {dim}x{dim}")
+    if not np.all(np.isfinite(m)) or not np.allclose(m, m.T, rtol=0, atol=1e-12 * max(1.0, np.abs(m).max())):
+        where.fail(key, f"{key} of task '{task.get('name')}' is not symmetric positive definite (not symmetric)")
+    eig = np.linalg.eigvalsh(m)
+    if eig.min() <= 0:
+        where.fail(key, f"{key} of task '{task.get('name')}' is not symmetric positive definite "
+                        f"(smallest eigenvalue {eig.min():.3g})")
+    return m
+
+
+def _vector(where: _Where, node: _Map, key: str, length: int) -> np.ndarray:
+    try:
+        a = np.asarray(node[key], dtype=float)
+    except (TypeError, ValueError):
+        where.fail(key, f"'{key}' must be a list of {length} numbers")
+    if a.shape != (length,) or not np.all(np.isfinite(a)):
+        where.fail(key, f"'{key}' must be a list of {length} finite numbers, got {node[key]!r}")
+    return a
+
+
+def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
+    """Parse and validate both inputs; the result is consistent (dimensions add up to n)."""
+    import pinocchio as pin
+
+    urdf_path, tasks_path = Path(urdf_path), Path(tasks_path)
+    full, root = _load_urdf(urdf_path)
+    doc = _read_yaml(tasks_path)
+    top = _Where(tasks_path, doc)
+    known = {"name", "gravity", "locked_joints", "q0", "tasks", "description"}
+    for key in doc:
+        if key not in known:
+            top.fail(key, f"unknown key '{key}' (known: {', '.join(sorted(known))})")
+
+    name = doc.get("name", root.get("name", urdf_path.stem))
+    if not isinstance(name, str) or not _C_NAME.match(name) or keyword.iskeyword(name):
+        top.fail("name", f"name {name!r} is not a valid C identifier")
+    gravity = _vector(top, doc, "gravity", 3) if "gravity" in doc else np.array([0.0, 0.0, -9.81])
+
+    locked = doc.get("locked_joints") or {}
+    if not isinstance(locked, dict):
+        top.fail("locked_joints", "'locked_joints' must map joint names to values")
+    full_names = list(full.names)[1:]
+    for j, v in locked.items():
+        if j not in full_names:
+            top.fail("locked_joints", f"unknown joint '{j}' in locked_joints (joints: {', '.join(full_names)})")
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            top.fail("locked_joints", f"locked joint '{j}' needs a numeric value, got {v!r}")
+    model = full
+    if locked:
+        q_ref = pin.neutral(full)
+        for j, v in locked.items():
+            jid = full.getJointId(j)
+            if full.joints[jid].nq != 1:
+                top.fail("locked_joints", f"only 1-dof joints can be locked: '{j}'")
+            q_ref[full.joints[jid].idx_q] = float(v)
+        model = pin.buildReducedModel(full, [full.getJointId(j) for j in locked], q_ref)
+
+    joint_names = list(model.names)[1:]
+    joint_types = []
+    for jid in range(1, model.njoints):
+        jm = model.joints[jid]
+        if jm.nq != 1 or jm.nv != 1:
+            raise FndgenError(f"{urdf_path}: joint '{model.names[jid]}' ({jm.shortname()}) has nq={jm.nq}, nv={jm.nv}; "
+                              "fndgen supports 1-dof revolute/prismatic joints with limits (no continuous/floating)")
+        joint_types.append("prismatic" if "Prismatic" in jm.shortname() or jm.shortname().startswith("JointModelP")
+                           else "revolute")
+    n = model.nv
+    if n == 0:
+        raise FndgenError(f"{urdf_path}: the robot has no movable joints")
+
+    raw_tasks = doc.get("tasks")
+    if not isinstance(raw_tasks, list) or not raw_tasks:
+        top.fail("tasks", "'tasks' must be a non-empty list")
+    tasks, seen, frames = [], {}, []
+    joint_units = {j: ("m" if t == "prismatic" else "rad") for j, t in zip(joint_names, joint_types)}
+    for raw in raw_tasks:
+        if not isinstance(raw, _Map):
+            top.fail("tasks", "each task must be a mapping with name, type and gains")
+        w = _Where(tasks_path, raw)
+        tname = raw.get("name")
+        if not isinstance(tname, str) or not tname:
+            w.fail("name", "task without a 'name'")
+        if tname in seen:
+            w.fail("name", f"duplicate task name '{tname}' (first at line {seen[tname]})")
+        seen[tname] = w("name").rsplit(":", 1)[1]
+        kind = raw.get("type")
+        if kind not in TASK_TYPES:
+            w.fail("type", f"task '{tname}': unknown type {kind!r} (known: {', '.join(TASK_TYPES)})")
+        allowed = {"position": {"frame", "axes"}, "orientation": {"frame", "coordinates"}, "joint": {"joints"}}
+        keys_ok = {"name", "type", "K", "D", "description"} | allowed[kind]
+        for key in raw:
+            if key not in keys_ok:
+                w.fail(key, f"task '{tname}': unknown key '{key}' for a {kind} task")
+        fields: dict = {}
+        if kind in ("position", "orientation"):
+            frame = raw.get("frame")
+            if not isinstance(frame, str) or not model.existFrame(frame):
+                known_frames = sorted({f.name for f in model.frames if f.name != "universe"})
+                w.fail("frame", f"task '{tname}': unknown frame {frame!r} (frames: {', '.join(known_frames)})")
+            fields["frame"] = frame
+            if frame not in frames:
+                frames.append(frame)
+        if kind == "position":
+            axes = raw.get("axes", list(AXES))
+            if (not isinstance(axes, list) or not axes or any(a not in AXES for a in axes)
+                    or len(set(axes)) != len(axes)):
+                w.fail("axes", f"task '{tname}': axes must be distinct entries of x, y, z, got {axes!r}")
+            fields["axes"], dim = tuple(axes), len(axes)
+        elif kind == "orientation":
+            coords = raw.get("coordinates", "euler_xyz")
+            if coords not in ORIENTATION_COORDINATES:
+                w.fail("coordinates", f"task '{tname}': coordinates must be one of "
+                                      f"{', '.join(ORIENTATION_COORDINATES)}, got {coords!r}")
+            fields["coordinates"], dim = coords, (3 if coords == "euler_xyz" else 1)
+        else:
+            joints = raw.get("joints")
+            if isinstance(joints, str):
+                joints = [joints]
+            if not isinstance(joints, list) or not joints or len(set(joints)) != len(joints):
+                w.fail("joints", f"task '{tname}': 'joints' must be a list of distinct joint names")
+            for j in joints:
+                if j in locked:
+                    w.fail("joints", f"task '{tname}': joint '{j}' is locked")
+                if j not in joint_names:
+                    w.fail("joints", f"task '{tname}': unknown joint {j!r} (joints: {', '.join(joint_names)})")
+            fields["joints"], dim = tuple(joints), len(joints)
+            fields["joint_units"] = tuple(joint_units[j] for j in joints)
+        K, D = _gain(w, raw, "K", dim), _gain(w, raw, "D", dim)
+        tasks.append(Task(name=tname, kind=kind, dim=dim, K=K, D=D, description=str(raw.get("description", "")),
+                          line=raw.line, **fields))
+
+    total = sum(t.dim for t in tasks)
+    if total != n:
+        top.fail("tasks", f"task dimensions add up to {total} but the robot has {n} DOF "
+                          f"({' + '.join(f'{t.name}:{t.dim}' for t in tasks)}); they must be equal (Section II-B)")
+
+    q0 = _vector(top, doc, "q0", n) if "q0" in doc else pin.neutral(model).copy()
+    lower, upper = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+    for i, (lo, hi, v) in enumerate(zip(lower, upper, q0)):
+        if not lo - 1e-12 <= v <= hi + 1e-12:
+            top.fail("q0", f"q0[{i}] = {v} for joint '{joint_names[i]}' is outside its limits [{lo}, {hi}]")
+
+    return RobotSpec(
+        name=name, urdf_path=urdf_path, tasks_path=tasks_path, gravity=gravity,
+        locked_joints={k: float(v) for k, v in locked.items()}, joint_names=joint_names, joint_types=joint_types,
+        lower=lower, upper=upper, effort=np.asarray(model.effortLimit, float),
+        velocity=np.asarray(model.velocityLimit, float), q0=q0, tasks=tasks, frames=frames,
+    )

@@ -1,0 +1,24 @@
+name: lwr7
+gravity: [0.0, 0.0, -9.81]
+q0: [-0.73, 0.63, -0.07, 1.26, 0.22, -0.98, -1.62]
+tasks:
+  - name: T1
+    description: TCP position in X, Y and Z
+    type: position
+    frame: tcp
+    axes: [x, y, z]
+    K: 1000.0
+    D: 60.0
+  - name: T2
+    description: TCP orientation (roll/pitch/yaw, R = Rz*Ry*Rx)
+    type: orientation
+    frame: tcp
+    coordinates: euler_xyz
+    K: 100.0
+    D: 10.0
+  - name: T3
+    description: joint a3 (upper-arm rotation, moves the elbow on its self-motion circle)
+    type: joint
+    joints: [a3]
+    K: 50.0
+    D: 5.0
