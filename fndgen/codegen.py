@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 from pathlib import Path
 
 import casadi as ca
@@ -24,13 +25,25 @@ GENERATOR = "fndgen"
 #: Options of the generated kernels: double precision, one shared CSE pass per function.
 FUNCTION_OPTIONS = {"cse": True}
 CODEGEN_OPTIONS = {"with_header": True, "casadi_int": "int", "verbose": False}
-C_FLAGS = ["-std=c99", "-O2", "-fPIC"]
+#: Flags of the shared library behind the Python callables (real-time users pick theirs in CMake).
+C_FLAGS = ["-std=c99", "-O1", "-fPIC"]
 
 
 def _kernel(spec: RobotSpec, e: EntryPoint) -> ca.Function:
     return ca.Function(f"{spec.name}_{e.name}_kernel", [p.expr for p in e.inputs],
                        [ca.densify(p.expr) for p in e.outputs],
                        [p.name for p in e.inputs], [p.name for p in e.outputs], FUNCTION_OPTIONS)
+
+
+_PARAMS = re.compile(r"^((?:static |CASADI_SYMBOL_EXPORT )?[a-z_ ]+\*? ?[A-Za-z0-9_]+\(([^)]*)\) ?\{)$", re.M)
+
+
+def _mark_parameters_used(c_source: str) -> str:
+    """CasADi leaves some parameters unused (iw, w, mem); mark them so -Wextra -Werror passes."""
+    def add(match):
+        names = [p.split()[-1].lstrip("*") for p in match.group(2).split(",") if p.strip() not in ("", "void")]
+        return match.group(1) + ("\n  " + " ".join(f"(void){n};" for n in names) if names else "")
+    return _PARAMS.sub(add, c_source)
 
 
 def _shape(expr: ca.SX) -> list[int]:
@@ -188,6 +201,8 @@ def generate(spec: RobotSpec, entries: list[EntryPoint], outdir: Path) -> dict:
         cg = ca.CodeGenerator(base + ".c", CODEGEN_OPTIONS)
         cg.add(f)
         cg.generate(str(outdir) + os.sep)
+        path = outdir / (base + ".c")
+        path.write_text(_mark_parameters_used(path.read_text()))
         sources.append(base + ".c")
     (outdir / f"{spec.name}.h").write_text(_header(spec, entries))
     (outdir / f"{spec.name}.c").write_text(_wrapper(spec, entries, kernels))

@@ -38,12 +38,6 @@ def check_output_folder(out: Path) -> None:
             ok = False
         if not ok:
             raise FndgenError(f"{out}: folder is not empty and holds no earlier fndgen build; refusing to replace it")
-    parent = out.resolve().parent
-    probe = parent
-    while not probe.exists():
-        probe = probe.parent
-    if not os.access(probe, os.W_OK):
-        raise FndgenError(f"{out}: output location is not writable")
 
 
 def check_reference_configuration(spec, ts) -> None:
@@ -67,29 +61,41 @@ def _swap_in(tmp: Path, out: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def _make_staging_folder(out: Path) -> Path:
+    """An empty sibling of `out` to build into; swapped in only when everything succeeded."""
+    try:
+        out.resolve().parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.resolve().parent))
+    except OSError as e:
+        raise FndgenError(f"{out}: output location is not writable ({e.strerror})") from None
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)
+    return tmp
+
+
 def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False) -> dict:
     """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`."""
     out = Path(out)
     start = time.monotonic()
     check_output_folder(out)
     spec = spec_mod.load(urdf, tasks_file)
-    _say(f"{spec.name}: {spec.dof} DOF, {len(spec.tasks)} tasks; symbolic dynamics from Pinocchio", quiet)
-    dyn = dynamics.build(spec)
-    ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
-    check_reference_configuration(spec, ts)
-    entries = entry_points(ts, LawInputs.symbols(spec.dof))
-    out.resolve().parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.resolve().parent))
-    umask = os.umask(0)
-    os.umask(umask)
-    tmp.chmod(0o777 & ~umask)
+    tmp = _make_staging_folder(out)
     try:
+        _say(f"{spec.name}: {spec.dof} DOF, {len(spec.tasks)} tasks; symbolic dynamics from Pinocchio", quiet)
+        dyn = dynamics.build(spec)
+        ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
+        check_reference_configuration(spec, ts)
+        entries = entry_points(ts, LawInputs.symbols(spec.dof))
         _say(f"generating C ({time.monotonic() - start:.1f} s)", quiet)
         manifest = codegen.generate(spec, entries, tmp)
         if compile:
             _say(f"compiling {len(manifest['sources'])} C files ({time.monotonic() - start:.1f} s)", quiet)
             codegen.compile_library(tmp, manifest)
         _swap_in(tmp, out)
+    except OSError as e:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise FndgenError(f"{out}: cannot write the build ({e.strerror}: {e.filename})") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

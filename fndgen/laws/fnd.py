@@ -21,15 +21,18 @@ def scaling(ts: TaskSpaceDynamics) -> ca.SX:
 
 
 def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
-    """τ of (25)."""
+    """τ of (25), with JᵀΩΩ_d⁻¹ = MJ⁻¹Ω_d⁻¹ and JᵀΩΩ_d⁻¹μ̂ẋ = Cq̇ − MJ⁻¹J̇q̇ (no M⁻¹):
+
+    τ = α(JᵀΩΩ_d⁻¹F_ext − τ_ext) + g                            (line 1)
+        + Cq̇ − MJ⁻¹J̇q̇ − MJ⁻¹Ω_d⁻¹μ_dẋ                            (line 2)
+        + MJ⁻¹ẍ_d + MJ⁻¹Ω_d⁻¹(μ_dẋ_d − Dẋ̃ − Kx̃)                   (line 3)
+      = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − (μ_d + D)ẋ̃ − Kx̃)).
+    """
     K, D = ts.block(u.K), ts.block(u.D)
     x_err, xdot_err = ts.x - u.x_d, ts.xdot - u.dx_d                        # (5)
-    JT_Omega_Omega_d_inv = lambda v: ts.JT_Omega(ts.Omega_d_solve(v))      # noqa: E731
-    external = u.alpha * (JT_Omega_Omega_d_inv(u.F_ext) - u.tau_ext)
-    modification = ts.JT_Omega_mu_hat_xdot() - JT_Omega_Omega_d_inv(ca.mtimes(ts.mu_d, ts.xdot))
-    pd_plus = JT_Omega_Omega_d_inv(ca.mtimes(ts.Omega_d, u.ddx_d) + ca.mtimes(ts.mu_d, u.dx_d)
-                                   - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err))
-    return external + ts.g + modification + pd_plus
+    feedback = u.alpha * u.F_ext - ts.mu_d_times(xdot_err) - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
+    task_acceleration = u.ddx_d - ts.Jdot_dq + ts.Omega_d_solve(feedback)  # ẍ of (28)/(29) minus J̇q̇
+    return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.M, ca.mtimes(ts.Jinv, task_acceleration))
 
 
 def storage(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:

@@ -47,6 +47,15 @@ class TaskSpaceDynamics:
                             ca.mtimes(self.C - ca.mtimes(self.MJinv, self.Jdot), self.Jinv))
         self.mu_d = block_diagonal(self.mu, self.slices)                   # (23)
 
+    def mu_d_times(self, v: ca.SX) -> ca.SX:
+        """μ_d v, block by block: μ_ii v_i = (J⁻ᵀ)_i (C y_i − M J⁻¹ J̇ y_i), y_i = (J⁻¹)_{:,i} v_i (17), (23)."""
+        out = []
+        for s in self.slices:
+            y = ca.mtimes(self.Jinv[:, s], v[s])
+            w = ca.mtimes(self.C, y) - ca.mtimes(self.MJinv, ca.mtimes(self.Jdot, y))
+            out.append(ca.mtimes(self.Jinv[:, s].T, w))
+        return ca.vertcat(*out)
+
     def Omega_d_solve(self, b: ca.SX) -> ca.SX:
         """Ω_d⁻¹ b."""
         return solve_block_diagonal(self.Omega, self.slices, b)

@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""Wall time of `fndgen.build` per robot, split into generating the C and compiling it.
+
+"generate" is `fndgen.pipeline.build(..., compile=False)`: URDF/tasks parsing, the symbolic
+dynamics from the (cached) Pinocchio-on-CasADi bridge, the task-space laws and the C code
+generation; "compile" is `fndgen.codegen.compile_library` on the result (gcc, one process per
+source file, in parallel). With --cold, it first times a cold compile of the bridge itself in a
+subprocess whose FNDGEN_CACHE_DIR is a fresh temporary folder (several minutes); the user's
+cache is not touched. Prints a Markdown table on stdout; progress goes to stderr.
+
+    python benchmarks/build_time.py [--robots planar6 lwr7 upper17] [--cold]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+ROBOTS = ("planar6", "lwr7", "upper17")
+
+sys.path.insert(0, str(ROOT))
+
+from fndgen import bridge_build, codegen, pipeline  # noqa: E402
+
+COLD_BRIDGE = "from fndgen import bridge_build; bridge_build.bridge_executable()"
+
+
+def say(msg: str) -> None:
+    print(f"build_time: {msg}", file=sys.stderr, flush=True)
+
+
+def time_build(robot: str, scratch: Path) -> tuple[float, float]:
+    d = ROOT / "robots" / robot
+    out = scratch / robot
+    t0 = time.perf_counter()
+    manifest = pipeline.build(d / f"{robot}.urdf", d / "tasks.yaml", out, compile=False, quiet=True)
+    t1 = time.perf_counter()
+    codegen.compile_library(out, manifest)
+    t2 = time.perf_counter()
+    return t1 - t0, t2 - t1
+
+
+def time_cold_bridge() -> float:
+    with tempfile.TemporaryDirectory(prefix="fndgen-cold-cache-") as cache:
+        env = dict(os.environ, FNDGEN_CACHE_DIR=cache)
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", COLD_BRIDGE], env=env, check=True, cwd=ROOT)
+        return time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", nargs="+", default=list(ROBOTS), metavar="ROBOT")
+    ap.add_argument("--cold", action="store_true",
+                    help="also time a cold bridge compile (fresh FNDGEN_CACHE_DIR, subprocess, minutes)")
+    args = ap.parse_args(argv)
+
+    cold = None
+    if args.cold:
+        say("compiling the bridge into a fresh cache (several minutes) ...")
+        cold = time_cold_bridge()
+        say(f"cold bridge compile: {cold:.1f} s")
+    say("making sure the bridge is cached ...")
+    t0 = time.perf_counter()
+    bridge_build.bridge_executable()
+    warm = time.perf_counter() - t0
+    if warm > 5:
+        say(f"the bridge was not cached; compiled it in {warm:.0f} s (not counted below)")
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="fndgen-build-time-") as scratch:
+        for r in args.robots:
+            say(f"{r} ...")
+            gen, comp = time_build(r, Path(scratch))
+            say(f"{r}: generate {gen:.1f} s, compile {comp:.1f} s")
+            rows.append((r, gen, comp))
+
+    print(f"<!-- {os.cpu_count()} logical CPUs; Python {platform.python_version()}; "
+          f"C flags {' '.join(codegen.C_FLAGS)}; bridge cached -->")
+    print()
+    print("| robot | build s (generate) | compile s |")
+    print("|---|---:|---:|")
+    for r, gen, comp in rows:
+        print(f"| {r} | {gen:.1f} | {comp:.1f} |")
+    if cold is not None:
+        print()
+        print(f"Cold bridge compile (fresh FNDGEN_CACHE_DIR, once per environment): {cold:.0f} s.")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,229 @@
+#!/usr/bin/env python3
+"""Per-call latency of the generated FND controller, against the Python paths, in one run.
+
+For each robot (robots/<r>/<r>.urdf + robots/<r>/tasks.yaml) this builds the controller with
+`fndgen.build` (or reuses a build under --build-root), compiles benchmarks/latency_harness.c
+against the generated C with gcc -O3 (no -march=native), and times, on the same random states
+within the joint limits (drawn by the numeric reference):
+
+  * the generated C `<robot>_fnd`, per call, in the C harness (median / p99 / max),
+  * the ctypes callable `fndgen.load(dir).fnd(...)` (median),
+  * the numeric Python reference `tests/reference.py: Reference.fnd(...)` (median).
+
+The process (and the harness it starts) is pinned to one core when `os.sched_setaffinity`
+works; the builds run before the pinning so their compiles can use every core.
+Prints a Markdown table on stdout; progress goes to stderr.
+
+    python benchmarks/latency.py [--robots planar6 lwr7 upper17] [--calls 100000]
+                                 [--ctypes-calls 20000] [--ref-calls 2000] [--build-root DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+HARNESS = Path(__file__).resolve().parent / "latency_harness.c"
+ROBOTS = ("planar6", "lwr7", "upper17")
+CFLAGS = ["-std=c99", "-O3"]
+
+sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT))
+
+import fndgen  # noqa: E402
+from fndgen import codegen, spec as spec_mod  # noqa: E402
+from reference import Reference  # noqa: E402
+
+
+def say(msg: str) -> None:
+    print(f"latency: {msg}", file=sys.stderr, flush=True)
+
+
+def robot_files(robot: str) -> tuple[Path, Path]:
+    d = ROOT / "robots" / robot
+    return d / f"{robot}.urdf", d / "tasks.yaml"
+
+
+def _current_build(folder: Path, robot: str, urdf: Path, tasks: Path) -> bool:
+    """True when `folder` holds an fndgen build of `robot` made from the current URDF and tasks."""
+    try:
+        m = json.loads((folder / codegen.MANIFEST).read_text())
+    except (OSError, ValueError):
+        return False
+    if m.get("generator") != codegen.GENERATOR or m.get("name") != robot:
+        return False
+    return m.get("inputs") == spec_mod.load(urdf, tasks).input_hashes()
+
+
+def build_dir(robot: str, build_root: Path | None, scratch: Path) -> Path:
+    urdf, tasks = robot_files(robot)
+    if build_root is not None:
+        for cand in (build_root / robot, build_root):
+            if _current_build(cand, robot, urdf, tasks):
+                say(f"{robot}: reusing the build in {cand}")
+                return cand
+        out = build_root / robot
+    else:
+        out = scratch / robot
+    say(f"{robot}: building into {out} ...")
+    t0 = time.monotonic()
+    fndgen.build(urdf, tasks, out, quiet=True)
+    say(f"{robot}: built in {time.monotonic() - t0:.1f} s")
+    return out
+
+
+def compile_harness(folder: Path, exe: Path) -> None:
+    """Harness + `<robot>.c` + `<robot>_fnd.c` (the timed path) at -O3; the other kernels, which
+    the wrapper file only needs for linking, at -O0 to keep the compile short. Parallel per file."""
+    m = json.loads((folder / codegen.MANIFEST).read_text())
+    name, n = m["name"], m["dof"]
+    q0 = "{" + ", ".join(repr(float(v)) for v in m["q0"]) + "}"
+    cc = os.environ.get("CC", "gcc")
+    defs = [f'-DROBOT_HEADER="{name}.h"', f"-DFND={name}_fnd", f"-DNDOF={n}", f"-DQ0={q0}",
+            f"-DDEFAULT_GAINS={name}_default_gains"]
+    timed = {f"{name}.c", f"{name}_fnd.c"}
+    objdir = exe.with_name(exe.name + ".obj")
+    objdir.mkdir(exist_ok=True)
+    jobs = [[cc, *CFLAGS, *defs, "-I", str(folder), "-c", str(HARNESS), "-o", str(objdir / "harness.o")]]
+    for s in m["sources"]:
+        opt = CFLAGS if s in timed else ["-std=c99", "-O0"]
+        jobs.append([cc, *opt, "-I", str(folder), "-c", str(folder / s), "-o", str(objdir / (s[:-2] + ".o"))])
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        for job in pool.map(lambda c: subprocess.run(c, check=True), jobs):
+            pass
+    objects = [str(objdir / "harness.o")] + [str(objdir / (s[:-2] + ".o")) for s in m["sources"]]
+    subprocess.run([cc, *objects, "-o", str(exe), "-lm"], check=True)
+
+
+def random_states(ref: Reference, count: int, seed: int) -> np.ndarray:
+    """`count` records (q, dq, x_d, dx_d, ddx_d): q uniform within the limits (away from
+    singularities, see Reference.random_state), x_d near x(q), random task-space rates."""
+    rng = np.random.default_rng(seed)
+    out = np.empty((count, 5, ref.n))
+    for i in range(count):
+        q, dq = ref.random_state(rng)
+        x = ref.tasks_full(q, np.zeros(ref.n))[0]
+        out[i] = (q, dq, x + rng.normal(scale=0.05, size=ref.n),
+                  rng.normal(scale=0.2, size=ref.n), rng.normal(scale=0.5, size=ref.n))
+    return out
+
+
+def median_call_us(fn, states: np.ndarray, calls: int, warm: int = 200) -> float:
+    t = np.empty(calls)
+    clock = time.perf_counter_ns
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        for k in range(warm):
+            fn(*states[k % len(states)])
+        for k in range(calls):
+            s = states[k % len(states)]
+            t0 = clock()
+            fn(*s)
+            t[k] = clock() - t0
+    finally:
+        if gc_was:
+            gc.enable()
+    return float(np.median(t)) / 1e3
+
+
+def pin_to_one_core() -> str:
+    try:
+        cores = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cores[-1]})
+        return f"pinned to core {cores[-1]}"
+    except (AttributeError, OSError, IndexError) as e:
+        return f"not pinned ({e.__class__.__name__})"
+
+
+def cpu_model() -> str:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def fmt(x: float) -> str:
+    return f"{x:.3g}" if x < 10 else f"{x:.1f}" if x < 1000 else f"{x:.0f}"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", nargs="+", default=list(ROBOTS), metavar="ROBOT")
+    ap.add_argument("--calls", type=int, default=100_000, help="timed calls of the generated C (default 1e5)")
+    ap.add_argument("--ctypes-calls", type=int, default=20_000, help="timed calls of fndgen.load(dir).fnd")
+    ap.add_argument("--ref-calls", type=int, default=2_000, help="timed calls of the numeric reference")
+    ap.add_argument("--states", type=int, default=1000, help="random states the calls cycle through")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--build-root", type=Path, help="folder holding (or receiving) <robot>/ builds")
+    args = ap.parse_args(argv)
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="fndgen-latency-") as scratch:
+        scratch = Path(scratch)
+        folders = {r: build_dir(r, args.build_root, scratch) for r in args.robots}
+        # Load (this may compile the ctypes library into the cache) and compile the harnesses
+        # before pinning, so every measurement below runs on one quiet core.
+        ctrls, exes, refs, states = {}, {}, {}, {}
+        for r in args.robots:
+            ctrls[r] = fndgen.load(folders[r])
+            exes[r] = scratch / f"harness_{r}"
+            say(f"{r}: compiling the harness ({' '.join(CFLAGS)})")
+            compile_harness(folders[r], exes[r])
+            refs[r] = Reference(*robot_files(r))
+            say(f"{r}: drawing {args.states} random states")
+            states[r] = random_states(refs[r], args.states, args.seed)
+            states[r].tofile(scratch / f"states_{r}.bin")
+        pinned = pin_to_one_core()
+        say(pinned)
+        for r in args.robots:
+            ctrl, ref, st = ctrls[r], refs[r], states[r]
+            n = ctrl.n
+            zeros = np.zeros(n)
+            # Same controller? compare the compiled C with the reference on the first states.
+            err = max(float(np.max(np.abs(ctrl.fnd(*s) - ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D)))
+                            / max(1.0, float(np.max(np.abs(ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D))))))
+                      for s in st[:50])
+            say(f"{r}: running the C harness, {args.calls} calls")
+            out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{r}.bin")],
+                                 check=True, capture_output=True, text=True).stdout.split()
+            c_med, c_p99, c_max = map(float, out[:3])
+            say(f"{r}: ctypes, {args.ctypes_calls} calls")
+            py_med = median_call_us(ctrl.fnd, st, args.ctypes_calls)
+            say(f"{r}: numeric reference, {args.ref_calls} calls")
+            ref_med = median_call_us(lambda *s: ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D), st, args.ref_calls)
+            rows.append((r, n, c_med, c_p99, c_max, py_med, ref_med, err))
+
+    print(f"<!-- {cpu_model()}; {pinned}; Python {platform.python_version()}; "
+          f"harness and {{robot}}.c, {{robot}}_fnd.c: {os.environ.get('CC', 'gcc')} {' '.join(CFLAGS)}; ctypes library: {' '.join(codegen.C_FLAGS)}; {args.states} random states within limits; "
+          f"calls: C {args.calls}, ctypes {args.ctypes_calls}, reference {args.ref_calls} -->")
+    print()
+    print("| robot | DOF | generated C median µs | p99 µs | max µs | p99/median | Python ctypes median µs "
+          "| numeric Python reference median µs | reference / generated ratio |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r, n, c_med, c_p99, c_max, py_med, ref_med, _ in rows:
+        print(f"| {r} | {n} | {fmt(c_med)} | {fmt(c_p99)} | {fmt(c_max)} | {c_p99 / c_med:.2f} "
+              f"| {fmt(py_med)} | {fmt(ref_med)} | {ref_med / c_med:.0f}× |")
+    print()
+    print("Max |τ_C − τ_ref| / max(1, |τ_ref|∞) over the first 50 states: "
+          + ", ".join(f"{r} {e:.1e}" for r, *_, e in rows) + ".")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,96 @@
+/* Per-call latency of <robot>_fnd: median, p99, max over N calls after warm-up (C99, one file).
+
+   Built by benchmarks/latency.py:
+     gcc -std=c99 -O3 -DROBOT_HEADER='"lwr7.h"' -DFND=lwr7_fnd -DNDOF=7 -DQ0='{...}'
+         -DDEFAULT_GAINS=lwr7_default_gains -I<build> latency_harness.c <build>/<sources>.c -lm
+
+   Usage: harness [calls] [states.bin]
+     states.bin: native-endian doubles, records of 5*NDOF values (q, dq, x_d, dx_d, ddx_d), e.g.
+     random states within the joint limits written by latency.py; the calls cycle through them.
+     Without it, q is q0 plus a small LCG perturbation, dq = 0.1*i, x_d = q0, dx_d = ddx_d = 0.
+   Only the FND call itself sits between the two clock reads; filling the inputs does not.
+   Prints: median_us p99_us max_us sink */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include ROBOT_HEADER
+
+#define REC (5 * NDOF)
+
+static int cmp(const void* a, const void* b) {
+  double x = *(const double*)a, y = *(const double*)b;
+  return (x > y) - (x < y);
+}
+
+static double now_ns(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return 1e9 * (double)t.tv_sec + (double)t.tv_nsec;
+}
+
+/* Reads all complete records of `path`; returns their count (0 on error), *out owns the data. */
+static long read_states(const char* path, double** out) {
+  FILE* f = fopen(path, "rb");
+  long cap = 1024, n = 0;
+  double* buf;
+  if (!f) return 0;
+  buf = malloc(sizeof(double) * REC * (size_t)cap);
+  while (buf) {
+    if (n == cap) {
+      double* bigger = realloc(buf, sizeof(double) * REC * (size_t)(cap *= 2));
+      if (!bigger) { free(buf); buf = NULL; break; }
+      buf = bigger;
+    }
+    if (fread(buf + (size_t)n * REC, sizeof(double), REC, f) != REC) break;
+    ++n;
+  }
+  fclose(f);
+  if (!buf || n == 0) { free(buf); return 0; }
+  *out = buf;
+  return n;
+}
+
+int main(int argc, char** argv) {
+  int calls = argc > 1 ? atoi(argv[1]) : 100000, warm = 2000, k, i;
+  double q[NDOF], dq[NDOF], xd[NDOF], dxd[NDOF], ddxd[NDOF], F[NDOF], te[NDOF], tau[NDOF];
+  double K[NDOF * NDOF], D[NDOF * NDOF], q0[NDOF] = Q0, sink = 0.0;
+  double *t, *states = NULL;
+  long nstates = 0;
+  unsigned s = 12345u;
+  if (calls < 1) { fprintf(stderr, "calls must be >= 1\n"); return 2; }
+  if (argc > 2 && (nstates = read_states(argv[2], &states)) == 0) {
+    fprintf(stderr, "%s: cannot read states (records of %d doubles)\n", argv[2], REC);
+    return 2;
+  }
+  t = malloc(sizeof(double) * (size_t)calls);
+  if (!t) { fprintf(stderr, "out of memory\n"); return 2; }
+  DEFAULT_GAINS(K, D);
+  for (i = 0; i < NDOF; ++i) { F[i] = 0.0; te[i] = 0.0; }
+  for (k = 0; k < warm + calls; ++k) {
+    if (nstates) {
+      const double* r = states + (size_t)(k % nstates) * REC;
+      memcpy(q, r, sizeof q); memcpy(dq, r + NDOF, sizeof dq); memcpy(xd, r + 2 * NDOF, sizeof xd);
+      memcpy(dxd, r + 3 * NDOF, sizeof dxd); memcpy(ddxd, r + 4 * NDOF, sizeof ddxd);
+    } else {
+      for (i = 0; i < NDOF; ++i) {
+        s = 1664525u * s + 1013904223u;
+        q[i] = q0[i] + 0.05 * ((double)(s >> 8) / 16777216.0 - 0.5);
+        dq[i] = 0.1 * i; xd[i] = q0[i]; dxd[i] = 0.0; ddxd[i] = 0.0;
+      }
+    }
+    {
+      double t0 = now_ns();
+      FND(q, dq, xd, dxd, ddxd, F, te, 0.0, K, D, tau);
+      double t1 = now_ns();
+      sink += tau[0];
+      if (k >= warm) t[k - warm] = t1 - t0;
+    }
+  }
+  qsort(t, (size_t)calls, sizeof(double), cmp);
+  printf("%.3f %.3f %.3f %g\n", t[calls / 2] / 1e3, t[(int)(0.99 * (calls - 1))] / 1e3, t[calls - 1] / 1e3, sink);
+  free(t);
+  free(states);
+  return 0;
+}

@@ -1,0 +1,122 @@
+/* Fixed-size entry points of lwr7 on top of the CasADi kernels. */
+#include "lwr7.h"
+#include "lwr7_dynamics.h"
+#include "lwr7_tasks.h"
+#include "lwr7_inertia.h"
+#include "lwr7_coriolis.h"
+#include "lwr7_fnd.h"
+#include "lwr7_scaling_fnd.h"
+#include "lwr7_storage.h"
+#include "lwr7_forward_dynamics.h"
+
+int lwr7_dynamics(const double q[7], const double dq[7], double M[49], double C[49], double g[7]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[487];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = M;
+  res[1] = C;
+  res[2] = g;
+  return lwr7_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_tasks(const double q[7], const double dq[7], double x[7], double J[49], double Jdot_dq[7]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[215];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = x;
+  res[1] = J;
+  res[2] = Jdot_dq;
+  return lwr7_tasks_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_inertia(const double q[7], double Omega[49], double Omega_d[49]) {
+  const casadi_real* arg[1];
+  casadi_real* res[2];
+  casadi_int iw[1];
+  casadi_real w[141];
+  arg[0] = q;
+  res[0] = Omega;
+  res[1] = Omega_d;
+  return lwr7_inertia_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_coriolis(const double q[7], const double dq[7], double mu[49], double mu_d[49], double mu_hat[49]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[791];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = mu;
+  res[1] = mu_d;
+  res[2] = mu_hat;
+  return lwr7_coriolis_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_fnd(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], double tau[7]) {
+  const casadi_real* arg[10];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[916];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  res[0] = tau;
+  return lwr7_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_scaling_fnd(const double q[7], double S[49]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[141];
+  arg[0] = q;
+  res[0] = S;
+  return lwr7_scaling_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_storage(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double K[49], double V[3]) {
+  const casadi_real* arg[5];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[197];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = K;
+  res[0] = V;
+  return lwr7_storage_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_forward_dynamics(const double q[7], const double dq[7], const double tau[7], double ddq[7]) {
+  const casadi_real* arg[3];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[175];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = tau;
+  res[0] = ddq;
+  return lwr7_forward_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+void lwr7_default_gains(double K[49], double D[49]) {
+  static const double K0[49] = {1000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0};
+  static const double D0[49] = {60.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 60.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 60.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 5.0};
+  int i;
+  for (i = 0; i < 49; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
+}

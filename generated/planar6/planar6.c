@@ -1,0 +1,122 @@
+/* Fixed-size entry points of planar6 on top of the CasADi kernels. */
+#include "planar6.h"
+#include "planar6_dynamics.h"
+#include "planar6_tasks.h"
+#include "planar6_inertia.h"
+#include "planar6_coriolis.h"
+#include "planar6_fnd.h"
+#include "planar6_scaling_fnd.h"
+#include "planar6_storage.h"
+#include "planar6_forward_dynamics.h"
+
+int planar6_dynamics(const double q[6], const double dq[6], double M[36], double C[36], double g[6]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[85];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = M;
+  res[1] = C;
+  res[2] = g;
+  return planar6_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_tasks(const double q[6], const double dq[6], double x[6], double J[36], double Jdot_dq[6]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[77];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = x;
+  res[1] = J;
+  res[2] = Jdot_dq;
+  return planar6_tasks_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_inertia(const double q[6], double Omega[36], double Omega_d[36]) {
+  const casadi_real* arg[1];
+  casadi_real* res[2];
+  casadi_int iw[1];
+  casadi_real w[99];
+  arg[0] = q;
+  res[0] = Omega;
+  res[1] = Omega_d;
+  return planar6_inertia_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_coriolis(const double q[6], const double dq[6], double mu[36], double mu_d[36], double mu_hat[36]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[249];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = mu;
+  res[1] = mu_d;
+  res[2] = mu_hat;
+  return planar6_coriolis_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_fnd(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], double tau[6]) {
+  const casadi_real* arg[10];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[269];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  res[0] = tau;
+  return planar6_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_scaling_fnd(const double q[6], double S[36]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[87];
+  arg[0] = q;
+  res[0] = S;
+  return planar6_scaling_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_storage(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double K[36], double V[5]) {
+  const casadi_real* arg[5];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[130];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = K;
+  res[0] = V;
+  return planar6_storage_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_forward_dynamics(const double q[6], const double dq[6], const double tau[6], double ddq[6]) {
+  const casadi_real* arg[3];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[59];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = tau;
+  res[0] = ddq;
+  return planar6_forward_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+void planar6_default_gains(double K[36], double D[36]) {
+  static const double K0[36] = {200.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 200.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 300.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0};
+  static const double D0[36] = {40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 5.0};
+  int i;
+  for (i = 0; i < 36; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
+}

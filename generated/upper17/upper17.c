@@ -1,0 +1,122 @@
+/* Fixed-size entry points of upper17 on top of the CasADi kernels. */
+#include "upper17.h"
+#include "upper17_dynamics.h"
+#include "upper17_tasks.h"
+#include "upper17_inertia.h"
+#include "upper17_coriolis.h"
+#include "upper17_fnd.h"
+#include "upper17_scaling_fnd.h"
+#include "upper17_storage.h"
+#include "upper17_forward_dynamics.h"
+
+int upper17_dynamics(const double q[17], const double dq[17], double M[289], double C[289], double g[17]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[1298];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = M;
+  res[1] = C;
+  res[2] = g;
+  return upper17_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_tasks(const double q[17], const double dq[17], double x[17], double J[289], double Jdot_dq[17]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[720];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = x;
+  res[1] = J;
+  res[2] = Jdot_dq;
+  return upper17_tasks_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_inertia(const double q[17], double Omega[289], double Omega_d[289]) {
+  const casadi_real* arg[1];
+  casadi_real* res[2];
+  casadi_int iw[1];
+  casadi_real w[595];
+  arg[0] = q;
+  res[0] = Omega;
+  res[1] = Omega_d;
+  return upper17_inertia_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_coriolis(const double q[17], const double dq[17], double mu[289], double mu_d[289], double mu_hat[289]) {
+  const casadi_real* arg[2];
+  casadi_real* res[3];
+  casadi_int iw[1];
+  casadi_real w[2522];
+  arg[0] = q;
+  arg[1] = dq;
+  res[0] = mu;
+  res[1] = mu_d;
+  res[2] = mu_hat;
+  return upper17_coriolis_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_fnd(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], double tau[17]) {
+  const casadi_real* arg[10];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[2780];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  res[0] = tau;
+  return upper17_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_scaling_fnd(const double q[17], double S[289]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[595];
+  arg[0] = q;
+  res[0] = S;
+  return upper17_scaling_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_storage(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double K[289], double V[7]) {
+  const casadi_real* arg[5];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[756];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = K;
+  res[0] = V;
+  return upper17_storage_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_forward_dynamics(const double q[17], const double dq[17], const double tau[17], double ddq[17]) {
+  const casadi_real* arg[3];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[363];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = tau;
+  res[0] = ddq;
+  return upper17_forward_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+void upper17_default_gains(double K[289], double D[289]) {
+  static const double K0[289] = {400.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 400.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 400.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 400.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 400.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 400.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 100.0};
+  static const double D0[289] = {80.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 80.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 80.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 80.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 80.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 80.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0};
+  int i;
+  for (i = 0; i < 289; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
+}
