@@ -21,17 +21,24 @@ def test_rebuild_reproduces_committed_generated_folder(robot, built):
         assert (fresh / name).read_bytes() == (committed / name).read_bytes(), f"{robot}/{name} differs"
 
 
+LIBM = {"sqrt", "sin", "cos", "sincos", "tan", "asin", "acos", "atan", "atan2", "fabs", "exp", "log", "pow",
+        "floor", "ceil", "fmax", "fmin"}  # gcc may fuse sin+cos into libm's sincos
+
+
 def test_generated_c_is_strict_c99_without_heap(tmp_path):
+    """Every source compiles with -std=c99 -Wall -Wextra -Wpedantic -Werror; linked together they need
+    nothing but libm."""
     folder = ROOT / "generated" / "planar6"
     manifest = json.loads((folder / "manifest.json").read_text())
+    objects = []
     for source in manifest["sources"]:
         obj = tmp_path / (source[:-2] + ".o")
-        subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1", "-I", str(folder), "-c",
-                        str(folder / source), "-o", str(obj)], check=True, capture_output=True, text=True)
-        symbols = subprocess.run(["nm", "-u", str(obj)], check=True, capture_output=True, text=True).stdout
-        undefined = {line.split()[-1] for line in symbols.splitlines() if line.strip()}
-        assert not undefined & FORBIDDEN, (source, undefined & FORBIDDEN)
-        libc_but_not_libm = undefined - {"sqrt", "sin", "cos", "atan2", "fabs", "tan", "exp", "log", "pow",
-                                         "asin", "acos", "atan", "floor", "ceil", "fmax", "fmin",
-                                         "sincos"}  # gcc fuses sin+cos into libm sincos
-        assert not libc_but_not_libm, (source, libc_but_not_libm)
+        subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O1", "-I", str(folder),
+                        "-c", str(folder / source), "-o", str(obj)], check=True, capture_output=True, text=True)
+        objects.append(str(obj))
+    combined = tmp_path / "all.o"
+    subprocess.run(["ld", "-r", "-o", str(combined), *objects], check=True)
+    symbols = subprocess.run(["nm", "-u", str(combined)], check=True, capture_output=True, text=True).stdout
+    undefined = {line.split()[-1] for line in symbols.splitlines() if line.strip()}
+    assert not undefined & FORBIDDEN
+    assert undefined <= LIBM, undefined - LIBM
