@@ -1,8 +1,9 @@
 /* Per-call latency of <robot>_fnd: median, p99, max over N calls after warm-up (C99, one file).
 
-   Built by benchmarks/latency.py:
+   Build by hand:
      gcc -std=c99 -O3 -DROBOT_HEADER='"lwr7.h"' -DFND=lwr7_fnd -DNDOF=7 -DQ0='{...}'
          -DDEFAULT_GAINS=lwr7_default_gains -I<build> latency_harness.c <build>/<sources>.c -lm
+   (benchmarks/latency.py does the same per file, at -O0 for kernels that are not timed.)
 
    Usage: harness [calls] [states.bin]
      states.bin: native-endian doubles, records of 5*NDOF values (q, dq, x_d, dx_d, ddx_d), e.g.

@@ -17,6 +17,13 @@ def _build(args) -> int:
     return 0
 
 
+def _scaling(args) -> int:
+    from .analysis import run
+
+    run(args.build_dir, args.samples, args.seed, args.json, args.plot, progress=not args.quiet)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fndgen", description="Full natural decoupling controllers as C code.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -27,6 +34,14 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--no-compile", action="store_true", help="write the C sources only")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     b.set_defaults(run=_build)
+    s = sub.add_parser("scaling", help="Sim #3: feedback scaling matrices over random configurations (Fig. 11)")
+    s.add_argument("build_dir", type=Path)
+    s.add_argument("--samples", type=int, default=100_000)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--json", type=Path, help="write the result as JSON")
+    s.add_argument("--plot", type=Path, help="write Fig. 11-style panels as PNG")
+    s.add_argument("-q", "--quiet", action="store_true")
+    s.set_defaults(run=_scaling)
     return p
 
 

@@ -26,7 +26,14 @@ GENERATOR = "fndgen"
 FUNCTION_OPTIONS = {"cse": True}
 CODEGEN_OPTIONS = {"with_header": True, "casadi_int": "int", "verbose": False}
 #: Flags of the shared library behind the Python callables (real-time users pick theirs in CMake).
-C_FLAGS = ["-std=c99", "-O1", "-fPIC"]
+C_FLAGS = ["-std=c99", "-fPIC"]
+#: gcc's optimisation passes grow superlinearly on multi-megabyte straight-line kernels: those are
+#: compiled at -O0 (seconds instead of minutes), the rest at -O1.
+LARGE_SOURCE_BYTES = 1_000_000
+
+
+def optimisation_flag(source: Path) -> str:
+    return "-O0" if source.stat().st_size > LARGE_SOURCE_BYTES else "-O1"
 
 
 def _kernel(spec: RobotSpec, e: EntryPoint) -> ca.Function:
@@ -62,6 +69,13 @@ def _prototype(spec: RobotSpec, e: EntryPoint) -> str:
     return f"int {spec.name}_{e.name}({', '.join(params)})"
 
 
+def _batch_prototype(spec: RobotSpec, e: EntryPoint) -> str:
+    first, *shared = e.inputs
+    params = ["int count", f"const double* {first.name}"] + [_c_param(p, True) for p in shared]
+    params += [f"double* {p.name}" for p in e.outputs]
+    return f"int {spec.name}_{e.name}_batch({', '.join(params)})"
+
+
 def _header(spec: RobotSpec, entries: list[EntryPoint]) -> str:
     N = spec.name.upper()
     lines = [
@@ -80,6 +94,10 @@ def _header(spec: RobotSpec, entries: list[EntryPoint]) -> str:
         for p in e.inputs + e.outputs:
             lines.append(f"/*   {p.name}: {p.doc} */")
         lines.append(_prototype(spec, e) + ";")
+        if e.batch:
+            lines.append(f"/* {e.name} for `count` items: {e.inputs[0].name} and the outputs hold `count` "
+                         f"consecutive items; the other inputs are shared. */")
+            lines.append(_batch_prototype(spec, e) + ";")
         lines.append("")
     lines += [
         "/* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */",
@@ -113,6 +131,14 @@ def _wrapper(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Functi
         lines.append(f"  return {f.name()}(arg, res, iw, w, 0);")
         lines.append("}")
         lines.append("")
+        if e.batch:
+            first, *shared = e.inputs
+            call = [f"{first.name} + (long)k * {first.expr.numel()}"] + [p.name for p in shared]
+            call += [f"{p.name} + (long)k * {p.expr.numel()}" for p in e.outputs]
+            lines += [_batch_prototype(spec, e) + " {", "  int k, status;",
+                      "  for (k = 0; k < count; ++k) {",
+                      f"    status = {spec.name}_{e.name}({', '.join(call)});",
+                      "    if (status) return status;", "  }", "  return 0;", "}", ""]
     K, D = spec.default_gains()
     nn = spec.dof * spec.dof
     lines += [
@@ -177,7 +203,8 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
             {"name": e.name, "c_name": f"{spec.name}_{e.name}", "doc": e.doc,
              "inputs": [{"name": p.name, "shape": _shape(p.expr), "doc": p.doc} for p in e.inputs],
              "outputs": [{"name": p.name, "shape": _shape(p.expr), "doc": p.doc} for p in e.outputs],
-             "work": {"arg": f.sz_arg(), "res": f.sz_res(), "iw": f.sz_iw(), "w": f.sz_w()}}
+             "work": {"arg": f.sz_arg(), "res": f.sz_res(), "iw": f.sz_iw(), "w": f.sz_w()},
+             "batch": e.batch}
             for e, f in zip(entries, kernels)
         ],
         "sources": sources,
@@ -228,8 +255,9 @@ def compile_library(outdir: Path, manifest: dict, target: Path | None = None, pr
     objdir.mkdir(parents=True, exist_ok=True)
     try:
         objects = [objdir / (s[:-2] + ".o") for s in manifest["sources"]]
-        jobs = [([cc, *C_FLAGS, "-I", str(outdir), "-c", str(outdir / s), "-o", str(o)], f"compiling {s}")
-                for s, o in zip(manifest["sources"], objects)]
+        jobs = [([cc, *C_FLAGS, optimisation_flag(outdir / s), "-I", str(outdir), "-c", str(outdir / s), "-o", str(o)],
+                 f"compiling {s}") for s, o in zip(manifest["sources"], objects)]
+        jobs.sort(key=lambda job: -(outdir / job[1].split()[-1]).stat().st_size)  # longest first
         toolchain.compile_parallel(jobs, progress=progress)
         tmp = target.with_name(target.name + f".tmp{os.getpid()}")
         toolchain.run([cc, "-shared", *map(str, objects), "-o", str(tmp), "-lm"], "linking the controller library")

@@ -45,6 +45,11 @@ class EntryPoint:
         self._fn.restype = ctypes.c_int
         self._fn.argtypes = [ctypes.c_double if shape == (1, 1) else _DOUBLE_P for _, shape in self.inputs] + \
                             [_DOUBLE_P] * len(self.outputs)
+        self._batch = None
+        if info.get("batch"):
+            self._batch = getattr(lib, self.c_name + "_batch")
+            self._batch.restype = ctypes.c_int
+            self._batch.argtypes = [ctypes.c_int] + self._fn.argtypes
 
     def _prepare(self, name: str, shape: tuple, value):
         if shape == (1, 1):
@@ -73,6 +78,31 @@ class EntryPoint:
         status = self._fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
         if status != 0:
             raise FndgenError(f"{self.c_name} returned status {status}")
+        return outs[0] if len(outs) == 1 else tuple(outs)
+
+
+    def batch(self, first, *shared):
+        """Evaluate for every row of `first` (items x size of the first input) in one C loop; the
+        other inputs are shared. Outputs get a leading item axis."""
+        if self._batch is None:
+            raise ValueError(f"{self.name} has no batch entry point")
+        if len(shared) != len(self.inputs) - 1:
+            raise TypeError(f"{self.name}.batch takes {len(self.inputs)} inputs, got {len(shared) + 1}")
+        name, (rows, cols) = self.inputs[0]
+        items = np.ascontiguousarray(first, dtype=float)
+        if items.ndim != 2 or items.shape[1] != rows * cols:
+            raise ValueError(f"{self.name}.batch: '{name}' must have shape (count, {rows * cols}), got {items.shape}")
+        count = items.shape[0]
+        c_args, keep = [items.ctypes.data_as(_DOUBLE_P)], [items]
+        for (pname, shape), value in zip(self.inputs[1:], shared):
+            ptr, arr = self._prepare(pname, shape, value)
+            c_args.append(ptr)
+            keep.append(arr)
+        outs = [np.empty((count, c, r)) for _, (r, c) in self.outputs]
+        status = self._batch(count, *c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
+        if status != 0:
+            raise FndgenError(f"{self.c_name}_batch returned status {status}")
+        outs = [o[:, 0, :] if o.shape[1] == 1 else o.transpose(0, 2, 1) for o in outs]
         return outs[0] if len(outs) == 1 else tuple(outs)
 
 
@@ -117,11 +147,40 @@ class Controller:
 
     def fnd(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None):
         """FND torque τ of (25)."""
+        return self._law("fnd", q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
+
+    def _law(self, name, q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D, extra=()):
         if alpha not in (0, 1):
             raise ValueError(f"alpha must be 0 or 1 (25), got {alpha!r}")
         K, D = self._gains(K, D)
-        return self.functions["fnd"](q, dq, x_d, dx_d, ddx_d, self._zeros(F_ext), self._zeros(tau_ext),
-                                     alpha, K, D)
+        return self.functions[name](q, dq, x_d, dx_d, ddx_d, self._zeros(F_ext), self._zeros(tau_ext), alpha, K, D,
+                                    *extra)
+
+    def id1(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None):
+        """Inverse dynamics #1 (Table I, Ω_d = I)."""
+        return self._law("id1", q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
+
+    def omega_d_ref(self, q_ref=None, Omega_d_ref=None):
+        """Ω_d(q_ref) for inverse dynamics #2: given directly, or computed at q_ref (default q0)."""
+        if Omega_d_ref is not None:
+            return np.asarray(Omega_d_ref, dtype=float)
+        return self.inertia(self.manifest["q0"] if q_ref is None else q_ref)[1]
+
+    def id2(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None, q_ref=None,
+            Omega_d_ref=None):
+        """Inverse dynamics #2 (Table I, Ω_d = Ω_d(q_ref) frozen; q_ref defaults to q0)."""
+        return self._law("id2", q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D,
+                         extra=(self.omega_d_ref(q_ref, Omega_d_ref),))
+
+    def pdplus(self, q, dq, x_d, dx_d, ddx_d, K=None, D=None):
+        """Task-space PD+ (Table I)."""
+        K, D = self._gains(K, D)
+        return self.functions["pdplus"](q, dq, x_d, dx_d, ddx_d, K, D)
+
+    def nullspace(self, q, dq, x_d, dx_d, ddx_d, K=None, D=None):
+        """Hierarchical nullspace control after [18], T1 highest priority (Table I)."""
+        K, D = self._gains(K, D)
+        return self.functions["nullspace"](q, dq, x_d, dx_d, ddx_d, K, D)
 
     def dynamics(self, q, dq):
         """(M, C, g) of (1)."""
@@ -139,12 +198,22 @@ class Controller:
         """(μ, μ_d, μ̂) of (17), (23), (21)."""
         return self.functions["coriolis"](q, dq)
 
-    def scaling(self, name, q):
+    CONTROLLERS = ("fnd", "id1", "id2", "pdplus", "nullspace")
+
+    def controller(self, name):
+        """The torque callable of controller `name` (one of CONTROLLERS)."""
+        if name not in self.CONTROLLERS:
+            raise ValueError(f"unknown controller {name!r} (known: {', '.join(self.CONTROLLERS)})")
+        return getattr(self, name)
+
+    def scaling(self, name, q, q_ref=None, Omega_d_ref=None):
         """Feedback scaling matrix of controller `name` (Table I, third column)."""
         key = f"scaling_{name}"
         if key not in self.functions:
             known = sorted(k[len("scaling_"):] for k in self.functions if k.startswith("scaling_"))
             raise ValueError(f"no scaling matrix for controller {name!r} (known: {', '.join(known)})")
+        if name == "id2":
+            return self.functions[key](q, self.omega_d_ref(q_ref, Omega_d_ref))
         return self.functions[key](q)
 
     def storage(self, q, dq, x_d, dx_d, K=None):

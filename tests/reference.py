@@ -157,3 +157,87 @@ class Reference:
             s = np.linalg.svd(J, compute_uv=False)
             if s[-1] >= sigma_min and all(abs(p) <= max_pitch for p in self.pitches(x)):
                 return q, rng.normal(size=self.n)
+
+
+class Baselines:
+    """Table I's other four controllers, written literally with numpy inverses."""
+
+    def __init__(self, ref: Reference):
+        self.ref = ref
+
+    def _common(self, q, dq, x_d, dx_d):
+        Q = self.ref.quantities(q, dq)
+        Q["xdot"] = Q["J"] @ dq
+        Q["x_err"], Q["xdot_err"] = Q["x"] - x_d, Q["xdot"] - dx_d
+        Q["Minv"], Q["Jinv"] = np.linalg.inv(Q["M"]), np.linalg.inv(Q["J"])
+        return Q
+
+    def id1(self, q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D):
+        """JᵀΩ(ẍ_d + μ̂ẋ − Dẋ̃ − Kx̃) + g with Ω_d = I, plus α(JᵀΩF_ext − τ_ext)."""
+        Q = self._common(q, dq, x_d, dx_d)
+        J, Om = Q["J"], Q["Omega"]
+        mu_hat = (J @ Q["Minv"] @ Q["C"] - Q["Jdot"]) @ Q["Jinv"]
+        return (alpha * (J.T @ Om @ F_ext - tau_ext) + Q["g"]
+                + J.T @ Om @ (ddx_d + mu_hat @ Q["xdot"] - D @ Q["xdot_err"] - K @ Q["x_err"]))
+
+    def id2(self, q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D, Omega_d_ref):
+        """JᵀΩΩ_d⁻¹(Ω_dẍ_d + μ̂ẋ − Dẋ̃ − Kx̃) + g with Ω_d = Ω_d(q_ref), plus α(JᵀΩΩ_d⁻¹F_ext − τ_ext)."""
+        Q = self._common(q, dq, x_d, dx_d)
+        J, Om, Od = Q["J"], Q["Omega"], Omega_d_ref
+        S = J.T @ Om @ np.linalg.inv(Od)
+        mu_hat = Od @ (J @ Q["Minv"] @ Q["C"] - Q["Jdot"]) @ Q["Jinv"]
+        return (alpha * (S @ F_ext - tau_ext) + Q["g"]
+                + S @ (Od @ ddx_d + mu_hat @ Q["xdot"] - D @ Q["xdot_err"] - K @ Q["x_err"]))
+
+    def pdplus(self, q, dq, x_d, dx_d, ddx_d, K, D):
+        """Jᵀ(Ωẍ_d + μẋ_d − Dẋ̃ − Kx̃) + g (μ̂ with Ω_d = Ω is μ)."""
+        Q = self._common(q, dq, x_d, dx_d)
+        return Q["g"] + Q["J"].T @ (Q["Omega"] @ ddx_d + Q["mu"] @ dx_d - D @ Q["xdot_err"] - K @ Q["x_err"])
+
+    # ------------------------------------------------------------------ nullspace, docs/nullspace.md
+    def projectors(self, q):
+        """N_1 = I, N_i = I − J̄ᵀ(J̄M⁻¹J̄ᵀ)⁻¹J̄M⁻¹ with J̄ = stacked J_1..J_{i−1}."""
+        ref = self.ref
+        M, _, _ = ref.dynamics(q, np.zeros(ref.n))
+        _, J, _, _ = ref.tasks_full(q, np.zeros(ref.n))
+        Minv = np.linalg.inv(M)
+        Ns = []
+        for s in ref.slices:
+            if s.start == 0:
+                Ns.append(np.eye(ref.n))
+                continue
+            Jb = J[:s.start]
+            Ns.append(np.eye(ref.n) - Jb.T @ np.linalg.inv(Jb @ Minv @ Jb.T) @ Jb @ Minv)
+        return Ns, J, M
+
+    def hierarchical_jacobian(self, q):
+        Ns, J, _ = self.projectors(q)
+        return np.vstack([J[s] @ N.T for s, N in zip(self.ref.slices, Ns)])
+
+    def hierarchical_jacobian_rate(self, q, dq, h=1e-3):
+        """d/dt Ĵ along q̇ by Richardson-extrapolated central differences (O(h⁴))."""
+        f = self.hierarchical_jacobian
+        d = lambda k: (f(q + k * dq) - f(q - k * dq)) / (2 * k)  # noqa: E731
+        return (4 * d(h / 2) - d(h)) / 3
+
+    def scaling_nullspace(self, q):
+        Ns, J, _ = self.projectors(q)
+        return np.hstack([N @ J[s].T for s, N in zip(self.ref.slices, Ns)])
+
+    def nullspace(self, q, dq, x_d, dx_d, ddx_d, K, D):
+        """Σ N_iJ_iᵀF_i + τ_μ + g of docs/nullspace.md."""
+        ref = self.ref
+        Q = self._common(q, dq, x_d, dx_d)
+        Ns, J, M = self.projectors(q)
+        Jh = self.hierarchical_jacobian(q)
+        Jh_dot = self.hierarchical_jacobian_rate(q, dq)
+        Minv, Jinv, Jhinv = Q["Minv"], Q["Jinv"], np.linalg.inv(Jh)
+        Lam = np.linalg.inv(Jh @ Minv @ Jh.T)
+        mu_h = Lam @ (Jh @ Minv @ Q["C"] - Jh_dot) @ Jhinv
+        mu_h_d = ref.blockdiag(mu_h)
+        v = Jh @ dq
+        v_r = Jh @ Jinv @ dx_d
+        vdot_r = Jh @ Jinv @ (ddx_d - Q["Jdot"] @ Jinv @ dx_d) + Jh_dot @ Jinv @ dx_d
+        F = Lam @ vdot_r + mu_h_d @ v_r - D @ Q["xdot_err"] - K @ Q["x_err"]
+        tau_mu = Jh.T @ (mu_h - mu_h_d) @ v
+        return sum(N @ J[s].T @ F[s] for s, N in zip(ref.slices, Ns)) + tau_mu + Q["g"]

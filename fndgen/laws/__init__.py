@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from . import fnd
+from . import fnd, inverse_dynamics, nullspace, pd_plus
 from .inputs import LawInputs
 from .task_space import TaskSpaceDynamics
 
@@ -28,6 +28,7 @@ class EntryPoint:
     inputs: list[Port]
     outputs: list[Port]
     doc: str
+    batch: bool = False  # also emit `<robot>_<name>_batch`: q strided over items, other inputs shared
 
 
 def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
@@ -41,7 +42,13 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
            Port("alpha", u.alpha, "1: feed back external forces, 0: do not (25)")]
     gains = [Port("K", u.K, "stiffness (26), n x n, only diagonal blocks read"),
              Port("D", u.D, "damping (27), n x n, only diagonal blocks read")]
-    tau = ca.SX.sym("tau", ts.spec.dof)
+    n = ts.spec.dof
+    tau = ca.SX.sym("tau", n)
+    Omega_d_ref = Port("Omega_d_ref", ca.SX.sym("Omega_d_ref", n, n),
+                       "frozen desired inertia Omega_d(q_ref) of inverse dynamics #2, only diagonal blocks read")
+    law_inputs = [q, dq, *refs, *ext, *gains]
+    free_inputs = [q, dq, *refs, *gains]
+    h = nullspace.hierarchical_dynamics(ts)
     return [
         EntryPoint("dynamics", [q, dq], [Port("M", ts.M, "inertia matrix (1)"),
                                          Port("C", ts.C, "Coriolis matrix, dM/dt = C + C^T"),
@@ -50,7 +57,7 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
         EntryPoint("tasks", [q, dq], [Port("x", ts.x, "task coordinates (7)"),
                                       Port("J", ts.J, "augmented Jacobian (10)"),
                                       Port("Jdot_dq", ts.Jdot_dq, "dJ/dt dq of (4)")],
-                   "Task kinematics (2)-(4)."),
+                   "Task kinematics (2)-(4).", batch=True),
         EntryPoint("inertia", [q], [Port("Omega", ts.Omega, "task-space inertia (15)"),
                                     Port("Omega_d", ts.Omega_d, "desired inertia diag(Omega_ii) (19)")],
                    "Task-space inertia (15) and its block diagonal (19)."),
@@ -61,7 +68,25 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
         EntryPoint("fnd", [q, dq, *refs, *ext, *gains], [Port("tau", fnd.torque(ts, u), "joint torques (25)")],
                    "Full natural decoupling control law (25)."),
         EntryPoint("scaling_fnd", [q], [Port("S", fnd.scaling(ts), "J^T Omega Omega_d^-1")],
-                   "FND feedback scaling matrix (Table I, third column)."),
+                   "FND feedback scaling matrix (Table I, third column).", batch=True),
+        EntryPoint("id1", law_inputs, [Port("tau", inverse_dynamics.torque_id1(ts, u), "joint torques")],
+                   "Inverse dynamics #1, Omega_d = I (Table I, row 2)."),
+        EntryPoint("id2", law_inputs + [Omega_d_ref],
+                   [Port("tau", inverse_dynamics.torque_id2(ts, u, Omega_d_ref.expr), "joint torques")],
+                   "Inverse dynamics #2, Omega_d = Omega_d(q_ref) frozen (Table I, row 3)."),
+        EntryPoint("pdplus", free_inputs, [Port("tau", pd_plus.torque(ts, u), "joint torques")],
+                   "Task-space PD+ control (Table I, row 4)."),
+        EntryPoint("nullspace", free_inputs, [Port("tau", nullspace.torque(ts, u, h), "joint torques")],
+                   "Hierarchical nullspace control after [18], T1 highest priority (Table I, row 5)."),
+        EntryPoint("scaling_id1", [q], [Port("S", inverse_dynamics.scaling_id1(ts), "J^T Omega")],
+                   "Inverse dynamics #1 feedback scaling matrix (Table I).", batch=True),
+        EntryPoint("scaling_id2", [q, Omega_d_ref],
+                   [Port("S", inverse_dynamics.scaling_id2(ts, Omega_d_ref.expr), "J^T Omega Omega_d(q_ref)^-1")],
+                   "Inverse dynamics #2 feedback scaling matrix (Table I).", batch=True),
+        EntryPoint("scaling_pdplus", [q], [Port("S", pd_plus.scaling(ts), "J^T")],
+                   "PD+ feedback scaling matrix (Table I).", batch=True),
+        EntryPoint("scaling_nullspace", [q], [Port("S", nullspace.scaling(ts, h), "(N_1 J_1^T, ..., N_r J_r^T)")],
+                   "Nullspace control feedback scaling matrix (Table I).", batch=True),
         EntryPoint("storage", [q, dq, refs[0], refs[1], gains[0]],
                    [Port("V", fnd.storage(ts, u), "per-task summands of the storage function (30)")],
                    "Storage function (30), one summand per task."),

@@ -10,6 +10,14 @@ add_library(lwr7 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_coriolis.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_fnd.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_scaling_fnd.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_id1.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_id2.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_pdplus.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_nullspace.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_scaling_id1.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_scaling_id2.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_scaling_pdplus.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_scaling_nullspace.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_storage.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_forward_dynamics.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7.c

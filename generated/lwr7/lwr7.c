@@ -6,6 +6,14 @@
 #include "lwr7_coriolis.h"
 #include "lwr7_fnd.h"
 #include "lwr7_scaling_fnd.h"
+#include "lwr7_id1.h"
+#include "lwr7_id2.h"
+#include "lwr7_pdplus.h"
+#include "lwr7_nullspace.h"
+#include "lwr7_scaling_id1.h"
+#include "lwr7_scaling_id2.h"
+#include "lwr7_scaling_pdplus.h"
+#include "lwr7_scaling_nullspace.h"
 #include "lwr7_storage.h"
 #include "lwr7_forward_dynamics.h"
 
@@ -33,6 +41,15 @@ int lwr7_tasks(const double q[7], const double dq[7], double x[7], double J[49],
   res[1] = J;
   res[2] = Jdot_dq;
   return lwr7_tasks_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_tasks_batch(int count, const double* q, const double dq[7], double* x, double* J, double* Jdot_dq) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = lwr7_tasks(q + (long)k * 7, dq, x + (long)k * 7, J + (long)k * 49, Jdot_dq + (long)k * 7);
+    if (status) return status;
+  }
+  return 0;
 }
 
 int lwr7_inertia(const double q[7], double Omega[49], double Omega_d[49]) {
@@ -86,6 +103,163 @@ int lwr7_scaling_fnd(const double q[7], double S[49]) {
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_scaling_fnd_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = lwr7_scaling_fnd(q + (long)k * 7, S + (long)k * 49);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int lwr7_id1(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], double tau[7]) {
+  const casadi_real* arg[10];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[864];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  res[0] = tau;
+  return lwr7_id1_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_id2(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], const double Omega_d_ref[49], double tau[7]) {
+  const casadi_real* arg[11];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[876];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = Omega_d_ref;
+  res[0] = tau;
+  return lwr7_id2_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_pdplus(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double K[49], const double D[49], double tau[7]) {
+  const casadi_real* arg[7];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[879];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = K;
+  arg[6] = D;
+  res[0] = tau;
+  return lwr7_pdplus_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double K[49], const double D[49], double tau[7]) {
+  const casadi_real* arg[7];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[1453];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = K;
+  arg[6] = D;
+  res[0] = tau;
+  return lwr7_nullspace_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_scaling_id1(const double q[7], double S[49]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[137];
+  arg[0] = q;
+  res[0] = S;
+  return lwr7_scaling_id1_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_scaling_id1_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = lwr7_scaling_id1(q + (long)k * 7, S + (long)k * 49);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int lwr7_scaling_id2(const double q[7], const double Omega_d_ref[49], double S[49]) {
+  const casadi_real* arg[2];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[150];
+  arg[0] = q;
+  arg[1] = Omega_d_ref;
+  res[0] = S;
+  return lwr7_scaling_id2_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_scaling_id2_batch(int count, const double* q, const double Omega_d_ref[49], double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = lwr7_scaling_id2(q + (long)k * 7, Omega_d_ref, S + (long)k * 49);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int lwr7_scaling_pdplus(const double q[7], double S[49]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[69];
+  arg[0] = q;
+  res[0] = S;
+  return lwr7_scaling_pdplus_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_scaling_pdplus_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = lwr7_scaling_pdplus(q + (long)k * 7, S + (long)k * 49);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int lwr7_scaling_nullspace(const double q[7], double S[49]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[211];
+  arg[0] = q;
+  res[0] = S;
+  return lwr7_scaling_nullspace_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_scaling_nullspace_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = lwr7_scaling_nullspace(q + (long)k * 7, S + (long)k * 49);
+    if (status) return status;
+  }
+  return 0;
 }
 
 int lwr7_storage(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double K[49], double V[3]) {

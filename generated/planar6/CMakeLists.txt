@@ -10,6 +10,14 @@ add_library(planar6 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_coriolis.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_fnd.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_scaling_fnd.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_id1.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_id2.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_pdplus.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_nullspace.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_scaling_id1.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_scaling_id2.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_scaling_pdplus.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_scaling_nullspace.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_storage.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_forward_dynamics.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6.c

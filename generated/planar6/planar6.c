@@ -6,6 +6,14 @@
 #include "planar6_coriolis.h"
 #include "planar6_fnd.h"
 #include "planar6_scaling_fnd.h"
+#include "planar6_id1.h"
+#include "planar6_id2.h"
+#include "planar6_pdplus.h"
+#include "planar6_nullspace.h"
+#include "planar6_scaling_id1.h"
+#include "planar6_scaling_id2.h"
+#include "planar6_scaling_pdplus.h"
+#include "planar6_scaling_nullspace.h"
 #include "planar6_storage.h"
 #include "planar6_forward_dynamics.h"
 
@@ -33,6 +41,15 @@ int planar6_tasks(const double q[6], const double dq[6], double x[6], double J[3
   res[1] = J;
   res[2] = Jdot_dq;
   return planar6_tasks_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_tasks_batch(int count, const double* q, const double dq[6], double* x, double* J, double* Jdot_dq) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = planar6_tasks(q + (long)k * 6, dq, x + (long)k * 6, J + (long)k * 36, Jdot_dq + (long)k * 6);
+    if (status) return status;
+  }
+  return 0;
 }
 
 int planar6_inertia(const double q[6], double Omega[36], double Omega_d[36]) {
@@ -86,6 +103,163 @@ int planar6_scaling_fnd(const double q[6], double S[36]) {
   arg[0] = q;
   res[0] = S;
   return planar6_scaling_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_scaling_fnd_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = planar6_scaling_fnd(q + (long)k * 6, S + (long)k * 36);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int planar6_id1(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], double tau[6]) {
+  const casadi_real* arg[10];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[234];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  res[0] = tau;
+  return planar6_id1_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_id2(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], const double Omega_d_ref[36], double tau[6]) {
+  const casadi_real* arg[11];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[234];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = Omega_d_ref;
+  res[0] = tau;
+  return planar6_id2_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_pdplus(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double K[36], const double D[36], double tau[6]) {
+  const casadi_real* arg[7];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[266];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = K;
+  arg[6] = D;
+  res[0] = tau;
+  return planar6_pdplus_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double K[36], const double D[36], double tau[6]) {
+  const casadi_real* arg[7];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[727];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = K;
+  arg[6] = D;
+  res[0] = tau;
+  return planar6_nullspace_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_scaling_id1(const double q[6], double S[36]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[99];
+  arg[0] = q;
+  res[0] = S;
+  return planar6_scaling_id1_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_scaling_id1_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = planar6_scaling_id1(q + (long)k * 6, S + (long)k * 36);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int planar6_scaling_id2(const double q[6], const double Omega_d_ref[36], double S[36]) {
+  const casadi_real* arg[2];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[104];
+  arg[0] = q;
+  arg[1] = Omega_d_ref;
+  res[0] = S;
+  return planar6_scaling_id2_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_scaling_id2_batch(int count, const double* q, const double Omega_d_ref[36], double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = planar6_scaling_id2(q + (long)k * 6, Omega_d_ref, S + (long)k * 36);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int planar6_scaling_pdplus(const double q[6], double S[36]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[30];
+  arg[0] = q;
+  res[0] = S;
+  return planar6_scaling_pdplus_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_scaling_pdplus_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = planar6_scaling_pdplus(q + (long)k * 6, S + (long)k * 36);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int planar6_scaling_nullspace(const double q[6], double S[36]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[105];
+  arg[0] = q;
+  res[0] = S;
+  return planar6_scaling_nullspace_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_scaling_nullspace_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = planar6_scaling_nullspace(q + (long)k * 6, S + (long)k * 36);
+    if (status) return status;
+  }
+  return 0;
 }
 
 int planar6_storage(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double K[36], double V[5]) {

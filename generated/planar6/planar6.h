@@ -32,6 +32,8 @@ int planar6_dynamics(const double q[6], const double dq[6], double M[36], double
 /*   J: augmented Jacobian (10) */
 /*   Jdot_dq: dJ/dt dq of (4) */
 int planar6_tasks(const double q[6], const double dq[6], double x[6], double J[36], double Jdot_dq[6]);
+/* tasks for `count` items: q and the outputs hold `count` consecutive items; the other inputs are shared. */
+int planar6_tasks_batch(int count, const double* q, const double dq[6], double* x, double* J, double* Jdot_dq);
 
 /* Task-space inertia (15) and its block diagonal (19). */
 /*   q: joint positions [rad | m] */
@@ -65,6 +67,88 @@ int planar6_fnd(const double q[6], const double dq[6], const double x_d[6], cons
 /*   q: joint positions [rad | m] */
 /*   S: J^T Omega Omega_d^-1 */
 int planar6_scaling_fnd(const double q[6], double S[36]);
+/* scaling_fnd for `count` items: q and the outputs hold `count` consecutive items; the other inputs are shared. */
+int planar6_scaling_fnd_batch(int count, const double* q, double* S);
+
+/* Inverse dynamics #1, Omega_d = I (Table I, row 2). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   x_d: desired task coordinates (8) */
+/*   dx_d: desired task velocities */
+/*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
+/*   K: stiffness (26), n x n, only diagonal blocks read */
+/*   D: damping (27), n x n, only diagonal blocks read */
+/*   tau: joint torques */
+int planar6_id1(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], double tau[6]);
+
+/* Inverse dynamics #2, Omega_d = Omega_d(q_ref) frozen (Table I, row 3). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   x_d: desired task coordinates (8) */
+/*   dx_d: desired task velocities */
+/*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
+/*   K: stiffness (26), n x n, only diagonal blocks read */
+/*   D: damping (27), n x n, only diagonal blocks read */
+/*   Omega_d_ref: frozen desired inertia Omega_d(q_ref) of inverse dynamics #2, only diagonal blocks read */
+/*   tau: joint torques */
+int planar6_id2(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], const double Omega_d_ref[36], double tau[6]);
+
+/* Task-space PD+ control (Table I, row 4). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   x_d: desired task coordinates (8) */
+/*   dx_d: desired task velocities */
+/*   ddx_d: desired task accelerations */
+/*   K: stiffness (26), n x n, only diagonal blocks read */
+/*   D: damping (27), n x n, only diagonal blocks read */
+/*   tau: joint torques */
+int planar6_pdplus(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double K[36], const double D[36], double tau[6]);
+
+/* Hierarchical nullspace control after [18], T1 highest priority (Table I, row 5). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   x_d: desired task coordinates (8) */
+/*   dx_d: desired task velocities */
+/*   ddx_d: desired task accelerations */
+/*   K: stiffness (26), n x n, only diagonal blocks read */
+/*   D: damping (27), n x n, only diagonal blocks read */
+/*   tau: joint torques */
+int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double K[36], const double D[36], double tau[6]);
+
+/* Inverse dynamics #1 feedback scaling matrix (Table I). */
+/*   q: joint positions [rad | m] */
+/*   S: J^T Omega */
+int planar6_scaling_id1(const double q[6], double S[36]);
+/* scaling_id1 for `count` items: q and the outputs hold `count` consecutive items; the other inputs are shared. */
+int planar6_scaling_id1_batch(int count, const double* q, double* S);
+
+/* Inverse dynamics #2 feedback scaling matrix (Table I). */
+/*   q: joint positions [rad | m] */
+/*   Omega_d_ref: frozen desired inertia Omega_d(q_ref) of inverse dynamics #2, only diagonal blocks read */
+/*   S: J^T Omega Omega_d(q_ref)^-1 */
+int planar6_scaling_id2(const double q[6], const double Omega_d_ref[36], double S[36]);
+/* scaling_id2 for `count` items: q and the outputs hold `count` consecutive items; the other inputs are shared. */
+int planar6_scaling_id2_batch(int count, const double* q, const double Omega_d_ref[36], double* S);
+
+/* PD+ feedback scaling matrix (Table I). */
+/*   q: joint positions [rad | m] */
+/*   S: J^T */
+int planar6_scaling_pdplus(const double q[6], double S[36]);
+/* scaling_pdplus for `count` items: q and the outputs hold `count` consecutive items; the other inputs are shared. */
+int planar6_scaling_pdplus_batch(int count, const double* q, double* S);
+
+/* Nullspace control feedback scaling matrix (Table I). */
+/*   q: joint positions [rad | m] */
+/*   S: (N_1 J_1^T, ..., N_r J_r^T) */
+int planar6_scaling_nullspace(const double q[6], double S[36]);
+/* scaling_nullspace for `count` items: q and the outputs hold `count` consecutive items; the other inputs are shared. */
+int planar6_scaling_nullspace_batch(int count, const double* q, double* S);
 
 /* Storage function (30), one summand per task. */
 /*   q: joint positions [rad | m] */

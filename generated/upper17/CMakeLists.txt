@@ -10,6 +10,14 @@ add_library(upper17 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_coriolis.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_fnd.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_scaling_fnd.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_id1.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_id2.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_pdplus.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_nullspace.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_scaling_id1.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_scaling_id2.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_scaling_pdplus.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_scaling_nullspace.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_storage.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_forward_dynamics.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17.c

@@ -6,6 +6,14 @@
 #include "upper17_coriolis.h"
 #include "upper17_fnd.h"
 #include "upper17_scaling_fnd.h"
+#include "upper17_id1.h"
+#include "upper17_id2.h"
+#include "upper17_pdplus.h"
+#include "upper17_nullspace.h"
+#include "upper17_scaling_id1.h"
+#include "upper17_scaling_id2.h"
+#include "upper17_scaling_pdplus.h"
+#include "upper17_scaling_nullspace.h"
 #include "upper17_storage.h"
 #include "upper17_forward_dynamics.h"
 
@@ -33,6 +41,15 @@ int upper17_tasks(const double q[17], const double dq[17], double x[17], double 
   res[1] = J;
   res[2] = Jdot_dq;
   return upper17_tasks_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_tasks_batch(int count, const double* q, const double dq[17], double* x, double* J, double* Jdot_dq) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = upper17_tasks(q + (long)k * 17, dq, x + (long)k * 17, J + (long)k * 289, Jdot_dq + (long)k * 17);
+    if (status) return status;
+  }
+  return 0;
 }
 
 int upper17_inertia(const double q[17], double Omega[289], double Omega_d[289]) {
@@ -86,6 +103,163 @@ int upper17_scaling_fnd(const double q[17], double S[289]) {
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_fnd_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_scaling_fnd_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = upper17_scaling_fnd(q + (long)k * 17, S + (long)k * 289);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int upper17_id1(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], double tau[17]) {
+  const casadi_real* arg[10];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[2694];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  res[0] = tau;
+  return upper17_id1_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_id2(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], const double Omega_d_ref[289], double tau[17]) {
+  const casadi_real* arg[11];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[2706];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = Omega_d_ref;
+  res[0] = tau;
+  return upper17_id2_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double K[289], const double D[289], double tau[17]) {
+  const casadi_real* arg[7];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[2665];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = K;
+  arg[6] = D;
+  res[0] = tau;
+  return upper17_pdplus_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_nullspace(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double K[289], const double D[289], double tau[17]) {
+  const casadi_real* arg[7];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[12429];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = K;
+  arg[6] = D;
+  res[0] = tau;
+  return upper17_nullspace_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_scaling_id1(const double q[17], double S[289]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[595];
+  arg[0] = q;
+  res[0] = S;
+  return upper17_scaling_id1_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_scaling_id1_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = upper17_scaling_id1(q + (long)k * 17, S + (long)k * 289);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int upper17_scaling_id2(const double q[17], const double Omega_d_ref[289], double S[289]) {
+  const casadi_real* arg[2];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[608];
+  arg[0] = q;
+  arg[1] = Omega_d_ref;
+  res[0] = S;
+  return upper17_scaling_id2_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_scaling_id2_batch(int count, const double* q, const double Omega_d_ref[289], double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = upper17_scaling_id2(q + (long)k * 17, Omega_d_ref, S + (long)k * 289);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int upper17_scaling_pdplus(const double q[17], double S[289]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[157];
+  arg[0] = q;
+  res[0] = S;
+  return upper17_scaling_pdplus_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_scaling_pdplus_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = upper17_scaling_pdplus(q + (long)k * 17, S + (long)k * 289);
+    if (status) return status;
+  }
+  return 0;
+}
+
+int upper17_scaling_nullspace(const double q[17], double S[289]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[870];
+  arg[0] = q;
+  res[0] = S;
+  return upper17_scaling_nullspace_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_scaling_nullspace_batch(int count, const double* q, double* S) {
+  int k, status;
+  for (k = 0; k < count; ++k) {
+    status = upper17_scaling_nullspace(q + (long)k * 17, S + (long)k * 289);
+    if (status) return status;
+  }
+  return 0;
 }
 
 int upper17_storage(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double K[289], double V[7]) {

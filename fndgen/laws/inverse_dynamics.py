@@ -1,0 +1,44 @@
+"""Inverse dynamics #1 and #2 — Table I, rows 2 and 3 (full artificial decoupling, [35, p. 429]).
+
+#1: τ = JᵀΩ(ẍ_d + μ̂ẋ − Dẋ̃ − Kx̃) + g with Ω_d = I in μ̂ (21).
+#2: τ = JᵀΩΩ_d⁻¹(Ω_dẍ_d + μ̂ẋ − Dẋ̃ − Kx̃) + g with Ω_d = Ω_d(q_ref) constant (19).
+Both with the external-force terms α(JᵀΩΩ_d⁻¹F_ext − τ_ext) of (25); closed loop
+Ω_dẍ̃ + Dẋ̃ + Kx̃ = Ω_dΩ⁻¹F_ext (α = 0) or F_ext (α = 1), with constant Ω_d.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from .inputs import LawInputs
+from .task_space import TaskSpaceDynamics, block_diagonal, solve_block_diagonal
+
+
+def _torque(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_inv) -> ca.SX:
+    """With JᵀΩΩ_d⁻¹μ̂ẋ = Cq̇ − MJ⁻¹J̇q̇ and JᵀΩΩ_d⁻¹Ω_dẍ_d = MJ⁻¹ẍ_d:
+    τ = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − Dẋ̃ − Kx̃))."""
+    K, D = ts.block(u.K), ts.block(u.D)
+    x_err, xdot_err = ts.x - u.x_d, ts.xdot - u.dx_d
+    feedback = u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
+    task_acceleration = u.ddx_d - ts.Jdot_dq + Omega_d_inv(feedback)
+    return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.M, ca.mtimes(ts.Jinv, task_acceleration))
+
+
+def torque_id1(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
+    """Inverse dynamics #1, Ω_d = I."""
+    return _torque(ts, u, lambda v: v)
+
+
+def torque_id2(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_ref: ca.SX) -> ca.SX:
+    """Inverse dynamics #2, Ω_d = Ω_d(q_ref) given as the runtime input `Omega_d_ref`."""
+    return _torque(ts, u, lambda v: solve_block_diagonal(Omega_d_ref, ts.slices, v))
+
+
+def scaling_id1(ts: TaskSpaceDynamics) -> ca.SX:
+    """JᵀΩ = MJ⁻¹ (Table I)."""
+    return ts.MJinv
+
+
+def scaling_id2(ts: TaskSpaceDynamics, Omega_d_ref: ca.SX) -> ca.SX:
+    """JᵀΩΩ_d(q_ref)⁻¹ = MJ⁻¹Ω_d(q_ref)⁻¹ (Table I)."""
+    return solve_block_diagonal(block_diagonal(Omega_d_ref, ts.slices), ts.slices, ts.MJinv.T).T
