@@ -37,9 +37,21 @@ def optimisation_flag(source: Path) -> str:
 
 
 def _kernel(spec: RobotSpec, e: EntryPoint) -> ca.Function:
-    return ca.Function(f"{spec.name}_{e.name}_kernel", [p.expr for p in e.inputs],
-                       [ca.densify(p.expr) for p in e.outputs],
-                       [p.name for p in e.inputs], [p.name for p in e.outputs], FUNCTION_OPTIONS)
+    outputs = e.outputs + ([e.guard] if e.guard is not None else [])
+    return ca.Function(e.kernel_name(spec), [p.expr for p in e.inputs],
+                       [ca.densify(p.expr) for p in outputs],
+                       [p.name for p in e.inputs], [p.name for p in outputs], FUNCTION_OPTIONS)
+
+
+#: Status codes of the guarded (control law) entry points, `<ROBOT>_<CODE>` in the header.
+STATUS_CODES = {
+    "OK": (0, "torque computed"),
+    "NONFINITE_INPUT": (1, "an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero"),
+    "SINGULAR": (2, "augmented Jacobian numerically singular (1/||J^-1||_F < <ROBOT>_SIGMA_MIN); output: g(q)"),
+    "NUMERICAL": (3, "the law produced NaN/Inf; output: g(q)"),
+}
+#: Default singularity threshold on the estimate 1/||J⁻¹||_F ≤ σ_min(J) ≤ √n/||J⁻¹||_F.
+SIGMA_MIN_DEFAULT = 1e-6
 
 
 _PARAMS = re.compile(r"^((?:static |CASADI_SYMBOL_EXPORT )?[a-z_ ]+\*? ?[A-Za-z0-9_]+\(([^)]*)\) ?\{)$", re.M)
@@ -89,6 +101,10 @@ def _header(spec: RobotSpec, entries: list[EntryPoint]) -> str:
     for i, (t, s) in enumerate(zip(spec.tasks, spec.task_slices())):
         lines.append(f"/* task {i} '{t.name}' ({t.kind}): x[{s.start}..{s.stop - 1}] */")
     lines.append("")
+    lines.append("/* Status codes of the control laws (fnd, id1, ...); the output is always finite. */")
+    for code, (value, meaning) in STATUS_CODES.items():
+        lines.append(f"#define {N}_{code} {value} /* {meaning.replace('<ROBOT>', N)} */")
+    lines += [f"#ifndef {N}_SIGMA_MIN", f"#define {N}_SIGMA_MIN {SIGMA_MIN_DEFAULT!r}", "#endif", ""]
     for e in entries:
         lines.append(f"/* {e.doc} */")
         for p in e.inputs + e.outputs:
@@ -111,11 +127,58 @@ def _c_array(values) -> str:
     return "{" + ", ".join(repr(float(v)) for v in values) + "}"
 
 
+def _guarded_body(spec: RobotSpec, e: EntryPoint) -> list[str]:
+    """Finite inputs in, finite torque out: otherwise a status and the safe output of STATUS_CODES."""
+    N, out = spec.name.upper(), e.outputs[0]
+    checks = " &&\n      ".join(f"all_finite({'&' if p.expr.numel() == 1 else ''}{p.name}, {p.expr.numel()})"
+                                 for p in e.inputs)
+    return [
+        f"  double {e.guard.name};",
+        f"  res[{len(e.outputs)}] = &{e.guard.name};",
+        f"  if (!({checks})) {{",
+        f"    safe_output(q, {out.name});",
+        f"    return {N}_NONFINITE_INPUT;",
+        "  }",
+        f"  if ({e.kernel_name(spec)}(arg, res, iw, w, 0) != 0 || !all_finite({out.name}, {out.expr.numel()})) {{",
+        f"    safe_output(q, {out.name});",
+        f"    return {e.guard.name} >= {N}_SIGMA_MIN ? {N}_NUMERICAL : {N}_SINGULAR;",
+        "  }",
+        f"  if (!({e.guard.name} >= {N}_SIGMA_MIN)) {{",
+        f"    safe_output(q, {out.name});",
+        f"    return {N}_SINGULAR;",
+        "  }",
+        f"  return {N}_OK;",
+    ]
+
+
+def _helpers(spec: RobotSpec) -> list[str]:
+    n = spec.dof
+    return [
+        "static int all_finite(const double* v, int count) {",
+        "  int i;",
+        "  for (i = 0; i < count; ++i) {",
+        "    if (!(v[i] - v[i] == 0.0)) return 0; /* false for NaN and +-Inf */",
+        "  }",
+        "  return 1;",
+        "}",
+        "",
+        "/* Gravity compensation g(q) when q is finite, zero torque otherwise. */",
+        f"static void safe_output(const double q[{n}], double tau[{n}]) {{",
+        "  int i;",
+        f"  if (!all_finite(q, {n}) || {spec.name}_gravity(q, tau) != 0 || !all_finite(tau, {n})) {{",
+        f"    for (i = 0; i < {n}; ++i) tau[i] = 0.0;",
+        "  }",
+        "}",
+        "",
+    ]
+
+
 def _wrapper(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Function]) -> str:
     lines = [f"/* Fixed-size entry points of {spec.name} on top of the CasADi kernels. */",
              f'#include "{spec.name}.h"']
     lines += [f'#include "{spec.name}_{e.name}.h"' for e in entries]
     lines.append("")
+    lines += _helpers(spec)
     for e, f in zip(entries, kernels):
         sz = {"arg": f.sz_arg(), "res": f.sz_res(), "iw": max(1, f.sz_iw()), "w": max(1, f.sz_w())}
         lines.append(_prototype(spec, e) + " {")
@@ -128,7 +191,10 @@ def _wrapper(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Functi
             lines.append(f"  arg[{i}] = {ref};")
         for i, p in enumerate(e.outputs):
             lines.append(f"  res[{i}] = {p.name};")
-        lines.append(f"  return {f.name()}(arg, res, iw, w, 0);")
+        if e.guard is None:
+            lines.append(f"  return {e.kernel_name(spec)}(arg, res, iw, w, 0);")
+        else:
+            lines += _guarded_body(spec, e)
         lines.append("}")
         lines.append("")
         if e.batch:
@@ -199,12 +265,14 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
         "tasks": tasks,
         "default_gains": {"K": K.tolist(), "D": D.tolist()},
         "layout": "matrices are column-major; every entry point returns 0 on success",
+        "status_codes": {code: {"value": v, "meaning": m.replace("<ROBOT>_", "")} for code, (v, m) in STATUS_CODES.items()},
+        "sigma_min_default": SIGMA_MIN_DEFAULT,
         "entry_points": [
             {"name": e.name, "c_name": f"{spec.name}_{e.name}", "doc": e.doc,
              "inputs": [{"name": p.name, "shape": _shape(p.expr), "doc": p.doc} for p in e.inputs],
              "outputs": [{"name": p.name, "shape": _shape(p.expr), "doc": p.doc} for p in e.outputs],
              "work": {"arg": f.sz_arg(), "res": f.sz_res(), "iw": f.sz_iw(), "w": f.sz_w()},
-             "batch": e.batch}
+             "batch": e.batch, "guarded": e.guard is not None}
             for e, f in zip(entries, kernels)
         ],
         "sources": sources,

@@ -3,3 +3,11 @@
 
 class FndgenError(Exception):
     """Bad input or a failed build step; the message names the problem (and file/line)."""
+
+
+class ControllerStatusError(FndgenError):
+    """A generated control law returned a non-zero status; `output` holds its safe output."""
+
+    def __init__(self, message: str, status: int, output):
+        super().__init__(message)
+        self.status, self.output = status, output

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import codegen
 from .bridge_build import cache_root
-from .errors import FndgenError
+from .errors import ControllerStatusError, FndgenError
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
@@ -37,8 +37,9 @@ def _library_path(folder: Path, manifest: dict) -> Path:
 class EntryPoint:
     """One compiled function: inputs (arrays or scalars) -> outputs (numpy arrays)."""
 
-    def __init__(self, lib: ctypes.CDLL, info: dict):
+    def __init__(self, lib: ctypes.CDLL, info: dict, status_names: dict | None = None):
         self.name, self.c_name = info["name"], info["c_name"]
+        self.status_names = status_names or {}
         self.inputs = [(p["name"], tuple(p["shape"])) for p in info["inputs"]]
         self.outputs = [(p["name"], tuple(p["shape"])) for p in info["outputs"]]
         self._fn = getattr(lib, self.c_name)
@@ -66,6 +67,14 @@ class EntryPoint:
         return arr.ctypes.data_as(_DOUBLE_P), arr
 
     def __call__(self, *args):
+        outs, status = self.call_with_status(*args)
+        if status != 0:
+            meaning = self.status_names.get(status, "error")
+            raise ControllerStatusError(f"{self.c_name} returned status {status} ({meaning})", status, outs)
+        return outs
+
+    def call_with_status(self, *args):
+        """(outputs, status) without raising; guarded laws give a finite safe output on error."""
         if len(args) != len(self.inputs):
             raise TypeError(f"{self.name} takes {len(self.inputs)} inputs "
                             f"({', '.join(n for n, _ in self.inputs)}), got {len(args)}")
@@ -76,9 +85,7 @@ class EntryPoint:
             keep.append(arr)
         outs = [np.zeros(shape if shape[1] != 1 else shape[0], order="F") for _, shape in self.outputs]
         status = self._fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
-        if status != 0:
-            raise FndgenError(f"{self.c_name} returned status {status}")
-        return outs[0] if len(outs) == 1 else tuple(outs)
+        return (outs[0] if len(outs) == 1 else tuple(outs)), status
 
 
     def batch(self, first, *shared):
@@ -119,7 +126,8 @@ class Controller:
             raise FndgenError(f"{self.path}: {codegen.MANIFEST} was not written by fndgen")
         self.library_path = _library_path(self.path, self.manifest)
         self._lib = ctypes.CDLL(os.fspath(self.library_path))
-        self.functions = {e["name"]: EntryPoint(self._lib, e) for e in self.manifest["entry_points"]}
+        names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.get("status_codes", {}).items()}
+        self.functions = {e["name"]: EntryPoint(self._lib, e, names) for e in self.manifest["entry_points"]}
         self.n = self.manifest["dof"]
         self.K0 = np.array(self.manifest["default_gains"]["K"])
         self.D0 = np.array(self.manifest["default_gains"]["D"])

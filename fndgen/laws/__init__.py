@@ -29,6 +29,10 @@ class EntryPoint:
     outputs: list[Port]
     doc: str
     batch: bool = False  # also emit `<robot>_<name>_batch`: q strided over items, other inputs shared
+    guard: Port | None = None  # control laws: singularity measure checked by the C wrapper (status codes)
+
+    def kernel_name(self, spec) -> str:
+        return f"{spec.name}_{self.name}_kernel"
 
 
 def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
@@ -47,6 +51,7 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
     Omega_d_ref = Port("Omega_d_ref", ca.SX.sym("Omega_d_ref", n, n),
                        "frozen desired inertia Omega_d(q_ref) of inverse dynamics #2, only diagonal blocks read")
     law_inputs = [q, dq, *refs, *ext, *gains]
+    guard = Port("sigma_est", 1 / ca.norm_fro(ts.Jinv), "1/||J^-1||_F, a lower bound of sigma_min(J)")
     free_inputs = [q, dq, *refs, *gains]
     h = nullspace.hierarchical_dynamics(ts)
     return [
@@ -54,6 +59,8 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
                                          Port("C", ts.C, "Coriolis matrix, dM/dt = C + C^T"),
                                          Port("g", ts.g, "gravity torques")],
                    "Joint-space dynamics (1) from Pinocchio's crba, computeCoriolisMatrix, computeGeneralizedGravity."),
+        EntryPoint("gravity", [q], [Port("g", ts.g, "gravity torques")],
+                   "Gravity torques g(q) (the safe output of the control laws)."),
         EntryPoint("tasks", [q, dq], [Port("x", ts.x, "task coordinates (7)"),
                                       Port("J", ts.J, "augmented Jacobian (10)"),
                                       Port("Jdot_dq", ts.Jdot_dq, "dJ/dt dq of (4)")],
@@ -66,18 +73,18 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
                                          Port("mu_hat", ts.mu_hat(), "Omega_d (J M^-1 C - Jdot) J^-1 (21)")],
                    "Task-space Coriolis/centrifugal matrices (17), (21), (23)."),
         EntryPoint("fnd", [q, dq, *refs, *ext, *gains], [Port("tau", fnd.torque(ts, u), "joint torques (25)")],
-                   "Full natural decoupling control law (25)."),
+                   "Full natural decoupling control law (25).", guard=guard),
         EntryPoint("scaling_fnd", [q], [Port("S", fnd.scaling(ts), "J^T Omega Omega_d^-1")],
                    "FND feedback scaling matrix (Table I, third column).", batch=True),
         EntryPoint("id1", law_inputs, [Port("tau", inverse_dynamics.torque_id1(ts, u), "joint torques")],
-                   "Inverse dynamics #1, Omega_d = I (Table I, row 2)."),
+                   "Inverse dynamics #1, Omega_d = I (Table I, row 2).", guard=guard),
         EntryPoint("id2", law_inputs + [Omega_d_ref],
                    [Port("tau", inverse_dynamics.torque_id2(ts, u, Omega_d_ref.expr), "joint torques")],
-                   "Inverse dynamics #2, Omega_d = Omega_d(q_ref) frozen (Table I, row 3)."),
+                   "Inverse dynamics #2, Omega_d = Omega_d(q_ref) frozen (Table I, row 3).", guard=guard),
         EntryPoint("pdplus", free_inputs, [Port("tau", pd_plus.torque(ts, u), "joint torques")],
-                   "Task-space PD+ control (Table I, row 4)."),
+                   "Task-space PD+ control (Table I, row 4).", guard=guard),
         EntryPoint("nullspace", free_inputs, [Port("tau", nullspace.torque(ts, u, h), "joint torques")],
-                   "Hierarchical nullspace control after [18], T1 highest priority (Table I, row 5)."),
+                   "Hierarchical nullspace control after [18], T1 highest priority (Table I, row 5).", guard=guard),
         EntryPoint("scaling_id1", [q], [Port("S", inverse_dynamics.scaling_id1(ts), "J^T Omega")],
                    "Inverse dynamics #1 feedback scaling matrix (Table I).", batch=True),
         EntryPoint("scaling_id2", [q, Omega_d_ref],

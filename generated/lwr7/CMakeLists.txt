@@ -5,6 +5,7 @@ project(lwr7 C)
 
 add_library(lwr7 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_dynamics.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_gravity.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_tasks.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_inertia.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_coriolis.c

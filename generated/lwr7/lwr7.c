@@ -1,6 +1,7 @@
 /* Fixed-size entry points of lwr7 on top of the CasADi kernels. */
 #include "lwr7.h"
 #include "lwr7_dynamics.h"
+#include "lwr7_gravity.h"
 #include "lwr7_tasks.h"
 #include "lwr7_inertia.h"
 #include "lwr7_coriolis.h"
@@ -17,6 +18,22 @@
 #include "lwr7_storage.h"
 #include "lwr7_forward_dynamics.h"
 
+static int all_finite(const double* v, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(v[i] - v[i] == 0.0)) return 0; /* false for NaN and +-Inf */
+  }
+  return 1;
+}
+
+/* Gravity compensation g(q) when q is finite, zero torque otherwise. */
+static void safe_output(const double q[7], double tau[7]) {
+  int i;
+  if (!all_finite(q, 7) || lwr7_gravity(q, tau) != 0 || !all_finite(tau, 7)) {
+    for (i = 0; i < 7; ++i) tau[i] = 0.0;
+  }
+}
+
 int lwr7_dynamics(const double q[7], const double dq[7], double M[49], double C[49], double g[7]) {
   const casadi_real* arg[2];
   casadi_real* res[3];
@@ -28,6 +45,16 @@ int lwr7_dynamics(const double q[7], const double dq[7], double M[49], double C[
   res[1] = C;
   res[2] = g;
   return lwr7_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_gravity(const double q[7], double g[7]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[42];
+  arg[0] = q;
+  res[0] = g;
+  return lwr7_gravity_kernel(arg, res, iw, w, 0);
 }
 
 int lwr7_tasks(const double q[7], const double dq[7], double x[7], double J[49], double Jdot_dq[7]) {
@@ -78,7 +105,7 @@ int lwr7_coriolis(const double q[7], const double dq[7], double mu[49], double m
 
 int lwr7_fnd(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], double tau[7]) {
   const casadi_real* arg[10];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[916];
   arg[0] = q;
@@ -92,7 +119,30 @@ int lwr7_fnd(const double q[7], const double dq[7], const double x_d[7], const d
   arg[8] = K;
   arg[9] = D;
   res[0] = tau;
-  return lwr7_fnd_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(x_d, 7) &&
+      all_finite(dx_d, 7) &&
+      all_finite(ddx_d, 7) &&
+      all_finite(F_ext, 7) &&
+      all_finite(tau_ext, 7) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 49) &&
+      all_finite(D, 49))) {
+    safe_output(q, tau);
+    return LWR7_NONFINITE_INPUT;
+  }
+  if (lwr7_fnd_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 7)) {
+    safe_output(q, tau);
+    return sigma_est >= LWR7_SIGMA_MIN ? LWR7_NUMERICAL : LWR7_SINGULAR;
+  }
+  if (!(sigma_est >= LWR7_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return LWR7_SINGULAR;
+  }
+  return LWR7_OK;
 }
 
 int lwr7_scaling_fnd(const double q[7], double S[49]) {
@@ -116,7 +166,7 @@ int lwr7_scaling_fnd_batch(int count, const double* q, double* S) {
 
 int lwr7_id1(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], double tau[7]) {
   const casadi_real* arg[10];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[864];
   arg[0] = q;
@@ -130,12 +180,35 @@ int lwr7_id1(const double q[7], const double dq[7], const double x_d[7], const d
   arg[8] = K;
   arg[9] = D;
   res[0] = tau;
-  return lwr7_id1_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(x_d, 7) &&
+      all_finite(dx_d, 7) &&
+      all_finite(ddx_d, 7) &&
+      all_finite(F_ext, 7) &&
+      all_finite(tau_ext, 7) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 49) &&
+      all_finite(D, 49))) {
+    safe_output(q, tau);
+    return LWR7_NONFINITE_INPUT;
+  }
+  if (lwr7_id1_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 7)) {
+    safe_output(q, tau);
+    return sigma_est >= LWR7_SIGMA_MIN ? LWR7_NUMERICAL : LWR7_SINGULAR;
+  }
+  if (!(sigma_est >= LWR7_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return LWR7_SINGULAR;
+  }
+  return LWR7_OK;
 }
 
 int lwr7_id2(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], const double Omega_d_ref[49], double tau[7]) {
   const casadi_real* arg[11];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[876];
   arg[0] = q;
@@ -150,12 +223,36 @@ int lwr7_id2(const double q[7], const double dq[7], const double x_d[7], const d
   arg[9] = D;
   arg[10] = Omega_d_ref;
   res[0] = tau;
-  return lwr7_id2_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(x_d, 7) &&
+      all_finite(dx_d, 7) &&
+      all_finite(ddx_d, 7) &&
+      all_finite(F_ext, 7) &&
+      all_finite(tau_ext, 7) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 49) &&
+      all_finite(D, 49) &&
+      all_finite(Omega_d_ref, 49))) {
+    safe_output(q, tau);
+    return LWR7_NONFINITE_INPUT;
+  }
+  if (lwr7_id2_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 7)) {
+    safe_output(q, tau);
+    return sigma_est >= LWR7_SIGMA_MIN ? LWR7_NUMERICAL : LWR7_SINGULAR;
+  }
+  if (!(sigma_est >= LWR7_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return LWR7_SINGULAR;
+  }
+  return LWR7_OK;
 }
 
 int lwr7_pdplus(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double K[49], const double D[49], double tau[7]) {
   const casadi_real* arg[7];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[879];
   arg[0] = q;
@@ -166,14 +263,34 @@ int lwr7_pdplus(const double q[7], const double dq[7], const double x_d[7], cons
   arg[5] = K;
   arg[6] = D;
   res[0] = tau;
-  return lwr7_pdplus_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(x_d, 7) &&
+      all_finite(dx_d, 7) &&
+      all_finite(ddx_d, 7) &&
+      all_finite(K, 49) &&
+      all_finite(D, 49))) {
+    safe_output(q, tau);
+    return LWR7_NONFINITE_INPUT;
+  }
+  if (lwr7_pdplus_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 7)) {
+    safe_output(q, tau);
+    return sigma_est >= LWR7_SIGMA_MIN ? LWR7_NUMERICAL : LWR7_SINGULAR;
+  }
+  if (!(sigma_est >= LWR7_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return LWR7_SINGULAR;
+  }
+  return LWR7_OK;
 }
 
 int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double K[49], const double D[49], double tau[7]) {
   const casadi_real* arg[7];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1453];
+  casadi_real w[1495];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -182,7 +299,27 @@ int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], c
   arg[5] = K;
   arg[6] = D;
   res[0] = tau;
-  return lwr7_nullspace_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(x_d, 7) &&
+      all_finite(dx_d, 7) &&
+      all_finite(ddx_d, 7) &&
+      all_finite(K, 49) &&
+      all_finite(D, 49))) {
+    safe_output(q, tau);
+    return LWR7_NONFINITE_INPUT;
+  }
+  if (lwr7_nullspace_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 7)) {
+    safe_output(q, tau);
+    return sigma_est >= LWR7_SIGMA_MIN ? LWR7_NUMERICAL : LWR7_SINGULAR;
+  }
+  if (!(sigma_est >= LWR7_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return LWR7_SINGULAR;
+  }
+  return LWR7_OK;
 }
 
 int lwr7_scaling_id1(const double q[7], double S[49]) {

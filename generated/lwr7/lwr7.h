@@ -15,6 +15,15 @@ extern "C" {
 /* task 1 'T2' (orientation): x[3..5] */
 /* task 2 'T3' (joint): x[6..6] */
 
+/* Status codes of the control laws (fnd, id1, ...); the output is always finite. */
+#define LWR7_OK 0 /* torque computed */
+#define LWR7_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero */
+#define LWR7_SINGULAR 2 /* augmented Jacobian numerically singular (1/||J^-1||_F < LWR7_SIGMA_MIN); output: g(q) */
+#define LWR7_NUMERICAL 3 /* the law produced NaN/Inf; output: g(q) */
+#ifndef LWR7_SIGMA_MIN
+#define LWR7_SIGMA_MIN 1e-06
+#endif
+
 /* Joint-space dynamics (1) from Pinocchio's crba, computeCoriolisMatrix, computeGeneralizedGravity. */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */
@@ -22,6 +31,11 @@ extern "C" {
 /*   C: Coriolis matrix, dM/dt = C + C^T */
 /*   g: gravity torques */
 int lwr7_dynamics(const double q[7], const double dq[7], double M[49], double C[49], double g[7]);
+
+/* Gravity torques g(q) (the safe output of the control laws). */
+/*   q: joint positions [rad | m] */
+/*   g: gravity torques */
+int lwr7_gravity(const double q[7], double g[7]);
 
 /* Task kinematics (2)-(4). */
 /*   q: joint positions [rad | m] */

@@ -5,6 +5,7 @@ project(planar6 C)
 
 add_library(planar6 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_dynamics.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_gravity.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_tasks.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_inertia.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_coriolis.c

@@ -1,6 +1,7 @@
 /* Fixed-size entry points of planar6 on top of the CasADi kernels. */
 #include "planar6.h"
 #include "planar6_dynamics.h"
+#include "planar6_gravity.h"
 #include "planar6_tasks.h"
 #include "planar6_inertia.h"
 #include "planar6_coriolis.h"
@@ -17,6 +18,22 @@
 #include "planar6_storage.h"
 #include "planar6_forward_dynamics.h"
 
+static int all_finite(const double* v, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(v[i] - v[i] == 0.0)) return 0; /* false for NaN and +-Inf */
+  }
+  return 1;
+}
+
+/* Gravity compensation g(q) when q is finite, zero torque otherwise. */
+static void safe_output(const double q[6], double tau[6]) {
+  int i;
+  if (!all_finite(q, 6) || planar6_gravity(q, tau) != 0 || !all_finite(tau, 6)) {
+    for (i = 0; i < 6; ++i) tau[i] = 0.0;
+  }
+}
+
 int planar6_dynamics(const double q[6], const double dq[6], double M[36], double C[36], double g[6]) {
   const casadi_real* arg[2];
   casadi_real* res[3];
@@ -28,6 +45,16 @@ int planar6_dynamics(const double q[6], const double dq[6], double M[36], double
   res[1] = C;
   res[2] = g;
   return planar6_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_gravity(const double q[6], double g[6]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[23];
+  arg[0] = q;
+  res[0] = g;
+  return planar6_gravity_kernel(arg, res, iw, w, 0);
 }
 
 int planar6_tasks(const double q[6], const double dq[6], double x[6], double J[36], double Jdot_dq[6]) {
@@ -78,7 +105,7 @@ int planar6_coriolis(const double q[6], const double dq[6], double mu[36], doubl
 
 int planar6_fnd(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], double tau[6]) {
   const casadi_real* arg[10];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[269];
   arg[0] = q;
@@ -92,7 +119,30 @@ int planar6_fnd(const double q[6], const double dq[6], const double x_d[6], cons
   arg[8] = K;
   arg[9] = D;
   res[0] = tau;
-  return planar6_fnd_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(x_d, 6) &&
+      all_finite(dx_d, 6) &&
+      all_finite(ddx_d, 6) &&
+      all_finite(F_ext, 6) &&
+      all_finite(tau_ext, 6) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 36) &&
+      all_finite(D, 36))) {
+    safe_output(q, tau);
+    return PLANAR6_NONFINITE_INPUT;
+  }
+  if (planar6_fnd_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 6)) {
+    safe_output(q, tau);
+    return sigma_est >= PLANAR6_SIGMA_MIN ? PLANAR6_NUMERICAL : PLANAR6_SINGULAR;
+  }
+  if (!(sigma_est >= PLANAR6_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return PLANAR6_SINGULAR;
+  }
+  return PLANAR6_OK;
 }
 
 int planar6_scaling_fnd(const double q[6], double S[36]) {
@@ -116,7 +166,7 @@ int planar6_scaling_fnd_batch(int count, const double* q, double* S) {
 
 int planar6_id1(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], double tau[6]) {
   const casadi_real* arg[10];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[234];
   arg[0] = q;
@@ -130,12 +180,35 @@ int planar6_id1(const double q[6], const double dq[6], const double x_d[6], cons
   arg[8] = K;
   arg[9] = D;
   res[0] = tau;
-  return planar6_id1_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(x_d, 6) &&
+      all_finite(dx_d, 6) &&
+      all_finite(ddx_d, 6) &&
+      all_finite(F_ext, 6) &&
+      all_finite(tau_ext, 6) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 36) &&
+      all_finite(D, 36))) {
+    safe_output(q, tau);
+    return PLANAR6_NONFINITE_INPUT;
+  }
+  if (planar6_id1_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 6)) {
+    safe_output(q, tau);
+    return sigma_est >= PLANAR6_SIGMA_MIN ? PLANAR6_NUMERICAL : PLANAR6_SINGULAR;
+  }
+  if (!(sigma_est >= PLANAR6_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return PLANAR6_SINGULAR;
+  }
+  return PLANAR6_OK;
 }
 
 int planar6_id2(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], const double Omega_d_ref[36], double tau[6]) {
   const casadi_real* arg[11];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[234];
   arg[0] = q;
@@ -150,12 +223,36 @@ int planar6_id2(const double q[6], const double dq[6], const double x_d[6], cons
   arg[9] = D;
   arg[10] = Omega_d_ref;
   res[0] = tau;
-  return planar6_id2_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(x_d, 6) &&
+      all_finite(dx_d, 6) &&
+      all_finite(ddx_d, 6) &&
+      all_finite(F_ext, 6) &&
+      all_finite(tau_ext, 6) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 36) &&
+      all_finite(D, 36) &&
+      all_finite(Omega_d_ref, 36))) {
+    safe_output(q, tau);
+    return PLANAR6_NONFINITE_INPUT;
+  }
+  if (planar6_id2_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 6)) {
+    safe_output(q, tau);
+    return sigma_est >= PLANAR6_SIGMA_MIN ? PLANAR6_NUMERICAL : PLANAR6_SINGULAR;
+  }
+  if (!(sigma_est >= PLANAR6_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return PLANAR6_SINGULAR;
+  }
+  return PLANAR6_OK;
 }
 
 int planar6_pdplus(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double K[36], const double D[36], double tau[6]) {
   const casadi_real* arg[7];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[266];
   arg[0] = q;
@@ -166,14 +263,34 @@ int planar6_pdplus(const double q[6], const double dq[6], const double x_d[6], c
   arg[5] = K;
   arg[6] = D;
   res[0] = tau;
-  return planar6_pdplus_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(x_d, 6) &&
+      all_finite(dx_d, 6) &&
+      all_finite(ddx_d, 6) &&
+      all_finite(K, 36) &&
+      all_finite(D, 36))) {
+    safe_output(q, tau);
+    return PLANAR6_NONFINITE_INPUT;
+  }
+  if (planar6_pdplus_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 6)) {
+    safe_output(q, tau);
+    return sigma_est >= PLANAR6_SIGMA_MIN ? PLANAR6_NUMERICAL : PLANAR6_SINGULAR;
+  }
+  if (!(sigma_est >= PLANAR6_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return PLANAR6_SINGULAR;
+  }
+  return PLANAR6_OK;
 }
 
 int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double K[36], const double D[36], double tau[6]) {
   const casadi_real* arg[7];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[727];
+  casadi_real w[763];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -182,7 +299,27 @@ int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6]
   arg[5] = K;
   arg[6] = D;
   res[0] = tau;
-  return planar6_nullspace_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(x_d, 6) &&
+      all_finite(dx_d, 6) &&
+      all_finite(ddx_d, 6) &&
+      all_finite(K, 36) &&
+      all_finite(D, 36))) {
+    safe_output(q, tau);
+    return PLANAR6_NONFINITE_INPUT;
+  }
+  if (planar6_nullspace_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 6)) {
+    safe_output(q, tau);
+    return sigma_est >= PLANAR6_SIGMA_MIN ? PLANAR6_NUMERICAL : PLANAR6_SINGULAR;
+  }
+  if (!(sigma_est >= PLANAR6_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return PLANAR6_SINGULAR;
+  }
+  return PLANAR6_OK;
 }
 
 int planar6_scaling_id1(const double q[6], double S[36]) {

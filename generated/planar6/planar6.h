@@ -17,6 +17,15 @@ extern "C" {
 /* task 3 'T4' (joint): x[4..4] */
 /* task 4 'T5' (joint): x[5..5] */
 
+/* Status codes of the control laws (fnd, id1, ...); the output is always finite. */
+#define PLANAR6_OK 0 /* torque computed */
+#define PLANAR6_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero */
+#define PLANAR6_SINGULAR 2 /* augmented Jacobian numerically singular (1/||J^-1||_F < PLANAR6_SIGMA_MIN); output: g(q) */
+#define PLANAR6_NUMERICAL 3 /* the law produced NaN/Inf; output: g(q) */
+#ifndef PLANAR6_SIGMA_MIN
+#define PLANAR6_SIGMA_MIN 1e-06
+#endif
+
 /* Joint-space dynamics (1) from Pinocchio's crba, computeCoriolisMatrix, computeGeneralizedGravity. */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */
@@ -24,6 +33,11 @@ extern "C" {
 /*   C: Coriolis matrix, dM/dt = C + C^T */
 /*   g: gravity torques */
 int planar6_dynamics(const double q[6], const double dq[6], double M[36], double C[36], double g[6]);
+
+/* Gravity torques g(q) (the safe output of the control laws). */
+/*   q: joint positions [rad | m] */
+/*   g: gravity torques */
+int planar6_gravity(const double q[6], double g[6]);
 
 /* Task kinematics (2)-(4). */
 /*   q: joint positions [rad | m] */

@@ -32,6 +32,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
+#define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -63,8 +64,9 @@ CASADI_SYMBOL_EXPORT int planar6_pdplus_casadi_real_size(void) { return (int) si
 
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 6, 1};
+static const casadi_int casadi_s2[3] = {1, 1, 1};
 
-/* planar6_pdplus_kernel:(q[6],dq[6],x_d[6],dx_d[6],ddx_d[6],K[6x6],D[6x6])->(tau[6]) */
+/* planar6_pdplus_kernel:(q[6],dq[6],x_d[6],dx_d[6],ddx_d[6],K[6x6],D[6x6])->(tau[6],sigma_est) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -2649,70 +2651,70 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a095=(a095-a092);
   a068=(a068-a095);
   if (res[0]!=0) res[0][4]=a068;
-  a059=(a167*a059);
-  a124=(a168*a124);
-  a059=(a059+a124);
-  a156=(a170*a156);
-  a059=(a059+a156);
-  a071=(a169*a071);
-  a059=(a059+a071);
-  a099=(a142*a099);
-  a059=(a059+a099);
-  a087=(a138*a087);
-  a059=(a059+a087);
-  a172=(a059*a172);
-  a125=(a168*a125);
-  a078=(a167*a078);
-  a125=(a125-a078);
-  a065=(a170*a065);
-  a125=(a125-a065);
-  a074=(a169*a074);
-  a125=(a125+a074);
-  a100=(a142*a100);
-  a125=(a125+a100);
-  a088=(a138*a088);
-  a125=(a125+a088);
-  a174=(a125*a174);
+  a068=(a167*a059);
+  a095=(a168*a124);
+  a068=(a068+a095);
+  a095=(a170*a156);
+  a068=(a068+a095);
+  a095=(a169*a071);
+  a068=(a068+a095);
+  a095=(a142*a099);
+  a068=(a068+a095);
+  a095=(a138*a087);
+  a068=(a068+a095);
+  a172=(a068*a172);
+  a095=(a168*a125);
+  a092=(a167*a078);
+  a095=(a095-a092);
+  a092=(a170*a065);
+  a095=(a095-a092);
+  a092=(a169*a074);
+  a095=(a095+a092);
+  a092=(a142*a100);
+  a095=(a095+a092);
+  a092=(a138*a088);
+  a095=(a095+a092);
+  a174=(a095*a174);
   a172=(a172+a174);
-  a079=(a167*a079);
-  a126=(a168*a126);
-  a079=(a079+a126);
-  a070=(a170*a070);
-  a079=(a079+a070);
-  a075=(a169*a075);
-  a079=(a079+a075);
-  a101=(a142*a101);
-  a079=(a079+a101);
-  a089=(a138*a089);
-  a079=(a079+a089);
-  a176=(a079*a176);
+  a174=(a167*a079);
+  a092=(a168*a126);
+  a174=(a174+a092);
+  a092=(a170*a070);
+  a174=(a174+a092);
+  a092=(a169*a075);
+  a174=(a174+a092);
+  a092=(a142*a101);
+  a174=(a174+a092);
+  a092=(a138*a089);
+  a174=(a174+a092);
+  a176=(a174*a176);
   a172=(a172+a176);
-  a077=(a167*a077);
-  a127=(a168*a127);
-  a077=(a077+a127);
-  a178=(a170*a178);
-  a077=(a077+a178);
-  a072=(a169*a072);
-  a077=(a077-a072);
-  a102=(a142*a102);
-  a077=(a077+a102);
-  a090=(a138*a090);
-  a077=(a077+a090);
-  a077=(a077*a179);
-  a172=(a172+a077);
-  a177=(a167*a177);
-  a132=(a168*a132);
-  a177=(a177+a132);
-  a181=(a170*a181);
-  a177=(a177+a181);
-  a182=(a169*a182);
-  a177=(a177+a182);
-  a103=(a142*a103);
-  a177=(a177-a103);
-  a133=(a138*a133);
-  a177=(a177+a133);
-  a177=(a177*a183);
-  a172=(a172+a177);
+  a176=(a167*a077);
+  a092=(a168*a127);
+  a176=(a176+a092);
+  a092=(a170*a178);
+  a176=(a176+a092);
+  a092=(a169*a072);
+  a176=(a176-a092);
+  a092=(a142*a102);
+  a176=(a176+a092);
+  a092=(a138*a090);
+  a176=(a176+a092);
+  a176=(a176*a179);
+  a172=(a172+a176);
+  a176=(a167*a177);
+  a179=(a168*a132);
+  a176=(a176+a179);
+  a179=(a170*a181);
+  a176=(a176+a179);
+  a179=(a169*a182);
+  a176=(a176+a179);
+  a179=(a142*a103);
+  a176=(a176-a179);
+  a179=(a138*a133);
+  a176=(a176+a179);
+  a176=(a176*a183);
+  a172=(a172+a176);
   a168=(a168*a130);
   a167=(a167*a081);
   a168=(a168-a167);
@@ -2779,12 +2781,12 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a014=(a014+a137);
   a014=(a014*a241);
   a223=(a223+a014);
-  a059=(a059*a243);
-  a125=(a125*a250);
-  a059=(a059-a125);
-  a079=(a079*a120);
-  a059=(a059+a079);
-  a223=(a223-a059);
+  a068=(a068*a243);
+  a095=(a095*a250);
+  a068=(a068-a095);
+  a174=(a174*a120);
+  a068=(a068+a174);
+  a223=(a223-a068);
   a172=(a172+a223);
   a083=(a083*a228);
   a023=(a023*a230);
@@ -2793,6 +2795,80 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a083=(a083-a023);
   a172=(a172-a083);
   if (res[0]!=0) res[0][5]=a172;
+  a059=casadi_sq(a059);
+  a124=casadi_sq(a124);
+  a059=(a059+a124);
+  a156=casadi_sq(a156);
+  a059=(a059+a156);
+  a071=casadi_sq(a071);
+  a059=(a059+a071);
+  a099=casadi_sq(a099);
+  a059=(a059+a099);
+  a087=casadi_sq(a087);
+  a059=(a059+a087);
+  a078=casadi_sq(a078);
+  a059=(a059+a078);
+  a125=casadi_sq(a125);
+  a059=(a059+a125);
+  a065=casadi_sq(a065);
+  a059=(a059+a065);
+  a074=casadi_sq(a074);
+  a059=(a059+a074);
+  a100=casadi_sq(a100);
+  a059=(a059+a100);
+  a088=casadi_sq(a088);
+  a059=(a059+a088);
+  a079=casadi_sq(a079);
+  a059=(a059+a079);
+  a126=casadi_sq(a126);
+  a059=(a059+a126);
+  a070=casadi_sq(a070);
+  a059=(a059+a070);
+  a075=casadi_sq(a075);
+  a059=(a059+a075);
+  a101=casadi_sq(a101);
+  a059=(a059+a101);
+  a089=casadi_sq(a089);
+  a059=(a059+a089);
+  a077=casadi_sq(a077);
+  a059=(a059+a077);
+  a127=casadi_sq(a127);
+  a059=(a059+a127);
+  a178=casadi_sq(a178);
+  a059=(a059+a178);
+  a072=casadi_sq(a072);
+  a059=(a059+a072);
+  a102=casadi_sq(a102);
+  a059=(a059+a102);
+  a090=casadi_sq(a090);
+  a059=(a059+a090);
+  a177=casadi_sq(a177);
+  a059=(a059+a177);
+  a132=casadi_sq(a132);
+  a059=(a059+a132);
+  a181=casadi_sq(a181);
+  a059=(a059+a181);
+  a182=casadi_sq(a182);
+  a059=(a059+a182);
+  a103=casadi_sq(a103);
+  a059=(a059+a103);
+  a133=casadi_sq(a133);
+  a059=(a059+a133);
+  a081=casadi_sq(a081);
+  a059=(a059+a081);
+  a130=casadi_sq(a130);
+  a059=(a059+a130);
+  a082=casadi_sq(a082);
+  a059=(a059+a082);
+  a058=casadi_sq(a058);
+  a059=(a059+a058);
+  a105=casadi_sq(a105);
+  a059=(a059+a105);
+  a107=casadi_sq(a107);
+  a059=(a059+a107);
+  a059=sqrt(a059);
+  a059=(1./a059);
+  if (res[1]!=0) res[1][0]=a059;
   return 0;
 }
 
@@ -2817,7 +2893,7 @@ CASADI_SYMBOL_EXPORT void planar6_pdplus_kernel_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int planar6_pdplus_kernel_n_in(void) { return 7;}
 
-CASADI_SYMBOL_EXPORT casadi_int planar6_pdplus_kernel_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int planar6_pdplus_kernel_n_out(void) { return 2;}
 
 CASADI_SYMBOL_EXPORT casadi_real planar6_pdplus_kernel_default_in(casadi_int i) {
   (void)i;
@@ -2844,6 +2920,7 @@ CASADI_SYMBOL_EXPORT const char* planar6_pdplus_kernel_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "tau";
+    case 1: return "sigma_est";
     default: return 0;
   }
 }
@@ -2866,6 +2943,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* planar6_pdplus_kernel_sparsity_out(casadi
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
+    case 1: return casadi_s2;
     default: return 0;
   }
 }
@@ -2873,7 +2951,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* planar6_pdplus_kernel_sparsity_out(casadi
 CASADI_SYMBOL_EXPORT int planar6_pdplus_kernel_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 7;
-  if (sz_res) *sz_res = 1;
+  if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -2882,7 +2960,7 @@ CASADI_SYMBOL_EXPORT int planar6_pdplus_kernel_work(casadi_int *sz_arg, casadi_i
 CASADI_SYMBOL_EXPORT int planar6_pdplus_kernel_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -5,6 +5,7 @@ project(upper17 C)
 
 add_library(upper17 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_dynamics.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_gravity.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_tasks.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_inertia.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_coriolis.c

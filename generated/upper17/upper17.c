@@ -1,6 +1,7 @@
 /* Fixed-size entry points of upper17 on top of the CasADi kernels. */
 #include "upper17.h"
 #include "upper17_dynamics.h"
+#include "upper17_gravity.h"
 #include "upper17_tasks.h"
 #include "upper17_inertia.h"
 #include "upper17_coriolis.h"
@@ -17,6 +18,22 @@
 #include "upper17_storage.h"
 #include "upper17_forward_dynamics.h"
 
+static int all_finite(const double* v, int count) {
+  int i;
+  for (i = 0; i < count; ++i) {
+    if (!(v[i] - v[i] == 0.0)) return 0; /* false for NaN and +-Inf */
+  }
+  return 1;
+}
+
+/* Gravity compensation g(q) when q is finite, zero torque otherwise. */
+static void safe_output(const double q[17], double tau[17]) {
+  int i;
+  if (!all_finite(q, 17) || upper17_gravity(q, tau) != 0 || !all_finite(tau, 17)) {
+    for (i = 0; i < 17; ++i) tau[i] = 0.0;
+  }
+}
+
 int upper17_dynamics(const double q[17], const double dq[17], double M[289], double C[289], double g[17]) {
   const casadi_real* arg[2];
   casadi_real* res[3];
@@ -28,6 +45,16 @@ int upper17_dynamics(const double q[17], const double dq[17], double M[289], dou
   res[1] = C;
   res[2] = g;
   return upper17_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_gravity(const double q[17], double g[17]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[90];
+  arg[0] = q;
+  res[0] = g;
+  return upper17_gravity_kernel(arg, res, iw, w, 0);
 }
 
 int upper17_tasks(const double q[17], const double dq[17], double x[17], double J[289], double Jdot_dq[17]) {
@@ -78,7 +105,7 @@ int upper17_coriolis(const double q[17], const double dq[17], double mu[289], do
 
 int upper17_fnd(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], double tau[17]) {
   const casadi_real* arg[10];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[2780];
   arg[0] = q;
@@ -92,7 +119,30 @@ int upper17_fnd(const double q[17], const double dq[17], const double x_d[17], c
   arg[8] = K;
   arg[9] = D;
   res[0] = tau;
-  return upper17_fnd_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(x_d, 17) &&
+      all_finite(dx_d, 17) &&
+      all_finite(ddx_d, 17) &&
+      all_finite(F_ext, 17) &&
+      all_finite(tau_ext, 17) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 289) &&
+      all_finite(D, 289))) {
+    safe_output(q, tau);
+    return UPPER17_NONFINITE_INPUT;
+  }
+  if (upper17_fnd_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 17)) {
+    safe_output(q, tau);
+    return sigma_est >= UPPER17_SIGMA_MIN ? UPPER17_NUMERICAL : UPPER17_SINGULAR;
+  }
+  if (!(sigma_est >= UPPER17_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return UPPER17_SINGULAR;
+  }
+  return UPPER17_OK;
 }
 
 int upper17_scaling_fnd(const double q[17], double S[289]) {
@@ -116,7 +166,7 @@ int upper17_scaling_fnd_batch(int count, const double* q, double* S) {
 
 int upper17_id1(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], double tau[17]) {
   const casadi_real* arg[10];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[2694];
   arg[0] = q;
@@ -130,12 +180,35 @@ int upper17_id1(const double q[17], const double dq[17], const double x_d[17], c
   arg[8] = K;
   arg[9] = D;
   res[0] = tau;
-  return upper17_id1_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(x_d, 17) &&
+      all_finite(dx_d, 17) &&
+      all_finite(ddx_d, 17) &&
+      all_finite(F_ext, 17) &&
+      all_finite(tau_ext, 17) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 289) &&
+      all_finite(D, 289))) {
+    safe_output(q, tau);
+    return UPPER17_NONFINITE_INPUT;
+  }
+  if (upper17_id1_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 17)) {
+    safe_output(q, tau);
+    return sigma_est >= UPPER17_SIGMA_MIN ? UPPER17_NUMERICAL : UPPER17_SINGULAR;
+  }
+  if (!(sigma_est >= UPPER17_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return UPPER17_SINGULAR;
+  }
+  return UPPER17_OK;
 }
 
 int upper17_id2(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], const double Omega_d_ref[289], double tau[17]) {
   const casadi_real* arg[11];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[2706];
   arg[0] = q;
@@ -150,12 +223,36 @@ int upper17_id2(const double q[17], const double dq[17], const double x_d[17], c
   arg[9] = D;
   arg[10] = Omega_d_ref;
   res[0] = tau;
-  return upper17_id2_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(x_d, 17) &&
+      all_finite(dx_d, 17) &&
+      all_finite(ddx_d, 17) &&
+      all_finite(F_ext, 17) &&
+      all_finite(tau_ext, 17) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 289) &&
+      all_finite(D, 289) &&
+      all_finite(Omega_d_ref, 289))) {
+    safe_output(q, tau);
+    return UPPER17_NONFINITE_INPUT;
+  }
+  if (upper17_id2_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 17)) {
+    safe_output(q, tau);
+    return sigma_est >= UPPER17_SIGMA_MIN ? UPPER17_NUMERICAL : UPPER17_SINGULAR;
+  }
+  if (!(sigma_est >= UPPER17_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return UPPER17_SINGULAR;
+  }
+  return UPPER17_OK;
 }
 
 int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double K[289], const double D[289], double tau[17]) {
   const casadi_real* arg[7];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[2665];
   arg[0] = q;
@@ -166,14 +263,34 @@ int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17]
   arg[5] = K;
   arg[6] = D;
   res[0] = tau;
-  return upper17_pdplus_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(x_d, 17) &&
+      all_finite(dx_d, 17) &&
+      all_finite(ddx_d, 17) &&
+      all_finite(K, 289) &&
+      all_finite(D, 289))) {
+    safe_output(q, tau);
+    return UPPER17_NONFINITE_INPUT;
+  }
+  if (upper17_pdplus_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 17)) {
+    safe_output(q, tau);
+    return sigma_est >= UPPER17_SIGMA_MIN ? UPPER17_NUMERICAL : UPPER17_SINGULAR;
+  }
+  if (!(sigma_est >= UPPER17_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return UPPER17_SINGULAR;
+  }
+  return UPPER17_OK;
 }
 
 int upper17_nullspace(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double K[289], const double D[289], double tau[17]) {
   const casadi_real* arg[7];
-  casadi_real* res[1];
+  casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[12429];
+  casadi_real w[12582];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -182,7 +299,27 @@ int upper17_nullspace(const double q[17], const double dq[17], const double x_d[
   arg[5] = K;
   arg[6] = D;
   res[0] = tau;
-  return upper17_nullspace_kernel(arg, res, iw, w, 0);
+  double sigma_est;
+  res[1] = &sigma_est;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(x_d, 17) &&
+      all_finite(dx_d, 17) &&
+      all_finite(ddx_d, 17) &&
+      all_finite(K, 289) &&
+      all_finite(D, 289))) {
+    safe_output(q, tau);
+    return UPPER17_NONFINITE_INPUT;
+  }
+  if (upper17_nullspace_kernel(arg, res, iw, w, 0) != 0 || !all_finite(tau, 17)) {
+    safe_output(q, tau);
+    return sigma_est >= UPPER17_SIGMA_MIN ? UPPER17_NUMERICAL : UPPER17_SINGULAR;
+  }
+  if (!(sigma_est >= UPPER17_SIGMA_MIN)) {
+    safe_output(q, tau);
+    return UPPER17_SINGULAR;
+  }
+  return UPPER17_OK;
 }
 
 int upper17_scaling_id1(const double q[17], double S[289]) {

@@ -19,6 +19,15 @@ extern "C" {
 /* task 5 'T6' (joint): x[15..15] */
 /* task 6 'T7' (joint): x[16..16] */
 
+/* Status codes of the control laws (fnd, id1, ...); the output is always finite. */
+#define UPPER17_OK 0 /* torque computed */
+#define UPPER17_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero */
+#define UPPER17_SINGULAR 2 /* augmented Jacobian numerically singular (1/||J^-1||_F < UPPER17_SIGMA_MIN); output: g(q) */
+#define UPPER17_NUMERICAL 3 /* the law produced NaN/Inf; output: g(q) */
+#ifndef UPPER17_SIGMA_MIN
+#define UPPER17_SIGMA_MIN 1e-06
+#endif
+
 /* Joint-space dynamics (1) from Pinocchio's crba, computeCoriolisMatrix, computeGeneralizedGravity. */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */
@@ -26,6 +35,11 @@ extern "C" {
 /*   C: Coriolis matrix, dM/dt = C + C^T */
 /*   g: gravity torques */
 int upper17_dynamics(const double q[17], const double dq[17], double M[289], double C[289], double g[17]);
+
+/* Gravity torques g(q) (the safe output of the control laws). */
+/*   q: joint positions [rad | m] */
+/*   g: gravity torques */
+int upper17_gravity(const double q[17], double g[17]);
 
 /* Task kinematics (2)-(4). */
 /*   q: joint positions [rad | m] */
