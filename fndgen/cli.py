@@ -24,6 +24,37 @@ def _scaling(args) -> int:
     return 0
 
 
+def _simulate(args) -> int:
+    from . import report, sim
+    from .runtime import Controller
+
+    if args.scenario is None:
+        raise FndgenError("simulate: --scenario SCENARIO.yaml is required")
+    sc = sim.Scenario.load(args.scenario)
+    if args.controller in (None, "all"):
+        names = sc.controllers or Controller.CONTROLLERS
+    else:
+        names = tuple(c.strip() for c in args.controller.split(","))
+        bad = [c for c in names if c not in Controller.CONTROLLERS]
+        if bad:
+            raise FndgenError(f"unknown controller {', '.join(bad)} (known: {', '.join(Controller.CONTROLLERS)}, all)")
+    ctrl = Controller(args.build_dir)
+    out = args.output or Path("sim") / sc.name
+    results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None)
+    print(report.write_simulation(ctrl, results, out, sc.name, sc.description))
+    if not args.quiet:
+        print(f"fndgen: wrote {out}", file=sys.stderr)
+    return 0
+
+
+def _paper(args) -> int:
+    from .report import paper
+
+    paper(args.output, samples=args.samples, seed=args.seed, progress=False if args.quiet else None,
+          quiet=args.quiet)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fndgen", description="Full natural decoupling controllers as C code.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -42,6 +73,20 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", type=Path, help="write Fig. 11-style panels as PNG")
     s.add_argument("-q", "--quiet", action="store_true")
     s.set_defaults(run=_scaling)
+    m = sub.add_parser("simulate", help="closed-loop simulation of a build through a scenario (paper Sims #1, #2)")
+    m.add_argument("build_dir", type=Path, help="build folder (fndgen build ... -o DIR)")
+    m.add_argument("--scenario", type=Path, help="scenario YAML (docs/scenarios.md)")
+    m.add_argument("--controller", default="all", help="fnd, id1, id2, pdplus, nullspace, a comma list, or all")
+    m.add_argument("-o", "--output", type=Path, help="output folder (default: sim/<scenario name>)")
+    m.add_argument("--urdf", type=Path, help="plant URDF (default: robot.urdf of the scenario)")
+    m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    m.set_defaults(run=_simulate)
+    r = sub.add_parser("paper", help="build planar6 and reproduce the paper's Sims #1-#3 into a report folder")
+    r.add_argument("-o", "--output", type=Path, default=Path("report"), help="report folder (default: report)")
+    r.add_argument("--samples", type=int, default=100_000, help="random configurations for Sim #3")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("-q", "--quiet", action="store_true")
+    r.set_defaults(run=_paper)
     return p
 
 

@@ -1,20 +1,22 @@
 """Torque-limited FND as a QP (issue 4, docs/qp.md): the data of OSQP's problem
-min ½zᵀPz + qᵀz  s.t.  l ≤ Az ≤ u  in z = (q̈, τ) ∈ R²ⁿ, as CasADi SX.
+min ½zᵀPz + qᵀz  s.t.  l ≤ Az ≤ u, as CasADi SX.
 
-    P  = [[JᵀWJ, 0], [0, ε I]]        q = [JᵀW(J̇q̇ − a*); 0]
-    A  = [[M, −I], [0, I], [I, 0]]     l = [−h; τ_min; −∞]   u = [−h; τ_max; +∞]
-    h  = Cq̇ + g − ατ_ext  (rows 0..n−1: M q̈ + h = τ, the dynamics (1) with α τ_ext)
+The QP of the issue in z = (q̈, τ) with the dynamics (1) as equality M q̈ + h = τ, h = Cq̇ + g − ατ_ext,
+is solved with τ eliminated exactly (z = q̈; τ = Mq̈ + h afterwards), see docs/qp.md for why:
+
+    P = JᵀWJ        q = JᵀW(J̇q̇ − a*)
+    A = [M; I]      l = [τ_min − h; q̈_min]      u = [τ_max − h; q̈_max]
 
 FND metric W = Ω_d with a* = ẍ_d + Ω_d⁻¹(αF_ext − (μ_d + D)ẋ̃ − Kx̃) (closed loop (28)/(29)), so
 W a* = Ω_dẍ_d + αF_ext − (μ_d + D)ẋ̃ − Kx̃ needs no Ω_d⁻¹. Identity metric W = I with
 a* = ẍ_d + αF_ext − Dẋ̃ − Kx̃ (inverse dynamics #1 when no bound is active).
 
-Rows 2n..3n−1 bound q̈; the generated kernel leaves them at ±∞ and the solver front ends
+Rows n..2n−1 bound q̈; the generated kernel leaves them at ±1e30 and the solver front ends
 (fndgen/qp.py, the emitted C) fill them from joint position/velocity limits when asked.
 
-The sparsity pattern is fixed and identical for both metrics (dense upper triangle of the q̈ block,
-the τ diagonal, dense M): the kernels output the nonzeros in OSQP's CSC order, so that
-`osqp_update_data_mat` can replace them every control step.
+The sparsity pattern is fixed and identical for both metrics (dense upper triangle of JᵀWJ, dense M,
+identity): the kernels output the nonzeros in OSQP's CSC order, so that `osqp_update_data_mat` can
+replace them every control step.
 """
 
 from __future__ import annotations
@@ -31,27 +33,22 @@ OSQP_INFTY = 1e30
 
 
 def patterns(n: int) -> dict:
-    """CSC patterns (indptr, indices) of P (upper triangle, 2n x 2n) and A (3n x 2n), plus sizes."""
+    """CSC patterns (indptr, indices) of P (upper triangle, n x n) and A (2n x n), plus sizes."""
     P_indptr, P_indices = [0], []
-    for j in range(n):                       # q̈ columns: rows 0..j of JᵀWJ
+    for j in range(n):                       # rows 0..j of JᵀWJ
         P_indices += list(range(j + 1))
         P_indptr.append(len(P_indices))
-    for j in range(n):                       # τ columns: the ε diagonal
-        P_indices.append(n + j)
-        P_indptr.append(len(P_indices))
     A_indptr, A_indices = [0], []
-    for j in range(n):                       # q̈_j: M[:, j] in the dynamics rows, 1 in its bound row
-        A_indices += list(range(n)) + [2 * n + j]
-        A_indptr.append(len(A_indices))
-    for j in range(n):                       # τ_j: −1 in dynamics row j, 1 in its torque-bound row
-        A_indices += [j, n + j]
+    for j in range(n):                       # q̈_j: M[:, j] in the torque rows, 1 in its acceleration row
+        A_indices += list(range(n)) + [n + j]
         A_indptr.append(len(A_indices))
     return {
-        "n": n, "nz": 2 * n, "m": 3 * n,
-        "P": {"shape": [2 * n, 2 * n], "indptr": P_indptr, "indices": P_indices, "nnz": len(P_indices)},
-        "A": {"shape": [3 * n, 2 * n], "indptr": A_indptr, "indices": A_indices, "nnz": len(A_indices)},
-        "rows": {"dynamics": [0, n], "torque": [n, 2 * n], "acceleration": [2 * n, 3 * n]},
-        "variables": {"ddq": [0, n], "tau": [n, 2 * n]},
+        "n": n, "nz": n, "m": 2 * n,
+        "P": {"shape": [n, n], "indptr": P_indptr, "indices": P_indices, "nnz": len(P_indices)},
+        "A": {"shape": [2 * n, n], "indptr": A_indptr, "indices": A_indices, "nnz": len(A_indices)},
+        "rows": {"torque": [0, n], "acceleration": [n, 2 * n]},
+        "variables": {"ddq": [0, n]},
+        "torque": "tau = M ddq + h, M = A[0:n, 0:n] (the first n nonzeros of each column of A_x), h output",
     }
 
 
@@ -62,7 +59,6 @@ def qp_patterns(spec) -> dict:
         "formulation": "docs/qp.md: z = (ddq, tau); min 1/2 z'Pz + q'z s.t. l <= Az <= u (OSQP form)",
         "metrics": list(METRICS),
         "entry_points": {"fnd": "qp_fnd_data", "identity": "qp_identity_data", "gravity": "qp_gravity"},
-        "regularisation": 0.0,
         "tau_min": [-float(e) for e in spec.effort],
         "tau_max": [float(e) for e in spec.effort],
         "pattern": patterns(n),
@@ -82,27 +78,24 @@ def _target_force(ts: TaskSpaceDynamics, u: LawInputs, metric: str) -> ca.SX:
 
 
 def qp_data(ts: TaskSpaceDynamics, u: LawInputs, metric: str = "fnd", tau_min: ca.SX | None = None,
-            tau_max: ca.SX | None = None, eps: float = 0.0) -> dict:
-    """SX of OSQP's data in the fixed CSC layout of `patterns(n)`: P_x, q, A_x, l, u (column vectors).
-
-    `eps` ≥ 0 adds ½ε‖τ‖² (default 0: the dynamics equality already makes the minimiser unique)."""
+            tau_max: ca.SX | None = None) -> dict:
+    """SX of OSQP's data in the fixed CSC layout of `patterns(n)`: P_x, q, A_x, l, u and h (column vectors)."""
     n = ts.spec.dof
     W = ts.Omega_d if metric == "fnd" else ca.SX.eye(n)
     Wa = _target_force(ts, u, metric)                                   # W a*
     H = ca.mtimes(ts.J.T, ca.mtimes(W, ts.J))                           # JᵀWJ
-    P_x = ca.vertcat(*[H[i, j] for j in range(n) for i in range(j + 1)], *[ca.SX(eps)] * n)
-    q = ca.vertcat(ca.mtimes(ts.J.T, ca.mtimes(W, ts.Jdot_dq) - Wa), ca.SX.zeros(n, 1))
-    A_x = ca.vertcat(*[ca.vertcat(ts.M[:, j], ca.SX(1.0)) for j in range(n)],
-                     *[ca.vertcat(ca.SX(-1.0), ca.SX(1.0)) for _ in range(n)])
-    h = ca.mtimes(ts.C, ts.dq) + ts.g - u.alpha * u.tau_ext
+    P_x = ca.vertcat(*[H[i, j] for j in range(n) for i in range(j + 1)])
+    q = ca.mtimes(ts.J.T, ca.mtimes(W, ts.Jdot_dq) - Wa)
+    A_x = ca.vertcat(*[ca.vertcat(ts.M[:, j], ca.SX(1.0)) for j in range(n)])
+    h = ca.mtimes(ts.C, ts.dq) + ts.g - u.alpha * u.tau_ext           # τ = M q̈ + h  (1)
     tau_min = ca.SX.sym("tau_min", n) if tau_min is None else tau_min
     tau_max = ca.SX.sym("tau_max", n) if tau_max is None else tau_max
     inf = ca.DM.ones(n, 1) * OSQP_INFTY
-    l = ca.vertcat(-h, ca.fmax(tau_min, -inf), -inf)
-    up = ca.vertcat(-h, ca.fmin(tau_max, inf), inf)
+    l = ca.vertcat(ca.if_else(tau_min <= -inf, -inf, tau_min - h), -inf)   # elementwise
+    up = ca.vertcat(ca.if_else(tau_max >= inf, inf, tau_max - h), inf)
     pat = patterns(n)
     assert P_x.numel() == pat["P"]["nnz"] and A_x.numel() == pat["A"]["nnz"]
-    return {"P_x": P_x, "q": q, "A_x": A_x, "l": l, "u": up, "tau_min": tau_min, "tau_max": tau_max,
+    return {"P_x": P_x, "q": q, "A_x": A_x, "l": l, "u": up, "h": h, "tau_min": tau_min, "tau_max": tau_max,
             "patterns": pat}
 
 
@@ -127,15 +120,16 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list:
     for metric, what in (("fnd", "W = Omega_d, FND target acceleration of (28)/(29)"),
                          ("identity", "W = I, inverse-dynamics-#1 target acceleration")):
         d = qp_data(ts, u, metric, tau_min, tau_max)
-        outs = [d[k] for k in ("P_x", "q", "A_x", "l", "u")]
+        outs = [d[k] for k in ("P_x", "q", "A_x", "l", "u", "h")]
         pat = d["patterns"]
         out.append(EntryPoint(
             f"qp_{metric}_data", base,
             [Port("P_x", outs[0], f"upper triangle of P, CSC nonzeros ({pat['P']['nnz']}, manifest qp.pattern.P)"),
-             Port("q", outs[1], "linear cost (2n)"),
+             Port("q_lin", outs[1], "linear cost q of OSQP (n); named q_lin: q is the joint-position input"),
              Port("A_x", outs[2], f"constraint matrix, CSC nonzeros ({pat['A']['nnz']}, manifest qp.pattern.A)"),
-             Port("l", outs[3], "lower bounds (3n): dynamics, torque, acceleration rows"),
-             Port("u", outs[4], "upper bounds (3n)")],
+             Port("l", outs[3], "lower bounds (2n): torque rows (tau_min - h), acceleration rows"),
+             Port("u", outs[4], "upper bounds (2n)"),
+             Port("h", outs[5], "bias torques C dq + g - alpha tau_ext: tau = M ddq + h")],
             f"OSQP data of the torque-limited QP, {what} (docs/qp.md)."))
     out.append(EntryPoint("qp_gravity", [base[0]], [Port("g", ts.g, "gravity torques g(q)")],
                           "Gravity torques: the safe output of the QP controllers when a solve fails."))

@@ -1,0 +1,214 @@
+#!/usr/bin/env python3
+"""Per-call latency of the generated FND C against a hand-written Pinocchio C++ FND, in one run.
+
+For each robot this reuses benchmarks/latency.py to build the controller and compile
+latency_harness.c (gcc -O3), and compiles benchmarks/pinocchio_fnd.cpp once (g++ with the flags of
+`fndgen.toolchain.bridge_flags()`, -O3 instead of -O1, no -march=native). On the same random states
+within the joint limits (`Reference.random_state`) it then times, pinned to one core:
+
+  * the generated C `<robot>_fnd` in the C harness (median / p99 / max over --calls),
+  * the hand-written Pinocchio C++ (median / p99 / max over --calls), as written ("plain") and with
+    computeJointJacobiansTimeVariation skipped because computeCoriolisMatrix already leaves the
+    same joint Jacobians and their time variation in `data` ("reuse"),
+  * the numeric Python reference `tests/reference.py: Reference.fnd` (median),
+
+and checks that the C++ τ equals the generated C's τ (through `fndgen.load(dir).fnd`) on every state.
+Prints a Markdown table on stdout; progress goes to stderr.
+
+    python benchmarks/latency_pinocchio.py [--robots planar6 lwr7 upper17] [--calls 100000]
+                                           [--ref-calls 2000] [--build-root DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import latency as lat  # noqa: E402  (also puts the repository and tests/ on sys.path)
+import fndgen  # noqa: E402
+from fndgen import codegen, toolchain  # noqa: E402
+from reference import AXES, Reference  # noqa: E402
+
+CXX_SOURCE = HERE / "pinocchio_fnd.cpp"
+#: C++ variants: (name, extra compile flags, skip computeJointJacobiansTimeVariation)
+VARIANTS = (("plain", (), False), ("reuse", (), True), ("reuse+NDEBUG", ("-DNDEBUG",), True))
+
+
+def cxx_flags(extra=()) -> tuple[list[str], list[str]]:
+    """bridge_flags() with -O3 for -O1 (and without -w), plus `extra`; never -march=native."""
+    cflags, ldflags = toolchain.bridge_flags()
+    cflags = ["-O3" if f == "-O1" else f for f in cflags if f != "-w"] + list(extra)
+    assert "-march=native" not in cflags
+    return cflags, ldflags
+
+
+def compile_cxx(folder: Path, extra=()) -> Path:
+    """pinocchio_fnd in `folder`, recompiled only when the source, flags or wheel versions change."""
+    cflags, ldflags = cxx_flags(extra)
+    cxx = toolchain.compiler("c++")
+    key = hashlib.sha256(CXX_SOURCE.read_bytes() + repr((cxx, cflags, ldflags, toolchain.versions())).encode()
+                         ).hexdigest()[:16]
+    exe = folder / f"pinocchio_fnd-{key}"
+    if exe.exists():
+        lat.say(f"reusing {exe.name}")
+        return exe
+    lat.say(f"compiling pinocchio_fnd.cpp ({cxx} -O3 {' '.join(extra)}, bridge_flags; 1-3 min, ~3 GB)")
+    t0 = time.monotonic()
+    tmp = exe.with_suffix(".tmp")
+    subprocess.run([cxx, *cflags, str(CXX_SOURCE), "-o", str(tmp), *ldflags], check=True)
+    tmp.replace(exe)
+    lat.say(f"pinocchio_fnd compiled in {time.monotonic() - t0:.0f} s")
+    return exe
+
+
+def write_config(robot: str, ref: Reference, path: Path) -> None:
+    """The task layout, gravity and gains of robots/<robot>/tasks.yaml for pinocchio_fnd."""
+    urdf, tasks = lat.robot_files(robot)
+    doc = yaml.safe_load(tasks.read_text())
+    g = doc.get("gravity", [0.0, 0.0, -9.81])
+    locked = doc.get("locked_joints") or {}
+    lines = [f"urdf {urdf}", "gravity " + " ".join(repr(float(v)) for v in g),
+             "locked " + " ".join([str(len(locked))] + [f"{j} {float(v)!r}" for j, v in locked.items()]),
+             f"tasks {len(ref.tasks)}"]
+    for t in ref.tasks:
+        if t["type"] == "position":
+            axes = [AXES.index(a) for a in t.get("axes", AXES)]
+            lines.append(f"position {t['frame']} {len(axes)} " + " ".join(map(str, axes)))
+        elif t["type"] == "orientation":
+            c = t.get("coordinates", "euler_xyz")
+            lines.append(f"euler_xyz {t['frame']}" if c == "euler_xyz" else f"axis {t['frame']} {AXES.index(c)}")
+        else:
+            lines.append(f"joint {len(t['joints'])} " + " ".join(t["joints"]))
+    for name, G in (("K", ref.K), ("D", ref.D)):
+        lines.append(name + " " + " ".join(repr(float(v)) for v in G.ravel(order="F")))
+    path.write_text("\n".join(lines) + "\n")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", nargs="+", default=list(lat.ROBOTS), metavar="ROBOT")
+    ap.add_argument("--calls", type=int, default=100_000, help="timed calls of the generated C and the C++ (1e5)")
+    ap.add_argument("--ref-calls", type=int, default=2_000, help="timed calls of the numeric reference")
+    ap.add_argument("--states", type=int, default=1000, help="random states the calls cycle through")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--build-root", type=Path,
+                    help="folder holding (or receiving) <robot>/ builds and the compiled pinocchio_fnd")
+    args = ap.parse_args(argv)
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="fndgen-latency-pin-") as scratch:
+        scratch = Path(scratch)
+        cxx_dir = args.build_root if args.build_root is not None else scratch
+        cxx_dir.mkdir(parents=True, exist_ok=True)
+        cxx_result: dict = {}
+
+        def cxx_job(extra):
+            try:
+                cxx_result[extra] = compile_cxx(cxx_dir, extra)
+            except BaseException as e:  # noqa: BLE001 - re-raised below
+                cxx_result["error"] = e
+
+        cxx_threads = [threading.Thread(target=cxx_job, args=(extra,)) for extra in {v[1] for v in VARIANTS}]
+        for th in cxx_threads:
+            th.start()
+        folders = {r: lat.build_dir(r, args.build_root, scratch) for r in args.robots}
+        ctrls, exes, refs, states = {}, {}, {}, {}
+        for r in args.robots:
+            ctrls[r] = fndgen.load(folders[r])
+            exes[r] = scratch / f"harness_{r}"
+            lat.say(f"{r}: compiling the harness ({' '.join(lat.CFLAGS)})")
+            lat.compile_harness(folders[r], exes[r])
+            refs[r] = Reference(*lat.robot_files(r))
+            lat.say(f"{r}: drawing {args.states} random states")
+            states[r] = lat.random_states(refs[r], args.states, args.seed)
+            states[r].tofile(scratch / f"states_{r}.bin")
+            write_config(r, refs[r], scratch / f"config_{r}.txt")
+        for th in cxx_threads:
+            th.join()
+        if "error" in cxx_result:
+            raise cxx_result["error"]
+        pinned = lat.pin_to_one_core()
+        lat.say(pinned)
+        for r in args.robots:
+            ctrl, ref, st = ctrls[r], refs[r], states[r]
+            n = ctrl.n
+            zeros = np.zeros(n)
+            tau_gen = np.array([ctrl.fnd(*s) for s in st])
+            tau_ref = np.array([ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D) for s in st])
+            scale = np.max(np.abs(tau_gen), axis=1)
+
+            def rel(t):
+                return float(np.max(np.max(np.abs(t - tau_gen), axis=1) / scale))
+
+            lat.say(f"{r}: generated C harness, {args.calls} calls")
+            out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{r}.bin")],
+                                 check=True, capture_output=True, text=True).stdout.split()
+            c = tuple(map(float, out[:3]))
+            cpp, cpp_err, allocs = {}, {}, {}
+            for v, extra, reuse in VARIANTS:
+                lat.say(f"{r}: Pinocchio C++ ({v}), {args.calls} calls")
+                tau_file = scratch / f"tau_{r}_{v}.bin"
+                cmd = [str(cxx_result[extra]), str(scratch / f"config_{r}.txt"), str(scratch / f"states_{r}.bin"),
+                       str(tau_file), str(args.calls)] + (["reuse"] if reuse else [])
+                out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.split()
+                cpp[v] = tuple(map(float, out[:3]))
+                allocs[v] = int(out[4])
+                cpp_err[v] = rel(np.fromfile(tau_file).reshape(len(st), n))
+            lat.say(f"{r}: numeric reference, {args.ref_calls} calls")
+            ref_med = lat.median_call_us(lambda *s: ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D), st, args.ref_calls)
+            rows.append(dict(robot=r, n=n, c=c, cpp=cpp, ref=ref_med, cpp_err=cpp_err, ref_err=rel(tau_ref),
+                             allocs=allocs))
+
+    cflags, _ = cxx_flags()
+    shown = [f for f in cflags if not f.startswith("-I")]
+    trip = lambda t: " / ".join(lat.fmt(x) for x in t)  # noqa: E731
+    print(f"<!-- {lat.cpu_model()}; {os.cpu_count()} cores; {pinned}; Python {platform.python_version()}; "
+          f"generated C: {os.environ.get('CC', 'gcc')} {' '.join(lat.CFLAGS)}; pinocchio_fnd.cpp: "
+          f"{os.environ.get('CXX', 'g++')} {' '.join(shown)} + wheel includes, pin {toolchain.versions()['pin']}, "
+          f"eigen {toolchain.versions()['cmeel-eigen']}; {args.states} random states within limits; "
+          f"calls: C and C++ {args.calls} each after 2000 warm-up, reference {args.ref_calls} -->")
+    print()
+    print("| robot | DOF | generated C median / p99 / max µs | p99/median | Pinocchio C++ median / p99 / max µs "
+          "| numeric Python reference median µs | generated / C++ | generated / Python |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for w in rows:
+        c, p = w["c"], w["cpp"]["plain"]
+        print(f"| {w['robot']} | {w['n']} | {trip(c)} | {c[1] / c[0]:.2f} | {trip(p)} "
+              f"| {lat.fmt(w['ref'])} | {c[0] / p[0]:.2f} | {c[0] / w['ref']:.4f} |")
+    print()
+    print("C++ variants (same run): " + "; ".join(
+        f"**{v}** ({' '.join(extra) or 'bridge_flags -O3'}"
+        f"{', no computeJointJacobiansTimeVariation' if reuse else ''})" for v, extra, reuse in VARIANTS) + ".")
+    print()
+    print("| robot | " + " | ".join(f"C++ {v} median / p99 / max µs | generated / C++ {v}" for v, _, _ in VARIANTS)
+          + " |")
+    print("|---|" + "---:|---:|" * len(VARIANTS))
+    for w in rows:
+        c = w["c"]
+        print(f"| {w['robot']} | " + " | ".join(f"{trip(w['cpp'][v])} | {c[0] / w['cpp'][v][0]:.2f}"
+                                               for v, _, _ in VARIANTS) + " |")
+    print()
+    print("Max over all states of |τ − τ_generated|∞ / |τ_generated|∞ (τ_generated from fndgen.load(dir).fnd): "
+          + "; ".join(f"{w['robot']}: " + ", ".join(f"C++ {v} {w['cpp_err'][v]:.1e}" for v, _, _ in VARIANTS)
+                      + f", reference {w['ref_err']:.1e}" for w in rows) + ".")
+    print("Heap allocations inside the C++ timed loops: "
+          + ", ".join(f"{w['robot']} " + "/".join(str(w['allocs'][v]) for v, _, _ in VARIANTS) for w in rows) + ".")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,346 @@
+"""Torque-limited FND as a QP (issue 4, docs/qp.md): Python OSQP and the emitted embedded C solver.
+
+The build folders are made here from the pipeline pieces (spec -> dynamics -> tasks -> laws + the QP entry
+points -> codegen -> QP solver), so the tests run whether or not `fndgen build --qp` is wired up.
+References are independent: numeric Pinocchio + numpy (tests/reference.py), with the QP's KKT system solved
+densely on the active set.
+"""
+
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import robot_files
+
+import fndgen
+from fndgen import codegen, qp
+from fndgen.laws import qp as laws_qp
+
+SEED = 20240604
+KEEP = ("dynamics", "tasks", "gravity", "fnd", "id1")
+
+
+def _build_with_qp(name, out):
+    from fndgen import dynamics, spec as spec_mod, tasks as tasks_mod
+    from fndgen.laws import LawInputs, TaskSpaceDynamics, entry_points
+
+    spec = spec_mod.load(*robot_files(name))
+    dyn = dynamics.build(spec)
+    ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
+    u = LawInputs.symbols(spec.dof)
+    # only what these tests call (and `gravity`, the safe output of the guarded laws): faster builds
+    entries = [e for e in entry_points(ts, u) if e.name in KEEP or e.name.startswith("qp_")]
+    have = {e.name for e in entries}
+    entries += [e for e in laws_qp.entry_points(ts, u) if e.name not in have]  # before/after integration
+    manifest = codegen.generate(spec, entries, out)
+    codegen.compile_library(out, manifest)
+    if "qp" not in manifest or not (out / qp.QP_DIR).is_dir():
+        qp.add_to_build(out, spec, manifest)
+    elif not (out / manifest["qp"]["library"]).exists():
+        qp.compile_qp_library(out, manifest)
+    return out
+
+
+@pytest.fixture(scope="module")
+def qp_build(tmp_path_factory, reference):
+    root = tmp_path_factory.mktemp("qp_builds")
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            out = _build_with_qp(name, root / name)
+            cache[name] = (fndgen.load(out), qp.EmbeddedQP(out), reference(name), out)
+        return cache[name]
+
+    return get
+
+
+def _torque(v):
+    return v[0] if isinstance(v, tuple) else v
+
+
+def _scenario(ctrl, ref, rng, perturb_ext=False):
+    n = ctrl.n
+    q, dq = ref.random_state(rng)
+    x = ctrl.tasks(q, dq)[0]
+    x_d, dx_d, ddx_d = x + 0.1 * rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
+    kw = {}
+    if perturb_ext:
+        kw = dict(F_ext=rng.normal(size=n), tau_ext=rng.normal(size=n), alpha=int(rng.integers(0, 2)))
+    return q, dq, x_d, dx_d, ddx_d, kw
+
+
+def _rel(a, b):
+    return np.abs(a - b).max() / max(1.0, np.abs(b).max())
+
+
+def reference_qp(ref, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric, K, D, F_ext=None, tau_ext=None,
+                 alpha=0):
+    """(H, c, M, h) of the QP eliminated to q̈ (τ = Mq̈ + h), straight from the paper's formulas."""
+    n = ref.n
+    F_ext = np.zeros(n) if F_ext is None else F_ext
+    tau_ext = np.zeros(n) if tau_ext is None else tau_ext
+    Q = ref.quantities(q, dq)
+    J, Od = Q["J"], Q["Omega_d"]
+    xt, xdt = Q["x"] - x_d, J @ dq - dx_d
+    if metric == "fnd":
+        W = Od
+        a = ddx_d + np.linalg.solve(Od, alpha * F_ext - (Q["mu_d"] + D) @ xdt - K @ xt)   # (28)/(29)
+    else:
+        W = np.eye(n)
+        a = ddx_d + alpha * F_ext - D @ xdt - K @ xt
+    H = J.T @ W @ J
+    c = J.T @ W @ (Q["Jdot_dq"] - a)
+    h = Q["C"] @ dq + Q["g"] - alpha * tau_ext
+    return H, c, Q["M"], h
+
+
+def kkt_solve(H, c, M, h, tau_min, tau_max, tau, tol=1e-7):
+    """Solve the KKT system on the active set read off `tau`; return (τ_ref, multipliers ok, feasible, k)."""
+    scale = 1.0 + np.abs(tau).max()
+    up, lo = np.abs(tau - tau_max) <= tol * scale, np.abs(tau - tau_min) <= tol * scale
+    act = np.flatnonzero(up | lo)
+    k, n = len(act), len(c)
+    KKT = np.block([[H, M[act].T], [M[act], np.zeros((k, k))]])
+    rhs = np.concatenate([-c, np.where(up[act], tau_max[act], tau_min[act]) - h[act]])
+    sol = np.linalg.solve(KKT, rhs)
+    tau_ref, nu = M @ sol[:n] + h, sol[n:]
+    small = 1e-7 * (1.0 + np.abs(nu).max(initial=0.0))
+    signs = bool(np.all(nu[up[act]] >= -small) and np.all(nu[lo[act]] <= small))
+    feasible = bool(np.all(tau_ref <= tau_max + 1e-7 * scale) and np.all(tau_ref >= tau_min - 1e-7 * scale))
+    return tau_ref, signs, feasible, k
+
+
+# ----------------------------------------------------------------------------------------------- layout
+def test_pattern_is_fixed_and_serialisable():
+    for n in (1, 6, 17):
+        p = laws_qp.patterns(n)
+        json.dumps(p)
+        for key in ("P", "A"):
+            ip, ix = p[key]["indptr"], p[key]["indices"]
+            assert ip[-1] == len(ix) == p[key]["nnz"]
+            for j in range(len(ip) - 1):
+                col = ix[ip[j]:ip[j + 1]]
+                assert col == sorted(col) and len(set(col)) == len(col)
+                if key == "P":
+                    assert all(i <= j for i in col)  # upper triangle, OSQP's convention
+        assert p["P"]["nnz"] == n * (n + 1) // 2 and p["A"]["nnz"] == n * n + n
+        assert p["P"]["shape"] == [n, n] and p["A"]["shape"] == [2 * n, n]
+
+
+@pytest.mark.parametrize("robot", ["planar6", "lwr7"])
+def test_manifest_and_entry_points(qp_build, robot):
+    ctrl, emb, _, out = qp_build(robot)
+    man = json.loads((out / codegen.MANIFEST).read_text())
+    pat = man["qp"]["pattern"]
+    n = ctrl.n
+    for metric in laws_qp.METRICS:
+        e = next(e for e in man["entry_points"] if e["name"] == f"qp_{metric}_data")
+        assert [p["name"] for p in e["inputs"]] == ["q", "dq", "x_d", "dx_d", "ddx_d", "F_ext", "tau_ext", "alpha",
+                                                    "K", "D", "tau_min", "tau_max"]
+        shapes = {p["name"]: p["shape"] for p in e["outputs"]}
+        assert shapes == {"P_x": [pat["P"]["nnz"], 1], "q_lin": [n, 1], "A_x": [pat["A"]["nnz"], 1],
+                          "l": [2 * n, 1], "u": [2 * n, 1], "h": [n, 1]}
+    lo, hi = emb.default_tau_limits()
+    eff = np.array([j["effort"] for j in man["joints"]])
+    np.testing.assert_array_equal(hi, eff)
+    np.testing.assert_array_equal(lo, -eff)
+    assert (out / man["qp"]["library"]).exists()
+
+
+@pytest.mark.parametrize("robot", ["planar6"])
+def test_wrapper_compiles_cleanly(qp_build, robot):
+    _, _, _, out = qp_build(robot)
+    man = json.loads((out / codegen.MANIFEST).read_text())
+    cc = os.environ.get("CC", "gcc")
+    inc = [f"-I{out / i}" for i in man["qp"]["includes"]]
+    subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fsyntax-only", *inc,
+                    str(out / qp.QP_DIR / f"{robot}_qp.c")], check=True)
+
+
+# ------------------------------------------------------------------------------- bounds inactive: = FND
+@pytest.mark.parametrize("robot", ["planar6", "lwr7"])
+def test_inactive_bounds_give_the_fnd_law(qp_build, robot):
+    ctrl, emb, ref, _ = qp_build(robot)
+    rng = np.random.default_rng(SEED)
+    worst = {"py_fnd": 0.0, "c_fnd": 0.0, "py_id1": 0.0, "c_id1": 0.0}
+    for k in range(100):
+        q, dq, x_d, dx_d, ddx_d, kw = _scenario(ctrl, ref, rng, perturb_ext=k % 2 == 1)
+        inf = np.full(ctrl.n, np.inf)
+        for metric, law, tag in (("fnd", ctrl.fnd, "fnd"), ("identity", ctrl.id1, "id1")):
+            tau_law = _torque(law(q, dq, x_d, dx_d, ddx_d, **kw))
+            tau, status = qp.fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, -inf, inf, metric=metric, **kw)
+            assert status == qp.SOLVED
+            worst[f"py_{tag}"] = max(worst[f"py_{tag}"], _rel(tau, tau_law))
+            tau_c, status_c = emb.solve(q, dq, x_d, dx_d, ddx_d, -inf, inf, metric=metric, **kw)
+            assert status_c == qp.SOLVED
+            worst[f"c_{tag}"] = max(worst[f"c_{tag}"], _rel(tau_c, tau_law))
+    print(f"\n{robot}: max relative |tau_QP - tau_law| over 100 states: {worst}")
+    assert max(worst.values()) < 1e-6, worst
+
+
+@pytest.mark.parametrize("robot", ["planar6", "lwr7"])
+def test_default_limits_inactive_equal_fnd(qp_build, robot):
+    """URDF effort limits that the law stays within: the QP is the law, warm or cold started."""
+    ctrl, emb, ref, _ = qp_build(robot)
+    rng = np.random.default_rng(SEED + 1)
+    lo, hi = qp.default_tau_limits(ctrl.manifest)
+    checked = 0
+    for _ in range(40):
+        q, dq, _, _, _, _ = _scenario(ctrl, ref, rng)
+        x = ctrl.tasks(q, dq)[0]
+        args = (q, 0.1 * dq, x + 0.01, np.zeros(ctrl.n), np.zeros(ctrl.n))
+        tau_law = _torque(ctrl.fnd(*args))
+        if np.any(tau_law < 0.99 * lo) or np.any(tau_law > 0.99 * hi):
+            continue
+        for warm in (True, False):
+            tau, status = qp.fnd_qp(ctrl, *args, warm_start=warm)
+            assert status == qp.SOLVED and _rel(tau, tau_law) < 1e-6
+        tau_c, status_c = emb.solve(*args)
+        assert status_c == qp.SOLVED and _rel(tau_c, tau_law) < 1e-6
+        checked += 1
+    assert checked >= 10
+
+
+# ---------------------------------------------------------------------------------- bounds active: KKT
+@pytest.mark.parametrize("robot", ["planar6", "lwr7"])
+def test_active_bounds_kkt_and_embedded_agree(qp_build, robot):
+    ctrl, emb, ref, _ = qp_build(robot)
+    rng = np.random.default_rng(SEED + 2)
+    n = ctrl.n
+    worst_kkt = worst_c = 0.0
+    active = 0
+    for k in range(60):
+        q, dq, x_d, dx_d, ddx_d, kw = _scenario(ctrl, ref, rng, perturb_ext=k % 3 == 2)
+        tau_law = _torque(ctrl.fnd(q, dq, x_d, dx_d, ddx_d, **kw))
+        lim = rng.uniform(0.3, 0.9, size=n) * np.abs(tau_law) + 0.1
+        tau_min, tau_max = -lim * rng.uniform(0.5, 1.5, size=n), lim
+        metric = ("fnd", "identity")[k % 2]
+        tau, status = qp.fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric=metric, **kw)
+        assert status == qp.SOLVED
+        assert np.all(tau <= tau_max + 1e-6 * np.abs(tau_max)) and np.all(tau >= tau_min - 1e-6 * np.abs(tau_min))
+        H, c, M, h = reference_qp(ref, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric, ctrl.K0, ctrl.D0, **kw)
+        tau_ref, signs, feasible, k_active = kkt_solve(H, c, M, h, tau_min, tau_max, tau)
+        assert signs and feasible, (k, metric)
+        active += k_active > 0
+        worst_kkt = max(worst_kkt, _rel(tau, tau_ref))
+        tau_c, status_c = emb.solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric=metric, **kw)
+        assert status_c == qp.SOLVED
+        worst_c = max(worst_c, _rel(tau_c, tau))
+    print(f"\n{robot}: {active}/60 with active bounds; max rel |tau - tau_KKT| = {worst_kkt:.2e}, "
+          f"|tau_C - tau_py| = {worst_c:.2e}")
+    assert active >= 50
+    assert worst_kkt < 1e-6 and worst_c < 1e-6
+
+
+def test_acceleration_bounds_from_joint_limits(qp_build):
+    ctrl, emb, ref, _ = qp_build("planar6")
+    rng = np.random.default_rng(SEED + 3)
+    n, h = ctrl.n, 0.05
+    js = ctrl.manifest["joints"]
+    emb.set_joint_limits(h)
+    try:
+        solved = 0
+        for _ in range(30):
+            q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+            dq = 0.5 * dq
+            lo, hi = qp.acceleration_bounds(q, dq, h, [j["lower"] for j in js], [j["upper"] for j in js],
+                                            [j["velocity"] for j in js])
+            tau, status = qp.fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, joint_limits={"horizon": h})
+            tau_c, status_c = emb.solve(q, dq, x_d, dx_d, ddx_d)
+            assert status == status_c
+            if status != qp.SOLVED:
+                assert status == qp.INFEASIBLE and np.all(np.isfinite(tau_c))
+                continue
+            solved += 1
+            M, C, g = ctrl.dynamics(q, dq)
+            ddq = np.linalg.solve(M, tau - C @ dq - g)
+            scale = 1 + np.abs(ddq).max()
+            assert np.all(ddq >= lo - 1e-6 * scale) and np.all(ddq <= hi + 1e-6 * scale)
+            assert _rel(tau_c, tau) < 1e-6
+        assert solved >= 10
+    finally:
+        emb.set_joint_limits(0.0)
+
+
+# ------------------------------------------------------------------------------------ bad input: status
+def test_invalid_and_nonfinite_inputs_give_a_status(qp_build):
+    ctrl, emb, ref, _ = qp_build("planar6")
+    rng = np.random.default_rng(SEED + 4)
+    q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+    n = ctrl.n
+    g = ctrl.dynamics(q, np.zeros(n))[2]
+    lo, hi = -np.full(n, 5.0), np.full(n, 5.0)
+    for solve in (lambda *a, **k: qp.fnd_qp(ctrl, *a, **k), emb.solve):
+        # τ_min > τ_max for joint 0: that joint gets 0, the others g clipped
+        bad_lo = lo.copy()
+        bad_lo[0] = 10.0
+        tau, status = solve(q, dq, x_d, dx_d, ddx_d, bad_lo, hi)
+        assert status == qp.INVALID_BOUNDS
+        np.testing.assert_allclose(tau, np.r_[0.0, np.clip(g[1:], -5, 5)], rtol=1e-12, atol=1e-12)
+        tau, status = solve(q, dq, x_d, dx_d, ddx_d, np.full(n, np.nan), hi)
+        assert status == qp.INVALID_BOUNDS and np.all(tau == 0)
+        # NaN velocity: gravity compensation clipped to the bounds
+        tau, status = solve(q, np.full(n, np.nan), x_d, dx_d, ddx_d, lo, hi)
+        assert status == qp.NONFINITE
+        np.testing.assert_allclose(tau, np.clip(g, -5, 5), rtol=1e-12, atol=1e-12)
+        # NaN / inf position: zero torque (clipped into the bounds)
+        for bad in (np.nan, np.inf):
+            tau, status = solve(np.full(n, bad), dq, x_d, dx_d, ddx_d, lo + 7.0, hi + 7.0)
+            assert status == qp.NONFINITE
+            np.testing.assert_array_equal(tau, np.full(n, 2.0))
+        # after failures the solver still works (no poisoned warm start)
+        inf = np.full(n, np.inf)
+        tau, status = solve(q, dq, x_d, dx_d, ddx_d, -inf, inf)
+        assert status == qp.SOLVED and _rel(tau, _torque(ctrl.fnd(q, dq, x_d, dx_d, ddx_d))) < 1e-6
+
+
+def test_infeasible_acceleration_bounds_give_a_status(qp_build):
+    ctrl, emb, ref, _ = qp_build("planar6")
+    n = ctrl.n
+    q = np.array(ctrl.manifest["q0"])
+    dq = np.full(n, 4.0)            # beyond the velocity limits: the rule asks for large decelerations
+    x = ctrl.tasks(q, dq)[0]
+    lo, hi = -np.full(n, 1.0), np.full(n, 1.0)
+    g = ctrl.dynamics(q, np.zeros(n))[2]
+    tau, status = qp.fnd_qp(ctrl, q, dq, x, np.zeros(n), np.zeros(n), lo, hi, joint_limits={"horizon": 0.01})
+    assert status == qp.INFEASIBLE
+    np.testing.assert_allclose(tau, np.clip(g, -1, 1))
+    emb.set_joint_limits(0.01)
+    try:
+        tau_c, status_c = emb.solve(q, dq, x, np.zeros(n), np.zeros(n), lo, hi)
+    finally:
+        emb.set_joint_limits(0.0)
+    assert status_c in (qp.INFEASIBLE, qp.MAX_ITER)
+    assert np.all(np.isfinite(tau_c)) and np.all(tau_c <= hi) and np.all(tau_c >= lo)
+
+
+# --------------------------------------------------------------------------------------------- upper17
+def _upper17_enabled():
+    """upper17 takes minutes to build: run with FNDGEN_QP_UPPER17=1 (or once `fndgen build` emits the QP)."""
+    import fndgen.laws as laws
+
+    return os.environ.get("FNDGEN_QP_UPPER17") == "1" or "qp" in laws.entry_points.__code__.co_names
+
+
+@pytest.mark.skipif(not _upper17_enabled(), reason="upper17 QP build is slow; set FNDGEN_QP_UPPER17=1")
+def test_upper17_python_qp_is_fnd(controller, reference, qp_build):
+    import fndgen.laws as laws
+
+    if "qp" in laws.entry_points.__code__.co_names:   # integrated: the session build has the QP data
+        ctrl, ref = controller("upper17"), reference("upper17")
+    else:
+        ctrl, _, ref, _ = qp_build("upper17")
+    rng = np.random.default_rng(SEED + 5)
+    inf = np.full(ctrl.n, np.inf)
+    worst = 0.0
+    for _ in range(100):
+        q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+        tau, status = qp.fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, -inf, inf)
+        assert status == qp.SOLVED
+        worst = max(worst, _rel(tau, _torque(ctrl.fnd(q, dq, x_d, dx_d, ddx_d))))
+    print(f"\nupper17: max relative |tau_QP - tau_FND| = {worst:.2e}")
+    assert worst < 1e-6
