@@ -13,7 +13,7 @@ def _build(args) -> int:
     from .pipeline import build
 
     out = args.output or Path("generated") / Path(args.urdf).stem
-    build(args.urdf, args.tasks, out, compile=not args.no_compile, quiet=args.quiet)
+    build(args.urdf, args.tasks, out, compile=not args.no_compile, quiet=args.quiet, qp=args.qp)
     return 0
 
 
@@ -63,6 +63,8 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("tasks", help="task list (YAML)")
     b.add_argument("-o", "--output", type=Path, help="build folder (default: generated/<urdf stem>)")
     b.add_argument("--no-compile", action="store_true", help="write the C sources only")
+    b.add_argument("--qp", action="store_true",
+                   help="also emit the torque-limited FND QP with an embedded OSQP solver (lib<name>_qp.so)")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     b.set_defaults(run=_build)
     s = sub.add_parser("scaling", help="Sim #3: feedback scaling matrices over random configurations (Fig. 11)")

@@ -74,7 +74,7 @@ def _make_staging_folder(out: Path) -> Path:
     return tmp
 
 
-def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False) -> dict:
+def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False) -> dict:
     """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`."""
     out = Path(out)
     start = time.monotonic()
@@ -92,6 +92,11 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False) -> d
         if compile:
             _say(f"compiling {len(manifest['sources'])} C files ({time.monotonic() - start:.1f} s)", quiet)
             codegen.compile_library(tmp, manifest)
+        if qp:
+            from . import qp as qp_mod
+
+            _say(f"emitting the embedded OSQP solver ({time.monotonic() - start:.1f} s)", quiet)
+            manifest = qp_mod.add_to_build(tmp, spec, manifest, compile=compile)
         _swap_in(tmp, out)
     except OSError as e:
         shutil.rmtree(tmp, ignore_errors=True)

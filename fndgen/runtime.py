@@ -190,6 +190,20 @@ class Controller:
         K, D = self._gains(K, D)
         return self.functions["nullspace"](q, dq, x_d, dx_d, ddx_d, K, D)
 
+    def fnd_qp(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, metric="fnd", F_ext=None,
+               tau_ext=None, alpha=0, K=None, D=None, warm_start=True, **kw):
+        """Torque-limited FND (docs/qp.md) with Python OSQP on the generated QP data: (tau, status)."""
+        from .qp import fnd_qp
+
+        return fnd_qp(self, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric, F_ext, tau_ext, alpha, K, D,
+                      warm_start, **kw)
+
+    def embedded_qp(self):
+        """The embedded C QP solver of a build made with `--qp` (one instance per build, not re-entrant)."""
+        from .qp import EmbeddedQP
+
+        return EmbeddedQP(self.path, self.manifest)
+
     def dynamics(self, q, dq):
         """(M, C, g) of (1)."""
         return self.functions["dynamics"](q, dq)

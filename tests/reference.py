@@ -103,6 +103,14 @@ class Reference:
         return np.concatenate(xs), np.vstack(Js), np.vstack(Jds), np.concatenate(adqs)
 
     # --------------------------------------------------------------------- (15)-(23)
+    def task_error(self, x, x_d):
+        """x − x_d with orientation coordinates compared on the circle, in (−π, π]."""
+        e = np.asarray(x, float) - x_d
+        for t, s in zip(self.tasks, self.slices):
+            if t["type"] == "orientation":
+                e[s] = np.arctan2(np.sin(e[s]), np.cos(e[s]))
+        return e
+
     def blockdiag(self, A):
         out = np.zeros_like(A)
         for s in self.slices:
@@ -127,7 +135,7 @@ class Reference:
         J, Om, Omd, mud, muh = Q["J"], Q["Omega"], Q["Omega_d"], Q["mu_d"], Q["mu_hat"]
         S = J.T @ Om @ np.linalg.inv(Omd)
         xdot = J @ dq
-        xt, xdt = Q["x"] - x_d, xdot - dx_d
+        xt, xdt = self.task_error(Q["x"], x_d), xdot - dx_d
         return (alpha * (S @ F_ext - tau_ext) + Q["g"]
                 + S @ (muh @ xdot - mud @ xdot)
                 + S @ (Omd @ ddx_d + mud @ dx_d - D @ xdt - K @ xt))
@@ -138,7 +146,7 @@ class Reference:
 
     def storage(self, q, dq, x_d, dx_d, K):
         Q = self.quantities(q, dq)
-        xt, xdt = Q["x"] - x_d, Q["J"] @ dq - dx_d
+        xt, xdt = self.task_error(Q["x"], x_d), Q["J"] @ dq - dx_d
         return np.array([0.5 * xdt[s] @ Q["Omega"][s, s] @ xdt[s] + 0.5 * xt[s] @ K[s, s] @ xt[s]
                          for s in self.slices])
 
@@ -168,7 +176,7 @@ class Baselines:
     def _common(self, q, dq, x_d, dx_d):
         Q = self.ref.quantities(q, dq)
         Q["xdot"] = Q["J"] @ dq
-        Q["x_err"], Q["xdot_err"] = Q["x"] - x_d, Q["xdot"] - dx_d
+        Q["x_err"], Q["xdot_err"] = self.ref.task_error(Q["x"], x_d), Q["xdot"] - dx_d
         Q["Minv"], Q["Jinv"] = np.linalg.inv(Q["M"]), np.linalg.inv(Q["J"])
         return Q
 

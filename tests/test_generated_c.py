@@ -10,13 +10,18 @@ from conftest import ROBOTS, ROOT
 FORBIDDEN = {"malloc", "calloc", "realloc", "free"}
 
 
+def _files(folder):
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file() and p.suffix != ".so")
+
+
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_rebuild_reproduces_committed_generated_folder(robot, built):
     committed, fresh = ROOT / "generated" / robot, built(robot)
     manifest = json.loads((fresh / "manifest.json").read_text())
-    expected = sorted(manifest["sources"] + [s[:-2] + ".h" for s in manifest["sources"]] +
+    expected = sorted(manifest["sources"] + [s[:-2] + ".h" for s in manifest["sources"]] + manifest["examples"] +
                       ["CMakeLists.txt", "manifest.json"])
-    assert sorted(p.name for p in committed.iterdir() if p.suffix != ".so") == expected
+    assert _files(fresh) == expected
+    assert _files(committed) == expected
     for name in expected:
         assert (fresh / name).read_bytes() == (committed / name).read_bytes(), f"{robot}/{name} differs"
 

@@ -64,3 +64,18 @@ def test_shapes_are_checked(controller):
         ctrl.fnd(z, z, z, z, z, K=np.ones((6, 6)))
     with pytest.raises(ValueError, match="no scaling matrix"):
         ctrl.scaling("nope", z)
+
+
+def test_orientation_error_is_compared_on_the_circle(controller, reference):
+    """A reference just across ±π gives the same torque as the same angle unwrapped (no 2π jump)."""
+    ctrl, ref = controller("planar6"), reference("planar6")
+    rng = np.random.default_rng(9)
+    q, dq = ref.random_state(rng)
+    x = ctrl.tasks(q, dq)[0]
+    z = np.zeros(6)
+    near, across = x.copy(), x.copy()
+    near[2] = x[2] + 0.05
+    across[2] = near[2] - 2 * np.pi if near[2] > 0 else near[2] + 2 * np.pi
+    for law in ("fnd", "id1", "id2", "pdplus", "nullspace"):
+        call = ctrl.controller(law)
+        np.testing.assert_allclose(call(q, dq, across, z, z), call(q, dq, near, z, z), rtol=1e-12, atol=1e-9)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from . import fnd, inverse_dynamics, nullspace, pd_plus
+from . import fnd, inverse_dynamics, nullspace, pd_plus, qp
 from .inputs import LawInputs
 from .task_space import TaskSpaceDynamics
 
@@ -54,7 +54,7 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
     guard = Port("sigma_est", 1 / ca.norm_fro(ts.Jinv), "1/||J^-1||_F, a lower bound of sigma_min(J)")
     free_inputs = [q, dq, *refs, *gains]
     h = nullspace.hierarchical_dynamics(ts)
-    return [
+    entries = [
         EntryPoint("dynamics", [q, dq], [Port("M", ts.M, "inertia matrix (1)"),
                                          Port("C", ts.C, "Coriolis matrix, dM/dt = C + C^T"),
                                          Port("g", ts.g, "gravity torques")],
@@ -101,3 +101,4 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
                    [Port("ddq", ts.dyn.forward_dynamics(ts.q, ts.dq, tau), "joint accelerations")],
                    "Forward dynamics (1) from Pinocchio's aba (for simulation)."),
     ]
+    return entries + qp.entry_points(ts, u)

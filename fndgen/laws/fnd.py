@@ -29,7 +29,7 @@ def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
       = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − (μ_d + D)ẋ̃ − Kx̃)).
     """
     K, D = ts.block(u.K), ts.block(u.D)
-    x_err, xdot_err = ts.x - u.x_d, ts.xdot - u.dx_d                        # (5)
+    x_err, xdot_err = ts.errors(u)                        # (5)
     feedback = u.alpha * u.F_ext - ts.mu_d_times(xdot_err) - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
     task_acceleration = u.ddx_d - ts.Jdot_dq + ts.Omega_d_solve(feedback)  # ẍ of (28)/(29) minus J̇q̇
     return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.M, ca.mtimes(ts.Jinv, task_acceleration))
@@ -37,7 +37,7 @@ def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
 
 def storage(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
     """Per-task summands of V (30): ½ ẋ̃_iᵀ Ω_ii ẋ̃_i + ½ x̃_iᵀ K_ii x̃_i, i = 1..r."""
-    x_err, xdot_err = ts.x - u.x_d, ts.xdot - u.dx_d
+    x_err, xdot_err = ts.errors(u)
     return ca.vertcat(*[
         0.5 * ca.bilin(ts.Omega[s, s], xdot_err[s], xdot_err[s]) + 0.5 * ca.bilin(u.K[s, s], x_err[s], x_err[s])
         for s in ts.slices

@@ -18,7 +18,7 @@ def _torque(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_inv) -> ca.SX:
     """With JᵀΩΩ_d⁻¹μ̂ẋ = Cq̇ − MJ⁻¹J̇q̇ and JᵀΩΩ_d⁻¹Ω_dẍ_d = MJ⁻¹ẍ_d:
     τ = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − Dẋ̃ − Kx̃))."""
     K, D = ts.block(u.K), ts.block(u.D)
-    x_err, xdot_err = ts.x - u.x_d, ts.xdot - u.dx_d
+    x_err, xdot_err = ts.errors(u)
     feedback = u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
     task_acceleration = u.ddx_d - ts.Jdot_dq + Omega_d_inv(feedback)
     return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.M, ca.mtimes(ts.Jinv, task_acceleration))

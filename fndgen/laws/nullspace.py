@@ -48,7 +48,7 @@ def hierarchical_dynamics(ts: TaskSpaceDynamics) -> TaskSpaceDynamics:
 def torque(ts: TaskSpaceDynamics, u: LawInputs, h: TaskSpaceDynamics | None = None) -> ca.SX:
     h = h or hierarchical_dynamics(ts)
     K, D = ts.block(u.K), ts.block(u.D)
-    x_err, xdot_err = ts.x - u.x_d, ts.xdot - u.dx_d
+    x_err, xdot_err = ts.errors(u)
     qdot_d = ca.mtimes(ts.Jinv, u.dx_d)                       # J⁻¹ẋ_d
     v_r = ca.mtimes(h.J, qdot_d)
     vdot_r = (ca.mtimes(h.J, ca.mtimes(ts.Jinv, u.ddx_d - ca.mtimes(ts.Jdot, qdot_d)))

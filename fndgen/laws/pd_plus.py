@@ -16,7 +16,7 @@ def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
     """With JᵀΩ = MJ⁻¹ and Jᵀμ = (C − MJ⁻¹J̇)J⁻¹:
     τ = g + MJ⁻¹ẍ_d + (C − MJ⁻¹J̇)J⁻¹ẋ_d − Jᵀ(Dẋ̃ + Kx̃)."""
     K, D = ts.block(u.K), ts.block(u.D)
-    x_err, xdot_err = ts.x - u.x_d, ts.xdot - u.dx_d
+    x_err, xdot_err = ts.errors(u)
     y = ca.mtimes(ts.Jinv, u.dx_d)
     JT_mu_dx_d = ca.mtimes(ts.C, y) - ca.mtimes(ts.MJinv, ca.mtimes(ts.Jdot, y))
     return (ts.g + ca.mtimes(ts.MJinv, u.ddx_d) + JT_mu_dx_d

@@ -68,7 +68,7 @@ def qp_patterns(spec) -> dict:
 def _target_force(ts: TaskSpaceDynamics, u: LawInputs, metric: str) -> ca.SX:
     """W a* for the metric (see module docstring)."""
     K, D = ts.block(u.K), ts.block(u.D)
-    x_err, xdot_err = ts.x - u.x_d, ts.xdot - u.dx_d
+    x_err, xdot_err = ts.errors(u)
     feedback = u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
     if metric == "fnd":
         return ca.mtimes(ts.Omega_d, u.ddx_d) + feedback - ts.mu_d_times(xdot_err)

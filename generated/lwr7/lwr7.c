@@ -17,6 +17,9 @@
 #include "lwr7_scaling_nullspace.h"
 #include "lwr7_storage.h"
 #include "lwr7_forward_dynamics.h"
+#include "lwr7_qp_fnd_data.h"
+#include "lwr7_qp_identity_data.h"
+#include "lwr7_qp_gravity.h"
 
 static int all_finite(const double* v, int count) {
   int i;
@@ -423,6 +426,68 @@ int lwr7_forward_dynamics(const double q[7], const double dq[7], const double ta
   arg[2] = tau;
   res[0] = ddq;
   return lwr7_forward_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_qp_fnd_data(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], const double tau_min[7], const double tau_max[7], double P_x[28], double q_lin[7], double A_x[56], double l[14], double u[14], double h[7]) {
+  const casadi_real* arg[12];
+  casadi_real* res[6];
+  casadi_int iw[1];
+  casadi_real w[932];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = tau_min;
+  arg[11] = tau_max;
+  res[0] = P_x;
+  res[1] = q_lin;
+  res[2] = A_x;
+  res[3] = l;
+  res[4] = u;
+  res[5] = h;
+  return lwr7_qp_fnd_data_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], const double tau_min[7], const double tau_max[7], double P_x[28], double q_lin[7], double A_x[56], double l[14], double u[14], double h[7]) {
+  const casadi_real* arg[12];
+  casadi_real* res[6];
+  casadi_int iw[1];
+  casadi_real w[550];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = tau_min;
+  arg[11] = tau_max;
+  res[0] = P_x;
+  res[1] = q_lin;
+  res[2] = A_x;
+  res[3] = l;
+  res[4] = u;
+  res[5] = h;
+  return lwr7_qp_identity_data_kernel(arg, res, iw, w, 0);
+}
+
+int lwr7_qp_gravity(const double q[7], double g[7]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[42];
+  arg[0] = q;
+  res[0] = g;
+  return lwr7_qp_gravity_kernel(arg, res, iw, w, 0);
 }
 
 void lwr7_default_gains(double K[49], double D[49]) {

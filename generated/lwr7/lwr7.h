@@ -178,6 +178,53 @@ int lwr7_storage(const double q[7], const double dq[7], const double x_d[7], con
 /*   ddq: joint accelerations */
 int lwr7_forward_dynamics(const double q[7], const double dq[7], const double tau[7], double ddq[7]);
 
+/* OSQP data of the torque-limited QP, W = Omega_d, FND target acceleration of (28)/(29) (docs/qp.md). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   x_d: desired task coordinates (8) */
+/*   dx_d: desired task velocities */
+/*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
+/*   K: stiffness (26), n x n, only diagonal blocks read */
+/*   D: damping (27), n x n, only diagonal blocks read */
+/*   tau_min: lower torque bounds (-inf allowed) */
+/*   tau_max: upper torque bounds (+inf allowed) */
+/*   P_x: upper triangle of P, CSC nonzeros (28, manifest qp.pattern.P) */
+/*   q_lin: linear cost q of OSQP (n); named q_lin: q is the joint-position input */
+/*   A_x: constraint matrix, CSC nonzeros (56, manifest qp.pattern.A) */
+/*   l: lower bounds (2n): torque rows (tau_min - h), acceleration rows */
+/*   u: upper bounds (2n) */
+/*   h: bias torques C dq + g - alpha tau_ext: tau = M ddq + h */
+int lwr7_qp_fnd_data(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], const double tau_min[7], const double tau_max[7], double P_x[28], double q_lin[7], double A_x[56], double l[14], double u[14], double h[7]);
+
+/* OSQP data of the torque-limited QP, W = I, inverse-dynamics-#1 target acceleration (docs/qp.md). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   x_d: desired task coordinates (8) */
+/*   dx_d: desired task velocities */
+/*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
+/*   K: stiffness (26), n x n, only diagonal blocks read */
+/*   D: damping (27), n x n, only diagonal blocks read */
+/*   tau_min: lower torque bounds (-inf allowed) */
+/*   tau_max: upper torque bounds (+inf allowed) */
+/*   P_x: upper triangle of P, CSC nonzeros (28, manifest qp.pattern.P) */
+/*   q_lin: linear cost q of OSQP (n); named q_lin: q is the joint-position input */
+/*   A_x: constraint matrix, CSC nonzeros (56, manifest qp.pattern.A) */
+/*   l: lower bounds (2n): torque rows (tau_min - h), acceleration rows */
+/*   u: upper bounds (2n) */
+/*   h: bias torques C dq + g - alpha tau_ext: tau = M ddq + h */
+int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], const double tau_min[7], const double tau_max[7], double P_x[28], double q_lin[7], double A_x[56], double l[14], double u[14], double h[7]);
+
+/* Gravity torques: the safe output of the QP controllers when a solve fails. */
+/*   q: joint positions [rad | m] */
+/*   g: gravity torques g(q) */
+int lwr7_qp_gravity(const double q[7], double g[7]);
+
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void lwr7_default_gains(double K[49], double D[49]);
 

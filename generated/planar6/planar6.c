@@ -17,6 +17,9 @@
 #include "planar6_scaling_nullspace.h"
 #include "planar6_storage.h"
 #include "planar6_forward_dynamics.h"
+#include "planar6_qp_fnd_data.h"
+#include "planar6_qp_identity_data.h"
+#include "planar6_qp_gravity.h"
 
 static int all_finite(const double* v, int count) {
   int i;
@@ -423,6 +426,68 @@ int planar6_forward_dynamics(const double q[6], const double dq[6], const double
   arg[2] = tau;
   res[0] = ddq;
   return planar6_forward_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_qp_fnd_data(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], const double tau_min[6], const double tau_max[6], double P_x[21], double q_lin[6], double A_x[42], double l[12], double u[12], double h[6]) {
+  const casadi_real* arg[12];
+  casadi_real* res[6];
+  casadi_int iw[1];
+  casadi_real w[268];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = tau_min;
+  arg[11] = tau_max;
+  res[0] = P_x;
+  res[1] = q_lin;
+  res[2] = A_x;
+  res[3] = l;
+  res[4] = u;
+  res[5] = h;
+  return planar6_qp_fnd_data_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_qp_identity_data(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], const double tau_min[6], const double tau_max[6], double P_x[21], double q_lin[6], double A_x[42], double l[12], double u[12], double h[6]) {
+  const casadi_real* arg[12];
+  casadi_real* res[6];
+  casadi_int iw[1];
+  casadi_real w[120];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = tau_min;
+  arg[11] = tau_max;
+  res[0] = P_x;
+  res[1] = q_lin;
+  res[2] = A_x;
+  res[3] = l;
+  res[4] = u;
+  res[5] = h;
+  return planar6_qp_identity_data_kernel(arg, res, iw, w, 0);
+}
+
+int planar6_qp_gravity(const double q[6], double g[6]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[23];
+  arg[0] = q;
+  res[0] = g;
+  return planar6_qp_gravity_kernel(arg, res, iw, w, 0);
 }
 
 void planar6_default_gains(double K[36], double D[36]) {

@@ -2196,7 +2196,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=atan2(a053,a044);
   a044=arg[2]? arg[2][2] : 0;
   a053=(a053-a044);
-  a086=(a086*a053);
+  a044=sin(a053);
+  a053=cos(a053);
+  a044=atan2(a044,a053);
+  a086=(a086*a044);
   a228=(a228+a086);
   a121=(a121*a228);
   a110=(a110*a230);

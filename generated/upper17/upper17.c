@@ -17,6 +17,9 @@
 #include "upper17_scaling_nullspace.h"
 #include "upper17_storage.h"
 #include "upper17_forward_dynamics.h"
+#include "upper17_qp_fnd_data.h"
+#include "upper17_qp_identity_data.h"
+#include "upper17_qp_gravity.h"
 
 static int all_finite(const double* v, int count) {
   int i;
@@ -423,6 +426,68 @@ int upper17_forward_dynamics(const double q[17], const double dq[17], const doub
   arg[2] = tau;
   res[0] = ddq;
   return upper17_forward_dynamics_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_qp_fnd_data(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], const double tau_min[17], const double tau_max[17], double P_x[153], double q_lin[17], double A_x[306], double l[34], double u[34], double h[17]) {
+  const casadi_real* arg[12];
+  casadi_real* res[6];
+  casadi_int iw[1];
+  casadi_real w[2892];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = tau_min;
+  arg[11] = tau_max;
+  res[0] = P_x;
+  res[1] = q_lin;
+  res[2] = A_x;
+  res[3] = l;
+  res[4] = u;
+  res[5] = h;
+  return upper17_qp_fnd_data_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_qp_identity_data(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], const double tau_min[17], const double tau_max[17], double P_x[153], double q_lin[17], double A_x[306], double l[34], double u[34], double h[17]) {
+  const casadi_real* arg[12];
+  casadi_real* res[6];
+  casadi_int iw[1];
+  casadi_real w[1447];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = x_d;
+  arg[3] = dx_d;
+  arg[4] = ddx_d;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
+  arg[10] = tau_min;
+  arg[11] = tau_max;
+  res[0] = P_x;
+  res[1] = q_lin;
+  res[2] = A_x;
+  res[3] = l;
+  res[4] = u;
+  res[5] = h;
+  return upper17_qp_identity_data_kernel(arg, res, iw, w, 0);
+}
+
+int upper17_qp_gravity(const double q[17], double g[17]) {
+  const casadi_real* arg[1];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[90];
+  arg[0] = q;
+  res[0] = g;
+  return upper17_qp_gravity_kernel(arg, res, iw, w, 0);
 }
 
 void upper17_default_gains(double K[289], double D[289]) {

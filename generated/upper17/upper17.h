@@ -182,6 +182,53 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
 /*   ddq: joint accelerations */
 int upper17_forward_dynamics(const double q[17], const double dq[17], const double tau[17], double ddq[17]);
 
+/* OSQP data of the torque-limited QP, W = Omega_d, FND target acceleration of (28)/(29) (docs/qp.md). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   x_d: desired task coordinates (8) */
+/*   dx_d: desired task velocities */
+/*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
+/*   K: stiffness (26), n x n, only diagonal blocks read */
+/*   D: damping (27), n x n, only diagonal blocks read */
+/*   tau_min: lower torque bounds (-inf allowed) */
+/*   tau_max: upper torque bounds (+inf allowed) */
+/*   P_x: upper triangle of P, CSC nonzeros (153, manifest qp.pattern.P) */
+/*   q_lin: linear cost q of OSQP (n); named q_lin: q is the joint-position input */
+/*   A_x: constraint matrix, CSC nonzeros (306, manifest qp.pattern.A) */
+/*   l: lower bounds (2n): torque rows (tau_min - h), acceleration rows */
+/*   u: upper bounds (2n) */
+/*   h: bias torques C dq + g - alpha tau_ext: tau = M ddq + h */
+int upper17_qp_fnd_data(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], const double tau_min[17], const double tau_max[17], double P_x[153], double q_lin[17], double A_x[306], double l[34], double u[34], double h[17]);
+
+/* OSQP data of the torque-limited QP, W = I, inverse-dynamics-#1 target acceleration (docs/qp.md). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   x_d: desired task coordinates (8) */
+/*   dx_d: desired task velocities */
+/*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
+/*   K: stiffness (26), n x n, only diagonal blocks read */
+/*   D: damping (27), n x n, only diagonal blocks read */
+/*   tau_min: lower torque bounds (-inf allowed) */
+/*   tau_max: upper torque bounds (+inf allowed) */
+/*   P_x: upper triangle of P, CSC nonzeros (153, manifest qp.pattern.P) */
+/*   q_lin: linear cost q of OSQP (n); named q_lin: q is the joint-position input */
+/*   A_x: constraint matrix, CSC nonzeros (306, manifest qp.pattern.A) */
+/*   l: lower bounds (2n): torque rows (tau_min - h), acceleration rows */
+/*   u: upper bounds (2n) */
+/*   h: bias torques C dq + g - alpha tau_ext: tau = M ddq + h */
+int upper17_qp_identity_data(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], const double tau_min[17], const double tau_max[17], double P_x[153], double q_lin[17], double A_x[306], double l[34], double u[34], double h[17]);
+
+/* Gravity torques: the safe output of the QP controllers when a solve fails. */
+/*   q: joint positions [rad | m] */
+/*   g: gravity torques g(q) */
+int upper17_qp_gravity(const double q[17], double g[17]);
+
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void upper17_default_gains(double K[289], double D[289]);
 
