@@ -29,7 +29,7 @@ CODEGEN_OPTIONS = {"with_header": True, "casadi_int": "int", "verbose": False}
 C_FLAGS = ["-std=c99", "-fPIC"]
 #: gcc's optimisation passes grow superlinearly on multi-megabyte straight-line kernels: those are
 #: compiled at -O0 (seconds instead of minutes), the rest at -O1.
-LARGE_SOURCE_BYTES = 1_000_000
+LARGE_SOURCE_BYTES = 600_000
 
 
 def optimisation_flag(source: Path) -> str:

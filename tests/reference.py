@@ -104,11 +104,11 @@ class Reference:
 
     # --------------------------------------------------------------------- (15)-(23)
     def task_error(self, x, x_d):
-        """x − x_d with orientation coordinates compared on the circle, in (−π, π]."""
+        """x − x_d with orientation coordinates compared on the circle, in [−π, π)."""
         e = np.asarray(x, float) - x_d
         for t, s in zip(self.tasks, self.slices):
             if t["type"] == "orientation":
-                e[s] = np.arctan2(np.sin(e[s]), np.cos(e[s]))
+                e[s] = (e[s] + np.pi) % (2 * np.pi) - np.pi
         return e
 
     def blockdiag(self, A):

@@ -58,12 +58,12 @@ class TaskSpaceDynamics:
 
     def errors(self, u) -> tuple[ca.SX, ca.SX]:
         """x̃ = x − x_d and its rate (5); angles computed by atan2 (orientation tasks) are compared on
-        the circle, x̃ ∈ (−π, π], so a reference across ±π does not jump by 2π."""
+        the circle, x̃ ∈ [−π, π), so a reference across ±π does not jump by 2π."""
         x_err = self.x - u.x_d
         angles = [i for t, s in zip(self.spec.tasks, self.slices) if t.kind == "orientation"
                   for i in range(s.start, s.stop)]
         if angles:
-            wrapped = [ca.atan2(ca.sin(x_err[i]), ca.cos(x_err[i])) if i in angles else x_err[i]
+            wrapped = [x_err[i] - 2 * ca.pi * ca.floor((x_err[i] + ca.pi) / (2 * ca.pi)) if i in angles else x_err[i]
                        for i in range(x_err.numel())]
             x_err = ca.vertcat(*wrapped)
         return x_err, self.xdot - u.dx_d
