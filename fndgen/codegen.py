@@ -355,22 +355,9 @@ def sources_digest(outdir: Path, sources: list[str]) -> str:
 
 
 def compile_library(outdir: Path, manifest: dict, target: Path | None = None, progress=None) -> Path:
-    """Compile the C sources into a shared library (one compiler process per source, in parallel)."""
+    """Compile the C sources into the shared library behind the Python callables."""
     cc = toolchain.compiler("c")
-    target = target or outdir / manifest["library"]
-    objdir = target.parent / f".obj-{os.getpid()}"
-    objdir.mkdir(parents=True, exist_ok=True)
-    try:
-        objects = [objdir / (s[:-2] + ".o") for s in manifest["sources"]]
-        jobs = [([cc, *C_FLAGS, optimisation_flag(outdir / s), "-I", str(outdir), "-c", str(outdir / s), "-o", str(o)],
-                 f"compiling {s}") for s, o in zip(manifest["sources"], objects)]
-        jobs.sort(key=lambda job: -(outdir / job[1].split()[-1]).stat().st_size)  # longest first
-        toolchain.compile_parallel(jobs, progress=progress)
-        tmp = target.with_name(target.name + f".tmp{os.getpid()}")
-        toolchain.run([cc, "-shared", *map(str, objects), "-o", str(tmp), "-lm"], "linking the controller library")
-        os.replace(tmp, target)
-    finally:
-        for o in objdir.glob("*"):
-            o.unlink()
-        objdir.rmdir()
-    return target
+    commands = [([cc, *C_FLAGS, optimisation_flag(outdir / s), "-I", str(outdir)], outdir / s)
+                for s in manifest["sources"]]
+    return toolchain.build_shared_library(commands, target or outdir / manifest["library"],
+                                          "the controller library", progress)

@@ -733,27 +733,11 @@ def compile_qp_library(outdir, manifest: dict, target: Path | None = None) -> Pa
         info = {**info, **json.loads((outdir / QP_DIR / QP_INFO).read_text())}
     cc = toolchain.compiler("c")
     target = Path(target) if target else outdir / info["library"]
-    objdir = target.parent / f".qpobj-{os.getpid()}"
-    objdir.mkdir(parents=True, exist_ok=True)
     inc = [f"-I{outdir / i}" for i in info["includes"]]
     base = [cc, "-std=c99", "-fPIC", "-fvisibility=hidden", *inc]
-    try:
-        jobs, objects = [], []
-        for k, s in enumerate(info["sources"] + info["kernel_sources"]):
-            src = outdir / s
-            obj = objdir / f"{k:03d}_{Path(s).stem}.o"
-            opt = optimisation_flag(src) if s in info["kernel_sources"] else "-O2"
-            jobs.append(([*base, opt, "-c", str(src), "-o", str(obj)], f"compiling {s}"))
-            objects.append(obj)
-        toolchain.compile_parallel(jobs)
-        tmp = target.with_name(target.name + f".tmp{os.getpid()}")
-        toolchain.run([cc, "-shared", *map(str, objects), "-o", str(tmp), "-lm"], "linking the QP library")
-        os.replace(tmp, target)
-    finally:
-        for o in objdir.glob("*"):
-            o.unlink()
-        objdir.rmdir()
-    return target
+    commands = [([*base, optimisation_flag(outdir / s) if s in info["kernel_sources"] else "-O2"], outdir / s)
+                for s in info["sources"] + info["kernel_sources"]]
+    return toolchain.build_shared_library(commands, target, "the QP library")
 
 
 def add_to_build(outdir, spec, manifest: dict, compile: bool = True, settings: dict | None = None) -> dict:

@@ -13,6 +13,19 @@ controller's feedback scaling matrix S (Table I; for id2 with Omega_d frozen at 
 
 A run that diverges (non-finite state or torque, |dq| > 1e3, |x~| > 1e3, or a controller error)
 stops early with `diverged = True` and `t_diverged`; it is not an exception.
+
+Torque-limited controllers (issue 4, docs/qp.md), selectable like the five laws of Table I:
+
+  * `fnd_qp`      the FND-QP, metric W = Omega_d (`<robot>_fnd_qp`),
+  * `identity_qp` the identity-metric QP, W = I (`<robot>_identity_qp`),
+  * `fnd_clipped` the FND law (25) with tau clipped to [tau_min, tau_max].
+
+The QPs run on the build's embedded C solver (`ctrl.embedded_qp()`, a build made with `--qp`) or,
+if the build has none, on Python OSQP (`ctrl.fnd_qp`). The bounds are the scenario's
+`torque_limits` (default: +-effort of the URDF). For these runs the result also holds tau_min,
+tau_max, the solver status per step (`qp_status`, 0 = solved; -1 for fnd_clipped) and `solver`.
+Their S_max is that of the unconstrained law (FND for fnd_qp / fnd_clipped, ID #1 for identity_qp):
+the feedback scaling of the commanded law while no bound is active.
 """
 
 from __future__ import annotations
@@ -36,7 +49,18 @@ ERROR_LIMIT = 1e3
 HOLDS = ("zoh", "continuous")
 
 #: Table III row labels.
-LABELS = {"fnd": "FND", "id1": "Inv. dyn. #1", "id2": "Inv. dyn. #2", "pdplus": "PD+", "nullspace": "Nullspace"}
+LABELS = {"fnd": "FND", "id1": "Inv. dyn. #1", "id2": "Inv. dyn. #2", "pdplus": "PD+", "nullspace": "Nullspace",
+          "fnd_qp": "FND-QP (W = Ω_d)", "identity_qp": "QP (W = I)", "fnd_clipped": "FND clipped"}
+
+#: Torque-limited controllers (docs/qp.md): name -> (QP metric or None for clipping, law of its S_max).
+QP_CONTROLLERS = {"fnd_qp": ("fnd", "fnd"), "identity_qp": ("identity", "id1"), "fnd_clipped": (None, "fnd")}
+
+
+def controller_names() -> tuple[str, ...]:
+    """Every controller `simulate` accepts: the five laws of Table I and the torque-limited three."""
+    from .runtime import Controller
+
+    return tuple(Controller.CONTROLLERS) + tuple(QP_CONTROLLERS)
 
 _DEG = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*deg\s*$")
 
@@ -72,6 +96,8 @@ class Scenario:
     controllers: tuple[str, ...] | None = None
     wrap_angles: bool = True                     # wrap orientation errors to (-pi, pi]
     hold: str = "zoh"                            # "zoh" or "continuous", see simulate()
+    tau_min: np.ndarray | None = None            # torque_limits (QP / clipped controllers); None: -effort
+    tau_max: np.ndarray | None = None            # None: +effort of the URDF
     description: str = ""
     path: Path | None = None
 
@@ -98,7 +124,7 @@ class Scenario:
         if not isinstance(doc, dict):
             raise FndgenError(f"{where}: a scenario must be a YAML mapping")
         known = {"name", "description", "robot", "duration", "control_period", "substeps", "initial",
-                 "reference", "gains", "controllers", "wrap_angles", "hold"}
+                 "reference", "gains", "controllers", "wrap_angles", "hold", "torque_limits"}
         unknown = sorted(set(doc) - known)
         if unknown:
             raise FndgenError(f"{where}: unknown key(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
@@ -187,12 +213,29 @@ class Scenario:
 
         ctrls = doc.get("controllers")
         if ctrls is not None:
-            from .runtime import Controller
+            known_ctrls = controller_names()
             ctrls = (ctrls,) if isinstance(ctrls, str) else tuple(ctrls)
-            bad = [c for c in ctrls if c not in Controller.CONTROLLERS]
+            bad = [c for c in ctrls if c not in known_ctrls]
             if bad:
                 raise FndgenError(f"{where}: unknown controller(s) {', '.join(map(str, bad))} "
-                                  f"(known: {', '.join(Controller.CONTROLLERS)})")
+                                  f"(known: {', '.join(known_ctrls)})")
+
+        tau_min = tau_max = None
+        lim = doc.get("torque_limits")
+        if lim is not None:
+            if not isinstance(lim, dict) or not lim or set(lim) - {"min", "max"}:
+                raise FndgenError(f"{where}: torque_limits must be a mapping with max (a list of n numbers or "
+                                  f"one number) and optionally min (default -max)")
+            def bound(v, what):
+                if isinstance(v, list):
+                    return vec(v, what)
+                return np.array([num(v, what)])          # one number: every joint (broadcast in resolve)
+            tau_max = bound(lim["max"], "torque_limits.max") if "max" in lim else None
+            tau_min = bound(lim["min"], "torque_limits.min") if "min" in lim else None
+            if tau_min is None and tau_max is not None:
+                tau_min = -tau_max
+            if tau_max is None and tau_min is not None:
+                raise FndgenError(f"{where}: torque_limits needs max (min defaults to -max)")
 
         wrap_angles = doc.get("wrap_angles", True)
         if not isinstance(wrap_angles, bool):
@@ -200,7 +243,7 @@ class Scenario:
         hold = doc.get("hold", "zoh")
         if hold not in HOLDS:
             raise FndgenError(f"{where}: hold must be one of {', '.join(HOLDS)}, got {hold!r}")
-        sc = cls(wrap_angles=wrap_angles, hold=hold,
+        sc = cls(wrap_angles=wrap_angles, hold=hold, tau_min=tau_min, tau_max=tau_max,
                  name=str(doc.get("name") or (Path(path).stem if path else "scenario")), duration=duration,
                  control_period=dt, substeps=sub, urdf=urdf, tasks=tasks, q_init=q_init,
                  q_offset=vec(init.get("q_offset"), "initial.q_offset"), dq_init=vec(init.get("dq"), "initial.dq"),
@@ -235,6 +278,8 @@ class Setup:
     terms: list[Term]
     K: np.ndarray
     D: np.ndarray
+    tau_min: np.ndarray | None = None
+    tau_max: np.ndarray | None = None
 
     def reference(self, t: float):
         """x_d, dx_d, ddx_d at time t, analytic."""
@@ -308,7 +353,19 @@ def resolve(ctrl, sc: Scenario) -> Setup:
                 raise FndgenError(f"{where}: gains.{name}.{key} must be a scalar, {m} diagonal values or {m}x{m}")
             G[s, s] = block
     x_origin = ctrl.tasks(q_d0, np.zeros(n))[0].copy()
-    return Setup(q_init, dq_init, q_d0, x_origin, offset, terms, K, D)
+    tau_min = tau_max = None
+    if sc.tau_max is not None:
+        def lim(v, what):
+            v = np.asarray(v, float)
+            if v.shape == (1,):
+                return np.full(n, v[0])
+            if v.shape != (n,):
+                raise FndgenError(f"{where}: {what} must have {n} entries (or be one number), got {v.size}")
+            return v
+        tau_min, tau_max = lim(sc.tau_min, "torque_limits.min"), lim(sc.tau_max, "torque_limits.max")
+        if np.any(tau_min > tau_max):
+            raise FndgenError(f"{where}: torque_limits.min > torque_limits.max for some joint")
+    return Setup(q_init, dq_init, q_d0, x_origin, offset, terms, K, D, tau_min, tau_max)
 
 
 # ============================================================================ plant
@@ -402,6 +459,10 @@ class SimResult:
     control_period: float = 1e-3
     substeps: int = 4
     hold: str = "zoh"
+    tau_min: np.ndarray | None = None      # torque-limited controllers only (QP / clipped)
+    tau_max: np.ndarray | None = None
+    qp_status: np.ndarray | None = None    # per step: QP status (0 = solved), -1 for fnd_clipped
+    solver: str = ""                       # "embedded C", "python OSQP", "clip" or ""
 
     @property
     def label(self) -> str:
@@ -422,6 +483,22 @@ class SimResult:
     def max_abs_tau(self) -> np.ndarray:
         return np.max(np.abs(self.tau), axis=0) if len(self.tau) else np.full(len(self.joint_names), np.nan)
 
+    def at_limit(self, rtol: float = 1e-6) -> np.ndarray:
+        """Boolean (steps x n): tau_j within rtol * |bound| (absolute for a zero bound) of tau_min_j or
+        tau_max_j; all False for a run without torque limits."""
+        if self.tau_min is None or self.tau_max is None:
+            return np.zeros(self.tau.shape, dtype=bool)
+        tol_hi = rtol * np.maximum(np.abs(self.tau_max), 1.0)
+        tol_lo = rtol * np.maximum(np.abs(self.tau_min), 1.0)
+        return (self.tau >= self.tau_max - tol_hi) | (self.tau <= self.tau_min + tol_lo)
+
+    def within_limits(self, rtol: float = 1e-9) -> bool:
+        """Every commanded tau within [tau_min, tau_max] (up to rtol * |bound|); True without limits."""
+        if self.tau_min is None or self.tau_max is None:
+            return True
+        return bool(np.all(self.tau <= self.tau_max + rtol * np.maximum(np.abs(self.tau_max), 1.0))
+                    and np.all(self.tau >= self.tau_min - rtol * np.maximum(np.abs(self.tau_min), 1.0)))
+
     def save(self, folder) -> tuple[Path, Path]:
         """`<folder>/<scenario>_<controller>.npz` (all arrays) and `.csv` (main columns)."""
         folder = Path(folder)
@@ -432,7 +509,9 @@ class SimResult:
         np.savez(stem.with_suffix(".npz"), **arrays, controller=self.controller, scenario=self.scenario,
                  task_names=np.array(self.task_names), coord_names=np.array(self.coord_names),
                  joint_names=np.array(self.joint_names), diverged=self.diverged, t_diverged=self.t_diverged,
-                 reason=self.reason, control_period=self.control_period, substeps=self.substeps, hold=self.hold)
+                 reason=self.reason, control_period=self.control_period, substeps=self.substeps, hold=self.hold,
+                 **({} if self.tau_min is None else {"tau_min": self.tau_min, "tau_max": self.tau_max}),
+                 **({} if self.qp_status is None else {"qp_status": self.qp_status}), solver=self.solver)
         header = (["t"] + [f"q_{j}" for j in self.joint_names] + [f"tau_{j}" for j in self.joint_names]
                   + [f"e_{c}" for c in self.coord_names] + [f"V_{t}" for t in self.task_names] + ["S_max"])
         data = np.column_stack([self.t, self.q, self.tau, self.e, self.V, self.S_max])
@@ -451,7 +530,10 @@ def load_result(npz) -> SimResult:
                      **{k: z[k] for k in ("t", "q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "V", "S_max",
                                           "dissipation")},
                      diverged=bool(z["diverged"]), t_diverged=float(z["t_diverged"]), reason=str(z["reason"]),
-                     control_period=float(z["control_period"]), substeps=int(z["substeps"]), hold=str(z["hold"]))
+                     control_period=float(z["control_period"]), substeps=int(z["substeps"]), hold=str(z["hold"]),
+                     tau_min=z["tau_min"] if "tau_min" in z else None, tau_max=z["tau_max"] if "tau_max" in z else None,
+                     qp_status=z["qp_status"] if "qp_status" in z else None,
+                     solver=str(z["solver"]) if "solver" in z else "")
 
 
 # ============================================================================ progress
@@ -505,8 +587,9 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
     if hold not in HOLDS:
         raise FndgenError(f"unknown hold {hold!r} (known: {', '.join(HOLDS)})")
     continuous = hold == "continuous"
-    if controller not in ctrl.CONTROLLERS:
-        raise FndgenError(f"unknown controller {controller!r} (known: {', '.join(ctrl.CONTROLLERS)})")
+    known = tuple(ctrl.CONTROLLERS) + tuple(QP_CONTROLLERS)
+    if controller not in known:
+        raise FndgenError(f"unknown controller {controller!r} (known: {', '.join(known)})")
     plant = plant or Plant(find_urdf(sc, urdf), ctrl.manifest)
     st = setup or resolve(ctrl, sc)
     dt = control_period or sc.control_period
@@ -514,9 +597,16 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
     steps = int(round(sc.duration / dt))
     n = ctrl.n
     K, D = st.K, st.D
-    law = ctrl.controller(controller)
     kwargs = {"K": K, "D": D}
     scale_kwargs = {}
+    limited = controller in QP_CONTROLLERS
+    statuses = None
+    if limited:
+        law, solver, tau_lo, tau_hi, statuses = limited_law(ctrl, controller, st.tau_min, st.tau_max)
+        scale_name = QP_CONTROLLERS[controller][1]
+    else:
+        law, solver, tau_lo, tau_hi = ctrl.controller(controller), "", None, None
+        scale_name = controller
     if controller == "id2":
         Omd_ref = ctrl.omega_d_ref(q_ref=st.q_init)
         kwargs["Omega_d_ref"] = Omd_ref
@@ -543,7 +633,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
                 x_d[wrap] += 2 * np.pi * np.round((x[wrap] - x_d[wrap]) / (2 * np.pi))
             tau = law(q, dq, x_d, dx_d, ddx_d, **kwargs)
             Vk = ctrl.storage(q, dq, x_d, dx_d, K=K)
-            S = ctrl.scaling(controller, q, **scale_kwargs)
+            S = ctrl.scaling(scale_name, q, **scale_kwargs)
         except FndgenError as err:
             diverged, t_div, reason, k_end = True, t, f"controller error: {err}", k
             break
@@ -568,11 +658,81 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
         bar.update((k + 1) / rows)
     bar.done(f"diverged at t = {t_div:.3f} s ({reason})" if diverged else "")
     cut = slice(0, k_end)
+    qp_status = None
+    if statuses is not None:
+        qp_status = np.array(statuses[:k_end] if not continuous else [], dtype=int)
     return SimResult(controller=controller, scenario=sc.name, task_names=list(ctrl.task_names),
                      coord_names=_coord_names(ctrl), joint_names=[j["name"] for j in ctrl.manifest["joints"]],
                      t=t_arr[cut], **{k: v[cut] for k, v in rec.items()}, V=V[cut], S_max=S_max[cut],
                      dissipation=diss[cut], diverged=diverged, t_diverged=t_div, reason=reason,
-                     control_period=dt, substeps=sub, hold=hold)
+                     control_period=dt, substeps=sub, hold=hold, tau_min=tau_lo, tau_max=tau_hi,
+                     qp_status=qp_status, solver=solver)
+
+
+def limited_law(ctrl, controller: str, tau_min=None, tau_max=None):
+    """(law, solver, tau_min, tau_max, statuses) for a torque-limited controller (QP_CONTROLLERS).
+
+    law(q, dq, x_d, dx_d, ddx_d, K=, D=) -> tau, with the signature of the Table I laws; every call appends
+    the solver status to `statuses` (-1 for fnd_clipped). Bounds default to +-effort of the URDF. The QPs
+    use the embedded C solver of a `--qp` build (warm started, one instance per build), else Python OSQP.
+    """
+    from .qp import default_tau_limits
+
+    metric = QP_CONTROLLERS[controller][0]
+    lo0, hi0 = default_tau_limits(ctrl.manifest)
+    lo = lo0 if tau_min is None else np.asarray(tau_min, float)
+    hi = hi0 if tau_max is None else np.asarray(tau_max, float)
+    statuses: list[int] = []
+    if metric is None:
+        def law(q, dq, x_d, dx_d, ddx_d, K=None, D=None):
+            statuses.append(-1)
+            return np.clip(ctrl.fnd(q, dq, x_d, dx_d, ddx_d, K=K, D=D), lo, hi)
+
+        return law, "clip", lo, hi, statuses
+    if "qp" in ctrl.manifest:
+        emb = ctrl.embedded_qp()
+
+        def law(q, dq, x_d, dx_d, ddx_d, K=None, D=None):
+            tau, status = emb.solve(q, dq, x_d, dx_d, ddx_d, lo, hi, metric=metric, K=K, D=D)
+            statuses.append(status)
+            return tau
+
+        return law, "embedded C", lo, hi, statuses
+
+    def law(q, dq, x_d, dx_d, ddx_d, K=None, D=None):
+        tau, status = ctrl.fnd_qp(q, dq, x_d, dx_d, ddx_d, lo, hi, metric=metric, K=K, D=D)
+        statuses.append(status)
+        return tau
+
+    return law, "python OSQP", lo, hi, statuses
+
+
+def peak_torques(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant=None) -> np.ndarray:
+    """max over the run of |tau_j| per joint for the (unconstrained) `controller` through `sc`: the rule
+    behind robots/planar6/scenarios/qp_step.yaml's torque_limits (0.6 x this for FND)."""
+    r = simulate(ctrl, sc, controller, urdf=urdf, plant=plant, progress=False)
+    if r.diverged:
+        raise FndgenError(f"{sc.name}: {controller} diverged ({r.reason}); no peak torques")
+    return r.max_abs_tau()
+
+
+def qp_metrics(r: SimResult, step_task: int = 0, fraction: float = 0.01) -> dict:
+    """Figures of merit of a step in task `step_task` (index) for the torque-limit comparison (docs/qp.md):
+    max over time of |x~_i| for every other task (and their max), the step task's time to `fraction` of its
+    initial error (first time after which it stays below), its final error, max |tau_j|, and the fraction of
+    control steps with each joint (and any joint) at a torque limit."""
+    e0 = r.task_error(step_task)
+    others = {n: float(np.max(r.task_error(i))) for i, n in enumerate(r.task_names) if i != step_task}
+    above = np.nonzero(e0 > fraction * e0[0])[0]
+    k = above[-1] + 1 if len(above) else 0
+    t_conv = float(r.t[k]) if k < len(r.t) and not r.diverged else math.nan
+    lim = r.at_limit()
+    return {"controller": r.controller, "label": r.label, "solver": r.solver, "others": others,
+            "max_other": max(others.values()) if others else 0.0, "t_conv": t_conv, "final": float(e0[-1]),
+            "max_tau": r.max_abs_tau(), "frac_at_limit": lim.mean(axis=0), "frac_any_limit": float(lim.any(axis=1).mean()),
+            "within_limits": r.within_limits(),
+            "qp_failures": int(np.sum(r.qp_status > 0)) if r.qp_status is not None else 0,
+            "diverged": r.diverged}
 
 
 def _law_at(law, t0, dt, sub, st, kwargs, wrap, ctrl):
@@ -613,7 +773,8 @@ def _divergence(q, dq, e, tau) -> str:
 
 
 def run_all(ctrl, sc: Scenario, controllers=None, urdf=None, progress=None, **kw) -> dict[str, SimResult]:
-    """Run several controllers (default: the scenario's list, else all five) sharing one plant model."""
+    """Run several controllers (default: the scenario's list, else the five of Table I) sharing one plant
+    model; names may include the torque-limited QP_CONTROLLERS."""
     names = controllers or sc.controllers or ctrl.CONTROLLERS
     plant = Plant(find_urdf(sc, urdf), ctrl.manifest)
     setup = resolve(ctrl, sc)

@@ -98,3 +98,21 @@ def compile_parallel(jobs: list[tuple[list[str], str]], workers: int | None = No
     with ThreadPoolExecutor(workers) as pool:
         for fut in [pool.submit(one, j) for j in jobs]:
             fut.result()
+
+
+def build_shared_library(commands: list[tuple[list[str], Path]], target: Path, what: str, progress=None) -> Path:
+    """Compile each (compiler command, source) into a private object folder, one process per core,
+    longest source first, then link them into `target`, replaced atomically."""
+    objdir = target.parent / f".obj-{target.name}-{os.getpid()}"
+    objdir.mkdir(parents=True, exist_ok=True)
+    try:
+        ordered = sorted(commands, key=lambda c: -Path(c[1]).stat().st_size)
+        objects = [objdir / f"{k:03d}_{Path(src).stem}.o" for k, (_, src) in enumerate(ordered)]
+        compile_parallel([([*cmd, "-c", str(src), "-o", str(obj)], f"compiling {Path(src).name}")
+                          for (cmd, src), obj in zip(ordered, objects)], progress=progress)
+        tmp = target.with_name(target.name + f".tmp{os.getpid()}")
+        run([compiler("c"), "-shared", *map(str, objects), "-o", str(tmp), "-lm"], f"linking {what}")
+        os.replace(tmp, target)
+    finally:
+        shutil.rmtree(objdir, ignore_errors=True)
+    return target
