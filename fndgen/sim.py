@@ -619,6 +619,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
     V = np.full((rows, r), np.nan)
     S_max, diss = np.full(rows, np.nan), np.full(rows, np.nan)
     t_arr = np.arange(rows) * dt
+    rec_status = np.full(rows, -2, dtype=int)
     q, dq = st.q_init.astype(float).copy(), st.dq_init.astype(float).copy()
     bar = Progress(f"{sc.name} {controller}", sys.stderr.isatty() if progress is None else progress)
     diverged, t_div, reason, k_end = False, math.nan, "", rows
@@ -632,6 +633,9 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
                 # multiple of 2 pi so that the error the controller sees is the wrapped one.
                 x_d[wrap] += 2 * np.pi * np.round((x[wrap] - x_d[wrap]) / (2 * np.pi))
             tau = law(q, dq, x_d, dx_d, ddx_d, **kwargs)
+            if statuses is not None:
+                rec_status[k] = statuses[-1]
+                del statuses[:]           # only the latest is needed (continuous hold calls it per stage)
             Vk = ctrl.storage(q, dq, x_d, dx_d, K=K)
             S = ctrl.scaling(scale_name, q, **scale_kwargs)
         except FndgenError as err:
@@ -658,9 +662,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
         bar.update((k + 1) / rows)
     bar.done(f"diverged at t = {t_div:.3f} s ({reason})" if diverged else "")
     cut = slice(0, k_end)
-    qp_status = None
-    if statuses is not None:
-        qp_status = np.array(statuses[:k_end] if not continuous else [], dtype=int)
+    qp_status = rec_status[cut].copy() if statuses is not None else None
     return SimResult(controller=controller, scenario=sc.name, task_names=list(ctrl.task_names),
                      coord_names=_coord_names(ctrl), joint_names=[j["name"] for j in ctrl.manifest["joints"]],
                      t=t_arr[cut], **{k: v[cut] for k, v in rec.items()}, V=V[cut], S_max=S_max[cut],

@@ -79,3 +79,32 @@ def test_orientation_error_is_compared_on_the_circle(controller, reference):
     for law in ("fnd", "id1", "id2", "pdplus", "nullspace"):
         call = ctrl.controller(law)
         np.testing.assert_allclose(call(q, dq, across, z, z), call(q, dq, near, z, z), rtol=1e-12, atol=1e-9)
+
+
+def test_locked_joints_build_the_reduced_model(tmp_path):
+    """locked_joints → Pinocchio reduced model: a 5-DOF planar6 (j6 locked at 0.3) against the reference."""
+    import fndgen
+    from conftest import robot_files
+    from reference import Reference
+
+    urdf, tasks = robot_files("planar6")
+    text = tasks.read_text()
+    start, end = text.index("  - name: T2"), text.index("  - name: T3")
+    text = text[:start] + text[end:]                                       # drop T2 (1 dim) for 5 DOF
+    text = text.replace("q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
+                        "-0.7853981633974483, -0.7853981633974483]",
+                        "locked_joints: {j6: 0.3}\nq0: [0.0, 0.7853981633974483, -0.7853981633974483, "
+                        "-0.7853981633974483, -0.7853981633974483]")
+    reduced = tmp_path / "tasks.yaml"
+    reduced.write_text(text)
+    manifest = fndgen.build(urdf, reduced, tmp_path / "out", quiet=True)
+    assert manifest["dof"] == 5 and manifest["locked_joints"] == {"j6": 0.3}
+    ctrl, ref = fndgen.load(tmp_path / "out"), Reference(urdf, reduced)
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        q, dq = ref.random_state(rng)
+        Q = ref.quantities(q, dq)
+        M, C, g = ctrl.dynamics(q, dq)
+        x = ctrl.tasks(q, dq)[0]
+        for a, b in ((M, Q["M"]), (C, Q["C"]), (g, Q["g"]), (x, Q["x"])):
+            assert rel_err(a, b) <= TOL
