@@ -35,9 +35,10 @@ def _simulate(args) -> int:
         names = sc.controllers or Controller.CONTROLLERS
     else:
         names = tuple(c.strip() for c in args.controller.split(","))
-        bad = [c for c in names if c not in Controller.CONTROLLERS]
+        known = sim.controller_names()
+        bad = [c for c in names if c not in known]
         if bad:
-            raise FndgenError(f"unknown controller {', '.join(bad)} (known: {', '.join(Controller.CONTROLLERS)}, all)")
+            raise FndgenError(f"unknown controller {', '.join(bad)} (known: {', '.join(known)}, all)")
     ctrl = Controller(args.build_dir)
     out = args.output or Path("sim") / sc.name
     results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None)
@@ -78,7 +79,8 @@ def parser() -> argparse.ArgumentParser:
     m = sub.add_parser("simulate", help="closed-loop simulation of a build through a scenario (paper Sims #1, #2)")
     m.add_argument("build_dir", type=Path, help="build folder (fndgen build ... -o DIR)")
     m.add_argument("--scenario", type=Path, help="scenario YAML (docs/scenarios.md)")
-    m.add_argument("--controller", default="all", help="fnd, id1, id2, pdplus, nullspace, a comma list, or all")
+    m.add_argument("--controller", default="all",
+                   help="fnd, id1, id2, pdplus, nullspace, fnd_qp, identity_qp, fnd_clipped, a comma list, or all")
     m.add_argument("-o", "--output", type=Path, help="output folder (default: sim/<scenario name>)")
     m.add_argument("--urdf", type=Path, help="plant URDF (default: robot.urdf of the scenario)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

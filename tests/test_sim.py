@@ -212,3 +212,82 @@ def test_cli_simulate(built, tmp_path):
     assert p.returncode == 0, p.stderr
     assert "| FND |" in p.stdout and "| PD+ |" in p.stdout and "| Nullspace |" not in p.stdout
     assert (tmp_path / "o" / "summary.md").is_file()
+
+
+# ------------------------------------------------------------------------ torque limits (issue 4, docs/qp.md)
+QP_STEP = SCENARIOS / "qp_step.yaml"
+
+
+@pytest.fixture(scope="module")
+def qp_ctrl(tmp_path_factory):
+    """planar6 built with the embedded OSQP solver (`fndgen build --qp`, ~15 s)."""
+    import fndgen
+
+    from conftest import robot_files
+    out = tmp_path_factory.mktemp("qp_sim") / "planar6"
+    fndgen.build(*robot_files("planar6"), out, quiet=True, qp=True)
+    return fndgen.load(out)
+
+
+def test_qp_step_limits_follow_the_documented_rule(ctrl, plant):
+    """qp_step.yaml's torque_limits = max(0.6 peak |tau_FND|, 1.5 |g(goal)|) per joint, 4 digits."""
+    sc = sim.Scenario.load(QP_STEP)
+    assert sc.controllers == ("fnd_qp", "identity_qp", "fnd_clipped")
+    np.testing.assert_array_equal(sc.tau_min, -sc.tau_max)
+    free = sc.with_(tau_min=None, tau_max=None)
+    r = sim.simulate(ctrl, free, "fnd", plant=plant, progress=False)
+    g_goal = np.abs(ctrl.dynamics(r.q[-1], np.zeros(ctrl.n))[2])
+    rule = np.maximum(0.6 * r.max_abs_tau(), 1.5 * g_goal)
+    np.testing.assert_allclose(sc.tau_max, rule, rtol=1e-3)
+    assert np.all(0.6 * r.max_abs_tau() <= sc.tau_max * (1 + 1e-3))
+    assert 0.6 * r.max_abs_tau()[1] < g_goal[1]      # why the gravity floor: plain 60 % cannot hold the goal
+
+
+def test_qp_demo_runs_and_fnd_qp_disturbs_least(qp_ctrl, plant, tmp_path):
+    # Measured over the full 4 s (docs/qp.md): max |x~| of T2..T5 = 0.0134 (FND-QP), 0.0296 (identity QP),
+    # 0.185 (clipped FND); all within the peaks by 0.3 s. 1.5 s keeps the test short.
+    sc = sim.Scenario.load(QP_STEP).with_(duration=1.5)
+    results = sim.run_all(qp_ctrl, sc, progress=False)
+    m = {}
+    for name, r in results.items():
+        assert not r.diverged, (name, r.reason)
+        assert r.within_limits(), name                                    # tau in [tau_min, tau_max] every step
+        assert r.solver == ("clip" if name == "fnd_clipped" else "embedded C")
+        if name != "fnd_clipped":
+            assert np.all(r.qp_status == 0), (name, np.unique(r.qp_status))
+        m[name] = sim.qp_metrics(r)
+        assert m[name]["frac_any_limit"] > 0.01, name                     # the limits do bind
+        assert m[name]["final"] < 1e-2, name                              # T1 converges (~0.294 m at t = 0)
+    assert m["fnd_qp"]["max_other"] <= m["fnd_clipped"]["max_other"], {k: v["max_other"] for k, v in m.items()}
+    assert m["fnd_qp"]["max_other"] < 0.02 and m["fnd_clipped"]["max_other"] > 0.1
+    text = report.write_simulation(qp_ctrl, results, tmp_path, sc.name)
+    assert "| FND-QP (W = Ω_d) |" in text and "| FND clipped |" in text
+    back = sim.load_result(tmp_path / f"{sc.name}_fnd_qp.npz")
+    np.testing.assert_array_equal(back.tau_max, sc.tau_max)
+    np.testing.assert_array_equal(back.qp_status, results["fnd_qp"].qp_status)
+    assert back.solver == "embedded C"
+
+
+def test_qp_controller_python_fallback_matches_embedded(ctrl, qp_ctrl, plant):
+    """A build without --qp runs the QP controllers on Python OSQP (ctrl.fnd_qp); same torques."""
+    if "qp_fnd_data" not in ctrl.functions:
+        pytest.skip("plain build has no QP-data kernels")
+    sc = sim.Scenario.load(QP_STEP).with_(duration=0.1)
+    a = sim.simulate(ctrl, sc, "fnd_qp", plant=plant, progress=False)
+    b = sim.simulate(qp_ctrl, sc, "fnd_qp", plant=plant, progress=False)
+    assert a.solver == "python OSQP" and b.solver == "embedded C"
+    assert np.all(a.qp_status == 0) and a.at_limit().any()
+    np.testing.assert_allclose(a.tau, b.tau, rtol=1e-6, atol=1e-6 * np.max(np.abs(b.tau)))
+
+
+def test_torque_limits_bad_input(tmp_path):
+    doc = yaml.safe_load(QP_STEP.read_text())
+    for bad, msg in (({"mx": [1] * 6}, "torque_limits must be a mapping"), ({"min": [-1] * 6}, "needs max"),
+                     ({"max": "a lot"}, "must be a number")):
+        d = dict(doc, torque_limits=bad)
+        with pytest.raises(sim.FndgenError, match=msg):
+            sim.Scenario.from_dict(d, tmp_path / "x.yaml")
+    with pytest.raises(sim.FndgenError, match="unknown controller"):
+        sim.Scenario.from_dict(dict(doc, controllers=["fnd_qpp"]), tmp_path / "x.yaml")
+    sc = sim.Scenario.from_dict(dict(doc, torque_limits={"max": 5.0}), tmp_path / "x.yaml")
+    assert sc.tau_max.tolist() == [5.0] and sc.tau_min.tolist() == [-5.0]   # broadcast per joint in resolve
