@@ -42,43 +42,39 @@ def _force_unit(joint: dict) -> str:
 
 
 # ============================================================================ figures
-def plot_storage(results: dict, png, title: str = "") -> None:
-    """Per-task storage V_i of (30): one subplot per task, one line per controller (Figs. 6, 9)."""
+def _stacked(results: dict, png, series, ylabels: list[str], title: str, row_height: float) -> None:
+    """One subplot per row (task, coordinate or joint), one line per controller; series(r, i) -> y."""
     plt = _plt()
     rs = _ordered(results)
-    tasks = rs[0].task_names
-    fig, axes = plt.subplots(len(tasks), 1, figsize=(7, 1.8 * len(tasks) + 0.8), sharex=True)
-    for i, (ax, name) in enumerate(zip(np.atleast_1d(axes), tasks)):
+    fig, axes = plt.subplots(len(ylabels), 1, figsize=(7, row_height * len(ylabels) + 0.8), sharex=True)
+    axes = np.atleast_1d(axes)
+    for i, (ax, ylabel) in enumerate(zip(axes, ylabels)):
         for r in rs:
-            ax.plot(r.t, r.V[:, i], label=r.label)
-        ax.set_ylabel(f"V_{name} [J]")
+            ax.plot(r.t, series(r, i), label=r.label)
+        ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=len(rs))
-    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
-    fig.suptitle(title or "Storage functions per task (30)", fontsize=10)
+    axes[0].legend(fontsize=7, ncol=len(rs))
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(png, dpi=110)
     plt.close(fig)
+
+
+def plot_storage(results: dict, png, title: str = "") -> None:
+    """Per-task storage V_i of (30): one subplot per task, one line per controller (Figs. 6, 9)."""
+    tasks = _ordered(results)[0].task_names
+    _stacked(results, png, lambda r, i: r.V[:, i], [f"V_{name} [J]" for name in tasks],
+             title or "Storage functions per task (30)", 1.8)
 
 
 def plot_errors(results: dict, png, units=None, title: str = "") -> None:
     """Task errors x~ = x - x_d per coordinate, one line per controller (Fig. 7)."""
-    plt = _plt()
-    rs = _ordered(results)
-    coords = rs[0].coord_names
+    coords = _ordered(results)[0].coord_names
     units = units or [""] * len(coords)
-    fig, axes = plt.subplots(len(coords), 1, figsize=(7, 1.6 * len(coords) + 0.8), sharex=True)
-    for i, (ax, name) in enumerate(zip(np.atleast_1d(axes), coords)):
-        for r in rs:
-            ax.plot(r.t, r.e[:, i], label=r.label)
-        ax.set_ylabel(f"{name} error [{units[i]}]" if units[i] else f"{name} error")
-        ax.grid(True, alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=len(rs))
-    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
-    fig.suptitle(title or "Task-space errors", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    _stacked(results, png, lambda r, i: r.e[:, i],
+             [f"{name} error [{u}]" if u else f"{name} error" for name, u in zip(coords, units)],
+             title or "Task-space errors", 1.6)
 
 
 def plot_scaling_time(results: dict, png, title: str = "") -> None:
@@ -99,22 +95,11 @@ def plot_scaling_time(results: dict, png, title: str = "") -> None:
 
 def plot_torques(results: dict, png, joints=None, title: str = "") -> None:
     """Commanded joint forces/torques, one subplot per joint."""
-    plt = _plt()
-    rs = _ordered(results)
-    names = rs[0].joint_names
+    names = _ordered(results)[0].joint_names
     joints = joints or [{} for _ in names]
-    fig, axes = plt.subplots(len(names), 1, figsize=(7, 1.6 * len(names) + 0.8), sharex=True)
-    for j, (ax, name) in enumerate(zip(np.atleast_1d(axes), names)):
-        for r in rs:
-            ax.plot(r.t, r.tau[:, j], label=r.label)
-        ax.set_ylabel(f"τ_{name} [{_force_unit(joints[j])}]")
-        ax.grid(True, alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=len(rs))
-    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
-    fig.suptitle(title or "Commanded joint forces and torques", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    _stacked(results, png, lambda r, j: r.tau[:, j],
+             [f"τ_{name} [{_force_unit(joint)}]" for name, joint in zip(names, joints)],
+             title or "Commanded joint forces and torques", 1.6)
 
 
 # ============================================================================ tables
