@@ -71,7 +71,7 @@ def compile_harness(folder: Path, exe: Path) -> None:
             f"-DSETTINGS={name}_qp_set_settings"]
     inc = [f"-I{folder / i}" for i in info["includes"]]
     sources = list(dict.fromkeys(m["sources"] + info["kernel_sources"] + info["sources"]))
-    timed = {f"{name}.c", f"{name}_fnd.c", f"{name}_qp_fnd_data.c", f"{name}_qp_gravity.c"} | set(info["sources"])
+    timed = {f"{name}.c", f"{name}_fnd.c", f"{name}_qp_fnd_data.c", f"{name}_gravity.c"} | set(info["sources"])
     objdir = exe.with_name(exe.name + ".obj")
     objdir.mkdir(exist_ok=True)
     obj = {s: objdir / (s.replace("/", "__")[:-2] + ".o") for s in sources}

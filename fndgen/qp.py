@@ -169,8 +169,8 @@ def _pattern_of(ctrl) -> dict:
 
 
 def _gravity(ctrl, q):
-    if "qp_gravity" in ctrl.functions:
-        return ctrl.functions["qp_gravity"](q)
+    if "gravity" in ctrl.functions:
+        return ctrl.functions["gravity"](q)
     return ctrl.functions["dynamics"](q, np.zeros(ctrl.n))[2]
 
 
@@ -298,14 +298,14 @@ def emit_solver(outdir, name: str, patterns: dict, manifest: dict, settings: dic
     for f in (qpdir / "osqp").glob(f"{prefix}workspace.*"):  # reproducible output: no timestamp
         f.write_text(_DATE.sub(r"\1.", f.read_text()))
     work = {m: _entry(manifest, f"qp_{m}_data")["work"] for m in METRICS}
-    work["gravity"] = _entry(manifest, "qp_gravity")["work"]
+    work["gravity"] = _entry(manifest, "gravity")["work"]
     joints = manifest["joints"]
     (qpdir / f"{name}_qp.h").write_text(_c_header(name, manifest["dof"]))
     (qpdir / f"{name}_qp.c").write_text(_c_source(name, manifest["dof"], pattern, work, patterns, joints,
                                                            opts.get("rho", 0.1)))
     osqp_sources = sorted(str(p.relative_to(outdir)) for p in (qpdir / "osqp" / "src").glob("*.c"))
     sources = osqp_sources + [f"{QP_DIR}/osqp/{prefix}workspace.c", f"{QP_DIR}/{name}_qp.c"]
-    kernels = [f"{name}_qp_fnd_data.c", f"{name}_qp_identity_data.c", f"{name}_qp_gravity.c"]
+    kernels = [f"{name}_qp_fnd_data.c", f"{name}_qp_identity_data.c", f"{name}_gravity.c"]
     includes = [f"{QP_DIR}/osqp/inc/public", f"{QP_DIR}/osqp/inc/private", f"{QP_DIR}/osqp", QP_DIR, "."]
     (qpdir / "CMakeLists.txt").write_text(_cmake(name, sources, kernels, includes))
     info = {**patterns, "sources": sources, "kernel_sources": kernels, "includes": includes,
@@ -425,7 +425,7 @@ static int data_{metric}(const double* in[12]) {{
 #include "{name}_qp.h"
 #include "{name}_qp_fnd_data.h"
 #include "{name}_qp_identity_data.h"
-#include "{name}_qp_gravity.h"
+#include "{name}_gravity.h"
 
 #if defined(__GNUC__)
 #define API __attribute__((visibility("default")))
@@ -467,7 +467,7 @@ static int gravity(const double q[NV], double g[NV]) {{
   static casadi_int iw[{wg['iw']}];
   static casadi_real w[{wg['w']}];
   arg[0] = q; res[0] = g;
-  return {name}_qp_gravity_kernel(arg, res, iw, w, 0);
+  return {name}_gravity_kernel(arg, res, iw, w, 0);
 }}
 
 static int all_finite(const double* v, int k) {{

@@ -58,7 +58,7 @@ def qp_patterns(spec) -> dict:
     return {
         "formulation": "docs/qp.md: z = (ddq, tau); min 1/2 z'Pz + q'z s.t. l <= Az <= u (OSQP form)",
         "metrics": list(METRICS),
-        "entry_points": {"fnd": "qp_fnd_data", "identity": "qp_identity_data", "gravity": "qp_gravity"},
+        "entry_points": {"fnd": "qp_fnd_data", "identity": "qp_identity_data", "gravity": "gravity"},
         "tau_min": [-float(e) for e in spec.effort],
         "tau_max": [float(e) for e in spec.effort],
         "pattern": patterns(n),
@@ -101,7 +101,7 @@ def qp_data(ts: TaskSpaceDynamics, u: LawInputs, metric: str = "fnd", tau_min: c
 
 def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list:
     """`qp_fnd_data`, `qp_identity_data` (inputs as `fnd` plus tau_min, tau_max; outputs P_x, q, A_x, l, u)
-    and `qp_gravity` (g(q), the safe output when the QP fails)."""
+    (the `gravity` entry point gives the safe output when the QP fails)."""
     from . import EntryPoint, Port  # late: fndgen.laws imports this module
 
     n = ts.spec.dof
@@ -131,8 +131,6 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list:
              Port("u", outs[4], "upper bounds (2n)"),
              Port("h", outs[5], "bias torques C dq + g - alpha tau_ext: tau = M ddq + h")],
             f"OSQP data of the torque-limited QP, {what} (docs/qp.md)."))
-    out.append(EntryPoint("qp_gravity", [base[0]], [Port("g", ts.g, "gravity torques g(q)")],
-                          "Gravity torques: the safe output of the QP controllers when a solve fails."))
     return out
 
 

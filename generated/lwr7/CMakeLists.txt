@@ -25,7 +25,6 @@ add_library(lwr7 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_forward_dynamics.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_fnd_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_identity_data.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_gravity.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7.c
 )
 add_library(fndgen::lwr7 ALIAS lwr7)
@@ -69,7 +68,6 @@ install(FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_forward_dynamics.h
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_fnd_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_identity_data.h
-  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_gravity.h
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/lwr7)
 install(EXPORT lwr7Targets NAMESPACE fndgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lwr7)

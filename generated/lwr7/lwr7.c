@@ -19,7 +19,6 @@
 #include "lwr7_forward_dynamics.h"
 #include "lwr7_qp_fnd_data.h"
 #include "lwr7_qp_identity_data.h"
-#include "lwr7_qp_gravity.h"
 
 static int all_finite(const double* v, int count) {
   int i;
@@ -478,16 +477,6 @@ int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_
   res[4] = u;
   res[5] = h;
   return lwr7_qp_identity_data_kernel(arg, res, iw, w, 0);
-}
-
-int lwr7_qp_gravity(const double q[7], double g[7]) {
-  const casadi_real* arg[1];
-  casadi_real* res[1];
-  casadi_int iw[1];
-  casadi_real w[42];
-  arg[0] = q;
-  res[0] = g;
-  return lwr7_qp_gravity_kernel(arg, res, iw, w, 0);
 }
 
 void lwr7_default_gains(double K[49], double D[49]) {

@@ -220,11 +220,6 @@ int lwr7_qp_fnd_data(const double q[7], const double dq[7], const double x_d[7],
 /*   h: bias torques C dq + g - alpha tau_ext: tau = M ddq + h */
 int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], const double tau_min[7], const double tau_max[7], double P_x[28], double q_lin[7], double A_x[56], double l[14], double u[14], double h[7]);
 
-/* Gravity torques: the safe output of the QP controllers when a solve fails. */
-/*   q: joint positions [rad | m] */
-/*   g: gravity torques g(q) */
-int lwr7_qp_gravity(const double q[7], double g[7]);
-
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void lwr7_default_gains(double K[49], double D[49]);
 

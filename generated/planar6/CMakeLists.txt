@@ -25,7 +25,6 @@ add_library(planar6 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_forward_dynamics.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_fnd_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_identity_data.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_gravity.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6.c
 )
 add_library(fndgen::planar6 ALIAS planar6)
@@ -69,7 +68,6 @@ install(FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_forward_dynamics.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_fnd_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_identity_data.h
-  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_gravity.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/planar6)
 install(EXPORT planar6Targets NAMESPACE fndgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/planar6)

@@ -19,7 +19,6 @@
 #include "planar6_forward_dynamics.h"
 #include "planar6_qp_fnd_data.h"
 #include "planar6_qp_identity_data.h"
-#include "planar6_qp_gravity.h"
 
 static int all_finite(const double* v, int count) {
   int i;
@@ -478,16 +477,6 @@ int planar6_qp_identity_data(const double q[6], const double dq[6], const double
   res[4] = u;
   res[5] = h;
   return planar6_qp_identity_data_kernel(arg, res, iw, w, 0);
-}
-
-int planar6_qp_gravity(const double q[6], double g[6]) {
-  const casadi_real* arg[1];
-  casadi_real* res[1];
-  casadi_int iw[1];
-  casadi_real w[23];
-  arg[0] = q;
-  res[0] = g;
-  return planar6_qp_gravity_kernel(arg, res, iw, w, 0);
 }
 
 void planar6_default_gains(double K[36], double D[36]) {

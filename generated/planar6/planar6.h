@@ -222,11 +222,6 @@ int planar6_qp_fnd_data(const double q[6], const double dq[6], const double x_d[
 /*   h: bias torques C dq + g - alpha tau_ext: tau = M ddq + h */
 int planar6_qp_identity_data(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], const double tau_min[6], const double tau_max[6], double P_x[21], double q_lin[6], double A_x[42], double l[12], double u[12], double h[6]);
 
-/* Gravity torques: the safe output of the QP controllers when a solve fails. */
-/*   q: joint positions [rad | m] */
-/*   g: gravity torques g(q) */
-int planar6_qp_gravity(const double q[6], double g[6]);
-
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void planar6_default_gains(double K[36], double D[36]);
 

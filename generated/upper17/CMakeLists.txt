@@ -25,7 +25,6 @@ add_library(upper17 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_forward_dynamics.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_fnd_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_identity_data.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_gravity.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17.c
 )
 add_library(fndgen::upper17 ALIAS upper17)
@@ -69,7 +68,6 @@ install(FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_forward_dynamics.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_fnd_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_identity_data.h
-  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_gravity.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/upper17)
 install(EXPORT upper17Targets NAMESPACE fndgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/upper17)

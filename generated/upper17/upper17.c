@@ -19,7 +19,6 @@
 #include "upper17_forward_dynamics.h"
 #include "upper17_qp_fnd_data.h"
 #include "upper17_qp_identity_data.h"
-#include "upper17_qp_gravity.h"
 
 static int all_finite(const double* v, int count) {
   int i;
@@ -478,16 +477,6 @@ int upper17_qp_identity_data(const double q[17], const double dq[17], const doub
   res[4] = u;
   res[5] = h;
   return upper17_qp_identity_data_kernel(arg, res, iw, w, 0);
-}
-
-int upper17_qp_gravity(const double q[17], double g[17]) {
-  const casadi_real* arg[1];
-  casadi_real* res[1];
-  casadi_int iw[1];
-  casadi_real w[90];
-  arg[0] = q;
-  res[0] = g;
-  return upper17_qp_gravity_kernel(arg, res, iw, w, 0);
 }
 
 void upper17_default_gains(double K[289], double D[289]) {

@@ -224,11 +224,6 @@ int upper17_qp_fnd_data(const double q[17], const double dq[17], const double x_
 /*   h: bias torques C dq + g - alpha tau_ext: tau = M ddq + h */
 int upper17_qp_identity_data(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], const double tau_min[17], const double tau_max[17], double P_x[153], double q_lin[17], double A_x[306], double l[34], double u[34], double h[17]);
 
-/* Gravity torques: the safe output of the QP controllers when a solve fails. */
-/*   q: joint positions [rad | m] */
-/*   g: gravity torques g(q) */
-int upper17_qp_gravity(const double q[17], double g[17]);
-
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void upper17_default_gains(double K[289], double D[289]);
 
