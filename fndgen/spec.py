@@ -39,6 +39,7 @@ class Task:
     joints: tuple[str, ...] = ()
     description: str = ""
     line: int = 0
+    joint_units: tuple[str, ...] = ()
 
     def units(self) -> list[str]:
         if self.kind == "position":
@@ -46,8 +47,6 @@ class Task:
         if self.kind == "orientation":
             return ["rad"] * self.dim
         return list(self.joint_units)
-
-    joint_units: tuple[str, ...] = ()
 
 
 @dataclass
@@ -255,8 +254,7 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
         if jm.nq != 1 or jm.nv != 1:
             raise FndgenError(f"{urdf_path}: joint '{model.names[jid]}' ({jm.shortname()}) has nq={jm.nq}, nv={jm.nv}; "
                               "fndgen supports 1-dof revolute/prismatic joints with limits (no continuous/floating)")
-        joint_types.append("prismatic" if "Prismatic" in jm.shortname() or jm.shortname().startswith("JointModelP")
-                           else "revolute")
+        joint_types.append("prismatic" if jm.shortname().startswith("JointModelP") else "revolute")
     n = model.nv
     if n == 0:
         raise FndgenError(f"{urdf_path}: the robot has no movable joints")
