@@ -32,7 +32,7 @@ def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
     x_err, xdot_err = ts.errors(u)                        # (5)
     feedback = u.alpha * u.F_ext - ts.mu_d_times(xdot_err) - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
     task_acceleration = u.ddx_d - ts.Jdot_dq + ts.Omega_d_solve(feedback)  # ẍ of (28)/(29) minus J̇q̇
-    return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.M, ca.mtimes(ts.Jinv, task_acceleration))
+    return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.MJinv, task_acceleration)
 
 
 def storage(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:

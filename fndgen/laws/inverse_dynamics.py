@@ -21,7 +21,7 @@ def _torque(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_inv) -> ca.SX:
     x_err, xdot_err = ts.errors(u)
     feedback = u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
     task_acceleration = u.ddx_d - ts.Jdot_dq + Omega_d_inv(feedback)
-    return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.M, ca.mtimes(ts.Jinv, task_acceleration))
+    return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.MJinv, task_acceleration)
 
 
 def torque_id1(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:

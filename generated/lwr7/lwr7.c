@@ -170,7 +170,7 @@ int lwr7_id1(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[864];
+  casadi_real w[870];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -212,7 +212,7 @@ int lwr7_id2(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[876];
+  casadi_real w[882];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

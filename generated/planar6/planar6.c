@@ -170,7 +170,7 @@ int planar6_id1(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[234];
+  casadi_real w[264];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -212,7 +212,7 @@ int planar6_id2(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[234];
+  casadi_real w[264];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

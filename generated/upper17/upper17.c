@@ -170,7 +170,7 @@ int upper17_id1(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2694];
+  casadi_real w[2724];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -212,7 +212,7 @@ int upper17_id2(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2706];
+  casadi_real w[2736];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
