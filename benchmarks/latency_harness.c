@@ -20,38 +20,7 @@
 
 #define REC (5 * NDOF)
 
-static int cmp(const void* a, const void* b) {
-  double x = *(const double*)a, y = *(const double*)b;
-  return (x > y) - (x < y);
-}
-
-static double now_ns(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return 1e9 * (double)t.tv_sec + (double)t.tv_nsec;
-}
-
-/* Reads all complete records of `path`; returns their count (0 on error), *out owns the data. */
-static long read_states(const char* path, double** out) {
-  FILE* f = fopen(path, "rb");
-  long cap = 1024, n = 0;
-  double* buf;
-  if (!f) return 0;
-  buf = malloc(sizeof(double) * REC * (size_t)cap);
-  while (buf) {
-    if (n == cap) {
-      double* bigger = realloc(buf, sizeof(double) * REC * (size_t)(cap *= 2));
-      if (!bigger) { free(buf); buf = NULL; break; }
-      buf = bigger;
-    }
-    if (fread(buf + (size_t)n * REC, sizeof(double), REC, f) != REC) break;
-    ++n;
-  }
-  fclose(f);
-  if (!buf || n == 0) { free(buf); return 0; }
-  *out = buf;
-  return n;
-}
+#include "bench_timing.h"
 
 int main(int argc, char** argv) {
   int calls = argc > 1 ? atoi(argv[1]) : 100000, warm = 2000, k, i;

@@ -95,8 +95,7 @@ def run_harness(exe: Path, calls: int, states: Path, warm_start: int = 1) -> dic
     return out
 
 
-def fmt(x: float) -> str:
-    return latency.fmt(x)
+fmt = latency.fmt
 
 
 def main(argv=None) -> int:
