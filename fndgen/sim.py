@@ -691,22 +691,14 @@ def limited_law(ctrl, controller: str, tau_min=None, tau_max=None):
             return np.clip(ctrl.fnd(q, dq, x_d, dx_d, ddx_d, K=K, D=D), lo, hi)
 
         return law, "clip", lo, hi, statuses
-    if "qp" in ctrl.manifest:
-        emb = ctrl.embedded_qp()
-
-        def law(q, dq, x_d, dx_d, ddx_d, K=None, D=None):
-            tau, status = emb.solve(q, dq, x_d, dx_d, ddx_d, lo, hi, metric=metric, K=K, D=D)
-            statuses.append(status)
-            return tau
-
-        return law, "embedded C", lo, hi, statuses
+    solve, solver = (ctrl.embedded_qp().solve, "embedded C") if "qp" in ctrl.manifest else (ctrl.fnd_qp, "python OSQP")
 
     def law(q, dq, x_d, dx_d, ddx_d, K=None, D=None):
-        tau, status = ctrl.fnd_qp(q, dq, x_d, dx_d, ddx_d, lo, hi, metric=metric, K=K, D=D)
+        tau, status = solve(q, dq, x_d, dx_d, ddx_d, lo, hi, metric=metric, K=K, D=D)
         statuses.append(status)
         return tau
 
-    return law, "python OSQP", lo, hi, statuses
+    return law, solver, lo, hi, statuses
 
 
 def peak_torques(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant=None) -> np.ndarray:
