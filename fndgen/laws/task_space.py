@@ -1,7 +1,8 @@
 """Task-space dynamics (14)-(24): Ω, μ, Ω_d, μ_d, μ̂ from M, C and J.
 
 J is square (Section II-B), so Ω = (J M⁻¹ Jᵀ)⁻¹ = J⁻ᵀ M J⁻¹ and Jᵀ Ω = M J⁻¹: no M⁻¹ is formed.
-J⁻¹ comes from one linear solve J X = I, shared by every quantity and law below.
+J⁻¹ is formed once, shared by every quantity and law below, by block substitution on the
+block-triangular form of J (joint tasks and kinematic branches make J structurally sparse).
 """
 
 from __future__ import annotations
@@ -18,6 +19,26 @@ from ..tasks import SymbolicTasks
 def block_diagonal(A: ca.SX, slices: list[slice]) -> ca.SX:
     """diag(A_11, ..., A_rr) as in (19), (23), (26), (27)."""
     return ca.diagcat(*[A[s, s] for s in slices])
+
+
+def block_triangular_inverse(J: ca.SX) -> ca.SX:
+    """J⁻¹ from the Dulmage-Mendelsohn block-triangular form P_r J P_c = A (lower block triangular):
+    A⁻¹_kk = solve(A_kk, I), A⁻¹_kl = −A⁻¹_kk Σ_{l≤m<k} A_km A⁻¹_ml. Its diagonal blocks are diagonal
+    blocks of A⁻¹, so none is worse conditioned than J; structural zeros of J⁻¹ stay zero."""
+    n = J.size1()
+    nb, rp, cp, rb, _, _, _ = J.sparsity().btf()
+    A = J[rp, cp]
+    blocks = [slice(rb[k], rb[k + 1]) for k in range(nb)]
+    size = [b.stop - b.start for b in blocks]
+    X = [[ca.SX(size[k], size[l]) for l in range(nb)] for k in range(nb)]
+    for k, s in enumerate(blocks):
+        X[k][k] = ca.solve(A[s, s], ca.SX.eye(size[k]))
+        for l in range(k):
+            coupling = sum((ca.mtimes(A[s, blocks[m]], X[m][l]) for m in range(l, k)), ca.SX(size[k], size[l]))
+            X[k][l] = -ca.mtimes(X[k][k], coupling)
+    Jinv = ca.SX(n, n)
+    Jinv[cp, rp] = ca.blockcat(X)
+    return Jinv
 
 
 def solve_block_diagonal(A: ca.SX, slices: list[slice], b: ca.SX) -> ca.SX:
@@ -39,7 +60,7 @@ class TaskSpaceDynamics:
         self.q, self.dq, self.M, self.C, self.g = d.q, d.dq, d.M, d.C, d.g
         self.x, self.J, self.Jdot, self.Jdot_dq = t.x, t.J, t.Jdot, t.Jdot_dq
         self.xdot = ca.mtimes(self.J, self.dq)                             # (3)
-        self.Jinv = ca.solve(self.J, ca.SX.eye(n))                         # one factorization of J
+        self.Jinv = block_triangular_inverse(self.J)                       # one J⁻¹, shared
         self.MJinv = ca.mtimes(self.M, self.Jinv)                          # = Jᵀ Ω
         self.Omega = ca.mtimes(self.Jinv.T, self.MJinv)                    # (15)
         self.Omega_d = block_diagonal(self.Omega, self.slices)             # (19)

@@ -32,6 +32,10 @@ set_target_properties(lwr7 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON POSIT
 target_include_directories(lwr7 PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/lwr7>)
+option(LWR7_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(lwr7 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math $<$<BOOL:${LWR7_NATIVE}>:-march=native>)
+endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)
   target_link_libraries(lwr7 PUBLIC m)

@@ -32,6 +32,10 @@ set_target_properties(planar6 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON PO
 target_include_directories(planar6 PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/planar6>)
+option(PLANAR6_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(planar6 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math $<$<BOOL:${PLANAR6_NATIVE}>:-march=native>)
+endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)
   target_link_libraries(planar6 PUBLIC m)

@@ -32,6 +32,10 @@ set_target_properties(upper17 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON PO
 target_include_directories(upper17 PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/upper17>)
+option(UPPER17_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(upper17 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math $<$<BOOL:${UPPER17_NATIVE}>:-march=native>)
+endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)
   target_link_libraries(upper17 PUBLIC m)

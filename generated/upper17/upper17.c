@@ -85,7 +85,7 @@ int upper17_inertia(const double q[17], double Omega[289], double Omega_d[289]) 
   const casadi_real* arg[1];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[595];
+  casadi_real w[386];
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
@@ -96,7 +96,7 @@ int upper17_coriolis(const double q[17], const double dq[17], double mu[289], do
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[2522];
+  casadi_real w[1775];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -109,7 +109,7 @@ int upper17_fnd(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2780];
+  casadi_real w[2028];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -151,7 +151,7 @@ int upper17_scaling_fnd(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[595];
+  casadi_real w[377];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -170,7 +170,7 @@ int upper17_id1(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2724];
+  casadi_real w[2046];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -212,7 +212,7 @@ int upper17_id2(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2736];
+  casadi_real w[2055];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -256,7 +256,7 @@ int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17]
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2665];
+  casadi_real w[2491];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -292,7 +292,7 @@ int upper17_nullspace(const double q[17], const double dq[17], const double x_d[
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[12582];
+  casadi_real w[12557];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -328,7 +328,7 @@ int upper17_scaling_id1(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[595];
+  casadi_real w[342];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -347,7 +347,7 @@ int upper17_scaling_id2(const double q[17], const double Omega_d_ref[289], doubl
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[608];
+  casadi_real w[370];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -405,7 +405,7 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[756];
+  casadi_real w[442];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -431,7 +431,7 @@ int upper17_qp_fnd_data(const double q[17], const double dq[17], const double x_
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[2892];
+  casadi_real w[1869];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
