@@ -46,6 +46,9 @@ import fndgen  # noqa: E402
 from fndgen import codegen, spec as spec_mod  # noqa: E402
 from reference import Reference  # noqa: E402
 
+#: The CMake target's flags plus -march=native (the generated C links no libpinocchio, so it may).
+CFLAGS_TUNED = CFLAGS + codegen.RT_C_FLAGS + ["-march=native"]
+
 
 def say(msg: str) -> None:
     print(f"latency: {msg}", file=sys.stderr, flush=True)
@@ -84,8 +87,8 @@ def build_dir(robot: str, build_root: Path | None, scratch: Path) -> Path:
     return out
 
 
-def compile_harness(folder: Path, exe: Path) -> None:
-    """Harness + `<robot>.c` + `<robot>_fnd.c` (the timed path) at -O3; the other kernels, which
+def compile_harness(folder: Path, exe: Path, cflags=CFLAGS) -> None:
+    """Harness + `<robot>.c` + `<robot>_fnd.c` (the timed path) with `cflags`; the other kernels, which
     the wrapper file only needs for linking, at -O0 to keep the compile short. Parallel per file."""
     m = json.loads((folder / codegen.MANIFEST).read_text())
     name, n = m["name"], m["dof"]
@@ -96,9 +99,9 @@ def compile_harness(folder: Path, exe: Path) -> None:
     timed = {f"{name}.c", f"{name}_fnd.c"}
     objdir = exe.with_name(exe.name + ".obj")
     objdir.mkdir(exist_ok=True)
-    jobs = [[cc, *CFLAGS, *defs, "-I", str(folder), "-c", str(HARNESS), "-o", str(objdir / "harness.o")]]
+    jobs = [[cc, *cflags, *defs, "-I", str(folder), "-c", str(HARNESS), "-o", str(objdir / "harness.o")]]
     for s in m["sources"]:
-        opt = CFLAGS if s in timed else ["-std=c99", "-O0"]
+        opt = cflags if s in timed else ["-std=c99", "-O0"]
         jobs.append([cc, *opt, "-I", str(folder), "-c", str(folder / s), "-o", str(objdir / (s[:-2] + ".o"))])
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         for job in pool.map(lambda c: subprocess.run(c, check=True), jobs):

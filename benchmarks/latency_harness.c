@@ -5,10 +5,11 @@
          -DDEFAULT_GAINS=lwr7_default_gains -I<build> latency_harness.c <build>/<sources>.c -lm
    (benchmarks/latency.py does the same per file, at -O0 for kernels that are not timed.)
 
-   Usage: harness [calls] [states.bin]
+   Usage: harness [calls] [states.bin [tau.bin]]
      states.bin: native-endian doubles, records of 5*NDOF values (q, dq, x_d, dx_d, ddx_d), e.g.
      random states within the joint limits written by latency.py; the calls cycle through them.
      Without it, q is q0 plus a small LCG perturbation, dq = 0.1*i, x_d = q0, dx_d = ddx_d = 0.
+   tau.bin: first writes tau for every state, in order (untimed; calls may then be 0).
    Only the FND call itself sits between the two clock reads; filling the inputs does not.
    Prints: median_us p99_us max_us sink */
 #define _POSIX_C_SOURCE 199309L
@@ -29,15 +30,27 @@ int main(int argc, char** argv) {
   double *t, *states = NULL;
   long nstates = 0;
   unsigned s = 12345u;
-  if (calls < 1) { fprintf(stderr, "calls must be >= 1\n"); return 2; }
   if (argc > 2 && (nstates = read_states(argv[2], &states)) == 0) {
     fprintf(stderr, "%s: cannot read states (records of %d doubles)\n", argv[2], REC);
     return 2;
   }
-  t = malloc(sizeof(double) * (size_t)calls);
-  if (!t) { fprintf(stderr, "out of memory\n"); return 2; }
   DEFAULT_GAINS(K, D);
   for (i = 0; i < NDOF; ++i) { F[i] = 0.0; te[i] = 0.0; }
+  if (argc > 3) {
+    FILE* out = fopen(argv[3], "wb");
+    long r;
+    if (!out) { fprintf(stderr, "%s: cannot write\n", argv[3]); return 2; }
+    for (r = 0; r < nstates; ++r) {
+      const double* x = states + (size_t)r * REC;
+      FND(x, x + NDOF, x + 2 * NDOF, x + 3 * NDOF, x + 4 * NDOF, F, te, 0.0, K, D, tau);
+      fwrite(tau, sizeof tau, 1, out);
+    }
+    fclose(out);
+    if (calls < 1) { free(states); return 0; }
+  }
+  if (calls < 1) { fprintf(stderr, "calls must be >= 1\n"); return 2; }
+  t = malloc(sizeof(double) * (size_t)calls);
+  if (!t) { fprintf(stderr, "out of memory\n"); return 2; }
   for (k = 0; k < warm + calls; ++k) {
     if (nstates) {
       const double* r = states + (size_t)(k % nstates) * REC;

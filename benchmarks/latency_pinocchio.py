@@ -2,21 +2,24 @@
 """Per-call latency of the generated FND C against a hand-written Pinocchio C++ FND, in one run.
 
 For each robot this reuses benchmarks/latency.py to build the controller and compile
-latency_harness.c (gcc -O3), and compiles benchmarks/pinocchio_fnd.cpp once (g++ with the flags of
-`fndgen.toolchain.bridge_flags()`, -O3 instead of -O1, no -march=native). On the same random states
-within the joint limits (`Reference.random_state`) it then times, pinned to one core:
+latency_harness.c twice: plain gcc -O3 ("O3") and with the CMake target's flags plus -march=native
+("tuned": the generated C links no libpinocchio, so it may). It compiles benchmarks/pinocchio_fnd.cpp
+with the flags of `fndgen.toolchain.bridge_flags()`, -O3 instead of -O1, never -march=native. On the
+same random states within the joint limits (`Reference.random_state`) it then times, pinned to one
+core and interleaved over --rounds rounds so that load on a shared machine hits every variant alike:
 
-  * the generated C `<robot>_fnd` in the C harness (median / p99 / max over --calls),
-  * the hand-written Pinocchio C++ (median / p99 / max over --calls), as written ("plain") and with
+  * the generated C `<robot>_fnd` in the C harness (median / p99 / max),
+  * the hand-written Pinocchio C++ (median / p99 / max), as written ("plain"), with
     computeJointJacobiansTimeVariation skipped because computeCoriolisMatrix already leaves the
-    same joint Jacobians and their time variation in `data` ("reuse"),
+    same joint Jacobians and their time variation in `data` ("reuse"), and that with -DNDEBUG and
+    the same ABI-safe math flags as "tuned" ("reuse+NDEBUG"),
   * the numeric Python reference `tests/reference.py: Reference.fnd` (median),
 
-and checks that the C++ τ equals the generated C's τ (through `fndgen.load(dir).fnd`) on every state.
-Prints a Markdown table on stdout; progress goes to stderr.
+and checks every C and C++ τ against the generated C's τ through `fndgen.load(dir).fnd` on every state.
+Prints Markdown tables on stdout; progress goes to stderr.
 
     python benchmarks/latency_pinocchio.py [--robots planar6 lwr7 upper17] [--calls 100000]
-                                           [--ref-calls 2000] [--build-root DIR]
+                                           [--rounds 5] [--ref-calls 2000] [--build-root DIR]
 """
 
 from __future__ import annotations
@@ -45,7 +48,10 @@ from reference import AXES, Reference  # noqa: E402
 
 CXX_SOURCE = HERE / "pinocchio_fnd.cpp"
 #: C++ variants: (name, extra compile flags, skip computeJointJacobiansTimeVariation)
-VARIANTS = (("plain", (), False), ("reuse", (), True), ("reuse+NDEBUG", ("-DNDEBUG",), True))
+VARIANTS = (("plain", (), False), ("reuse", (), True),
+            ("reuse+NDEBUG", ("-DNDEBUG", "-fno-math-errno", "-fno-trapping-math"), True))
+#: Generated-C variants: plain -O3, and the CMake target's flags with -march=native ("tuned").
+GENERATED = (("O3", lat.CFLAGS), ("tuned", lat.CFLAGS_TUNED))
 
 
 def cxx_flags(extra=()) -> tuple[list[str], list[str]]:
@@ -98,16 +104,34 @@ def write_config(robot: str, ref: Reference, path: Path) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
+def run_rounds(commands: dict, rounds: int) -> dict:
+    """Each command `rounds` times, interleaved (a, b, c, a, b, c, ...), so that load on the shared
+    machine hits every variant alike. Each run prints median p99 max [...] in µs; the result per
+    variant is (median of the medians, median of the p99s, max of the maxima), and the last run's
+    remaining fields."""
+    runs, rest = {k: [] for k in commands}, {}
+    for _ in range(rounds):
+        for k, cmd in commands.items():
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.split()
+            runs[k].append(tuple(map(float, out[:3])))
+            rest[k] = out[3:]
+    return {k: (float(np.median([r[0] for r in v])), float(np.median([r[1] for r in v])),
+                max(r[2] for r in v)) for k, v in runs.items()}, rest
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", nargs="+", default=list(lat.ROBOTS), metavar="ROBOT")
-    ap.add_argument("--calls", type=int, default=100_000, help="timed calls of the generated C and the C++ (1e5)")
+    ap.add_argument("--calls", type=int, default=100_000,
+                    help="timed calls of each generated C and C++ variant, split over the rounds (1e5)")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the timed programs (5)")
     ap.add_argument("--ref-calls", type=int, default=2_000, help="timed calls of the numeric reference")
     ap.add_argument("--states", type=int, default=1000, help="random states the calls cycle through")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--build-root", type=Path,
                     help="folder holding (or receiving) <robot>/ builds and the compiled pinocchio_fnd")
     args = ap.parse_args(argv)
+    per_round = str(max(1, args.calls // args.rounds))
 
     rows = []
     with tempfile.TemporaryDirectory(prefix="fndgen-latency-pin-") as scratch:
@@ -129,9 +153,10 @@ def main(argv=None) -> int:
         ctrls, exes, refs, states = {}, {}, {}, {}
         for r in args.robots:
             ctrls[r] = fndgen.load(folders[r])
-            exes[r] = scratch / f"harness_{r}"
-            lat.say(f"{r}: compiling the harness ({' '.join(lat.CFLAGS)})")
-            lat.compile_harness(folders[r], exes[r])
+            for g, flags in GENERATED:
+                exes[r, g] = scratch / f"harness_{r}_{g}"
+                lat.say(f"{r}: compiling the harness ({' '.join(flags)})")
+                lat.compile_harness(folders[r], exes[r, g], flags)
             refs[r] = Reference(*lat.robot_files(r))
             lat.say(f"{r}: drawing {args.states} random states")
             states[r] = lat.random_states(refs[r], args.states, args.seed)
@@ -154,57 +179,63 @@ def main(argv=None) -> int:
             def rel(t):
                 return float(np.max(np.max(np.abs(t - tau_gen), axis=1) / scale))
 
-            lat.say(f"{r}: generated C harness, {args.calls} calls")
-            out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{r}.bin")],
-                                 check=True, capture_output=True, text=True).stdout.split()
-            c = tuple(map(float, out[:3]))
-            cpp, cpp_err, allocs = {}, {}, {}
+            state_file = str(scratch / f"states_{r}.bin")
+            commands = {("gen", g): [str(exes[r, g]), per_round, state_file] for g, _ in GENERATED}
             for v, extra, reuse in VARIANTS:
-                lat.say(f"{r}: Pinocchio C++ ({v}), {args.calls} calls")
-                tau_file = scratch / f"tau_{r}_{v}.bin"
-                cmd = [str(cxx_result[extra]), str(scratch / f"config_{r}.txt"), str(scratch / f"states_{r}.bin"),
-                       str(tau_file), str(args.calls)] + (["reuse"] if reuse else [])
-                out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.split()
-                cpp[v] = tuple(map(float, out[:3]))
-                allocs[v] = int(out[4])
-                cpp_err[v] = rel(np.fromfile(tau_file).reshape(len(st), n))
+                commands["cpp", v] = ([str(cxx_result[extra]), str(scratch / f"config_{r}.txt"), state_file,
+                                       str(scratch / f"tau_{r}_{v}.bin"), per_round] + (["reuse"] if reuse else []))
+            lat.say(f"{r}: {args.rounds} interleaved rounds of {per_round} calls: "
+                    + ", ".join(f"{a} {b}" for a, b in commands))
+            timed, rest = run_rounds(commands, args.rounds)
+            cpp_err = {v: rel(np.fromfile(scratch / f"tau_{r}_{v}.bin").reshape(len(st), n)) for v, _, _ in VARIANTS}
+            gen_err = {}
+            for g, _ in GENERATED:  # the harness variants themselves against the ctypes library
+                subprocess.run([str(exes[r, g]), "0", state_file, str(scratch / f"tau_{r}_{g}.bin")], check=True)
+                gen_err[g] = rel(np.fromfile(scratch / f"tau_{r}_{g}.bin").reshape(len(st), n))
             lat.say(f"{r}: numeric reference, {args.ref_calls} calls")
             ref_med = lat.median_call_us(lambda *s: ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D), st, args.ref_calls)
-            rows.append(dict(robot=r, n=n, c=c, cpp=cpp, ref=ref_med, cpp_err=cpp_err, ref_err=rel(tau_ref),
-                             allocs=allocs))
+            rows.append(dict(robot=r, n=n, timed=timed, ref=ref_med, cpp_err=cpp_err, gen_err=gen_err,
+                             ref_err=rel(tau_ref), allocs={v: int(rest["cpp", v][1]) for v, _, _ in VARIANTS}))
 
     cflags, _ = cxx_flags()
     shown = [f for f in cflags if not f.startswith("-I")]
     trip = lambda t: " / ".join(lat.fmt(x) for x in t)  # noqa: E731
+    best = VARIANTS[-1][0]
     print(f"<!-- {lat.cpu_model()}; {os.cpu_count()} cores; {pinned}; Python {platform.python_version()}; "
-          f"generated C: {os.environ.get('CC', 'gcc')} {' '.join(lat.CFLAGS)}; pinocchio_fnd.cpp: "
-          f"{os.environ.get('CXX', 'g++')} {' '.join(shown)} + wheel includes, pin {toolchain.versions()['pin']}, "
-          f"eigen {toolchain.versions()['cmeel-eigen']}; {args.states} random states within limits; "
-          f"calls: C and C++ {args.calls} each after 2000 warm-up, reference {args.ref_calls} -->")
+          f"generated C: {os.environ.get('CC', 'gcc')} " + "; ".join(f"{g}: {' '.join(f)}" for g, f in GENERATED)
+          + f"; pinocchio_fnd.cpp: {os.environ.get('CXX', 'g++')} {' '.join(shown)} + wheel includes, pin "
+          f"{toolchain.versions()['pin']}, eigen {toolchain.versions()['cmeel-eigen']}; {args.states} random "
+          f"states within limits; {args.rounds} interleaved rounds of {per_round} calls per variant after 2000 "
+          f"warm-up each (median of round medians, median of round p99s, max); reference {args.ref_calls} calls -->")
     print()
-    print("| robot | DOF | generated C median / p99 / max µs | p99/median | Pinocchio C++ median / p99 / max µs "
-          "| numeric Python reference median µs | generated / C++ | generated / Python |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print(f"| robot | DOF | generated C tuned median / p99 / max µs | p99/median | generated C -O3 median µs "
+          f"| Pinocchio C++ {best} median / p99 / max µs | numeric Python reference median µs "
+          f"| tuned / C++ | -O3 / C++ | tuned / Python |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for w in rows:
-        c, p = w["c"], w["cpp"]["plain"]
-        print(f"| {w['robot']} | {w['n']} | {trip(c)} | {c[1] / c[0]:.2f} | {trip(p)} "
-              f"| {lat.fmt(w['ref'])} | {c[0] / p[0]:.2f} | {c[0] / w['ref']:.4f} |")
+        t = w["timed"]
+        c, o3, p = t["gen", "tuned"], t["gen", "O3"], t["cpp", best]
+        print(f"| {w['robot']} | {w['n']} | {trip(c)} | {c[1] / c[0]:.2f} | {lat.fmt(o3[0])} | {trip(p)} "
+              f"| {lat.fmt(w['ref'])} | {c[0] / p[0]:.2f} | {o3[0] / p[0]:.2f} | {c[0] / w['ref']:.4f} |")
     print()
-    print("C++ variants (same run): " + "; ".join(
-        f"**{v}** ({' '.join(extra) or 'bridge_flags -O3'}"
-        f"{', no computeJointJacobiansTimeVariation' if reuse else ''})" for v, extra, reuse in VARIANTS) + ".")
+    print("Generated C variants: " + "; ".join(f"**{g}** ({' '.join(f)})" for g, f in GENERATED)
+          + ". C++ variants: " + "; ".join(
+              f"**{v}** ({' '.join(extra) or 'bridge_flags -O3'}"
+              f"{', no computeJointJacobiansTimeVariation' if reuse else ''})" for v, extra, reuse in VARIANTS) + ".")
     print()
-    print("| robot | " + " | ".join(f"C++ {v} median / p99 / max µs | generated / C++ {v}" for v, _, _ in VARIANTS)
+    print("| robot | " + " | ".join(f"C++ {v} median / p99 / max µs | tuned / C++ {v}" for v, _, _ in VARIANTS)
           + " |")
     print("|---|" + "---:|---:|" * len(VARIANTS))
     for w in rows:
-        c = w["c"]
-        print(f"| {w['robot']} | " + " | ".join(f"{trip(w['cpp'][v])} | {c[0] / w['cpp'][v][0]:.2f}"
+        t = w["timed"]
+        print(f"| {w['robot']} | " + " | ".join(f"{trip(t['cpp', v])} | {t['gen', 'tuned'][0] / t['cpp', v][0]:.2f}"
                                                for v, _, _ in VARIANTS) + " |")
     print()
     print("Max over all states of |τ − τ_generated|∞ / |τ_generated|∞ (τ_generated from fndgen.load(dir).fnd): "
-          + "; ".join(f"{w['robot']}: " + ", ".join(f"C++ {v} {w['cpp_err'][v]:.1e}" for v, _, _ in VARIANTS)
-                      + f", reference {w['ref_err']:.1e}" for w in rows) + ".")
+          + "; ".join(f"{w['robot']}: " + ", ".join(
+              [f"C {g} {w['gen_err'][g]:.1e}" for g, _ in GENERATED]
+              + [f"C++ {v} {w['cpp_err'][v]:.1e}" for v, _, _ in VARIANTS]) + f", reference {w['ref_err']:.1e}"
+              for w in rows) + ".")
     print("Heap allocations inside the C++ timed loops: "
           + ", ".join(f"{w['robot']} " + "/".join(str(w['allocs'][v]) for v, _, _ in VARIANTS) for w in rows) + ".")
     return 0

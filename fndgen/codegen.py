@@ -27,6 +27,9 @@ FUNCTION_OPTIONS = {"cse": True}
 CODEGEN_OPTIONS = {"with_header": True, "casadi_int": "int", "verbose": False}
 #: Flags of the shared library behind the Python callables (real-time users pick theirs in CMake).
 C_FLAGS = ["-std=c99", "-fPIC"]
+#: Flags of the CMake target (gcc/clang): FMA contraction where the CPU has it, no errno from libm,
+#: no trap assumptions. NaN/Inf still propagate, which the status checks rely on (no -ffast-math).
+RT_C_FLAGS = ["-ffp-contract=fast", "-fno-math-errno", "-fno-trapping-math"]
 #: gcc's optimisation passes grow superlinearly on multi-megabyte straight-line kernels: those are
 #: compiled at -O0 (seconds instead of minutes), the rest at -O1.
 LARGE_SOURCE_BYTES = 600_000
@@ -247,6 +250,10 @@ set_target_properties({name} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON POS
 target_include_directories({name} PUBLIC
   $<BUILD_INTERFACE:${{CMAKE_CURRENT_SOURCE_DIR}}>
   $<INSTALL_INTERFACE:${{CMAKE_INSTALL_INCLUDEDIR}}/{name}>)
+option({N}_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options({name} PRIVATE {" ".join(RT_C_FLAGS)} $<$<BOOL:${{{N}_NATIVE}}>:-march=native>)
+endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)
   target_link_libraries({name} PUBLIC m)
