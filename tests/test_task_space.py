@@ -1,0 +1,78 @@
+"""block_triangular_inverse: J⁻¹ by substitution on the block-triangular form, against numpy."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from fndgen.laws.task_space import block_triangular_inverse
+
+
+def _two_arms_and_joint_rows() -> np.ndarray:
+    """The sparsity of upper17's J: torso (3) + two 7-joint arms, a 6-D hand task per arm over torso and
+    arm, and unit rows for the torso joints and one joint per arm."""
+    n = 17
+    S = np.zeros((n, n), bool)
+    right, left = list(range(3, 10)), list(range(10, 17))
+    S[0:6, [0, 1, 2] + right] = True
+    S[6:12, [0, 1, 2] + left] = True
+    for row, col in zip(range(12, 17), [0, 1, 2, 5, 12]):
+        S[row, col] = True
+    return S
+
+
+PATTERNS = {
+    "dense": np.ones((6, 6), bool),
+    "lower_triangular_permuted": np.tril(np.ones((5, 5), bool))[[3, 0, 4, 1, 2]][:, [1, 4, 0, 2, 3]],
+    "two_arms_and_joint_rows": _two_arms_and_joint_rows(),
+}
+
+
+def _inverse_function(pattern: np.ndarray) -> ca.Function:
+    rows, cols = np.nonzero(pattern.T)  # column-major nonzero order
+    sp = ca.Sparsity.triplet(pattern.shape[0], pattern.shape[1], cols.tolist(), rows.tolist())
+    J = ca.SX.sym("J", sp)
+    return ca.Function("Jinv", [J], [ca.densify(block_triangular_inverse(J))]), sp
+
+
+@pytest.mark.parametrize("name", sorted(PATTERNS))
+def test_matches_numpy_inverse(name):
+    pattern = PATTERNS[name]
+    f, sp = _inverse_function(pattern)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        A = np.where(pattern, rng.normal(size=pattern.shape), 0.0)
+        A[pattern & (np.eye(len(A)) > 0)] += 3.0 * np.sign(A[pattern & (np.eye(len(A)) > 0)])
+        if np.linalg.cond(A) > 1e8:
+            continue
+        values = ca.DM(ca.Sparsity.dense(*A.shape), A.ravel(order="F").tolist())
+        got = np.array(f(values[sp]))
+        want = np.linalg.inv(A)
+        assert np.abs(got - want).max() <= 1e-10 * np.linalg.cond(A) * max(1.0, np.abs(want).max())
+
+
+def test_structural_zeros_stay_zero():
+    """Zeros of J⁻¹ that follow from the block structure (an arm's task does not move the other arm)
+    are structural, so later products skip them."""
+    pattern = PATTERNS["two_arms_and_joint_rows"]
+    _, sp = _inverse_function(pattern)
+    Jinv = block_triangular_inverse(ca.SX.sym("J", sp))
+    assert Jinv.nnz() < pattern.size
+    rng = np.random.default_rng(3)
+    A = np.where(pattern, rng.normal(size=pattern.shape), 0.0)
+    inv = np.linalg.inv(A)
+    zero = np.abs(inv) < 1e-10 * np.abs(inv).max()  # numpy leaves rounding noise where the true value is 0
+    structural = np.array(ca.DM(Jinv.sparsity(), 1)) == 0
+    assert structural.sum() > 0 and np.all(zero[structural])
+
+
+def test_singular_block_gives_nonfinite_or_huge():
+    """A singular diagonal block (here a rank-deficient hand block) cannot pass as a regular inverse:
+    the C wrappers' guard 1/||J⁻¹||_F then reports SINGULAR."""
+    pattern = PATTERNS["two_arms_and_joint_rows"]
+    f, sp = _inverse_function(pattern)
+    rng = np.random.default_rng(5)
+    A = np.where(pattern, rng.normal(size=pattern.shape), 0.0)
+    A[1, :] = A[0, :]  # two equal rows in the right-hand block
+    values = ca.DM(ca.Sparsity.dense(*A.shape), A.ravel(order="F").tolist())
+    got = np.array(f(values[sp]))
+    assert not np.all(np.isfinite(got)) or 1.0 / np.linalg.norm(got) < 1e-6
