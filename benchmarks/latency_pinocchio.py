@@ -49,7 +49,7 @@ from reference import AXES, Reference  # noqa: E402
 CXX_SOURCE = HERE / "pinocchio_fnd.cpp"
 #: C++ variants: (name, extra compile flags, skip computeJointJacobiansTimeVariation)
 VARIANTS = (("plain", (), False), ("reuse", (), True),
-            ("reuse+NDEBUG", ("-DNDEBUG", "-fno-math-errno", "-fno-trapping-math"), True))
+            ("reuse+NDEBUG", ("-DNDEBUG", "-fno-math-errno", "-fno-trapping-math", "-fno-omit-frame-pointer"), True))
 #: Generated-C variants: plain -O3, and the CMake target's flags with -march=native ("tuned").
 GENERATED = (("O3", lat.CFLAGS), ("tuned", lat.CFLAGS_TUNED))
 

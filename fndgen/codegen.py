@@ -29,7 +29,9 @@ CODEGEN_OPTIONS = {"with_header": True, "casadi_int": "int", "verbose": False}
 C_FLAGS = ["-std=c99", "-fPIC"]
 #: Flags of the CMake target (gcc/clang): FMA contraction where the CPU has it, no errno from libm,
 #: no trap assumptions. NaN/Inf still propagate, which the status checks rely on (no -ffast-math).
-RT_C_FLAGS = ["-ffp-contract=fast", "-fno-math-errno", "-fno-trapping-math"]
+#: A frame pointer makes the kernels' many spill slots rbp- instead of rsp-relative (no SIB byte:
+#: about 5 % less code, which these straight-line kernels are bound by; docs/latency.md).
+RT_C_FLAGS = ["-ffp-contract=fast", "-fno-math-errno", "-fno-trapping-math", "-fno-omit-frame-pointer"]
 #: gcc's optimisation passes grow superlinearly on multi-megabyte straight-line kernels: those are
 #: compiled at -O0 (seconds instead of minutes), the rest at -O1.
 LARGE_SOURCE_BYTES = 600_000

@@ -34,7 +34,7 @@ target_include_directories(lwr7 PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/lwr7>)
 option(LWR7_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(lwr7 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math $<$<BOOL:${LWR7_NATIVE}>:-march=native>)
+  target_compile_options(lwr7 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer $<$<BOOL:${LWR7_NATIVE}>:-march=native>)
 endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)

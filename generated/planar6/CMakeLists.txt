@@ -34,7 +34,7 @@ target_include_directories(planar6 PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/planar6>)
 option(PLANAR6_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(planar6 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math $<$<BOOL:${PLANAR6_NATIVE}>:-march=native>)
+  target_compile_options(planar6 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer $<$<BOOL:${PLANAR6_NATIVE}>:-march=native>)
 endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)

@@ -34,7 +34,7 @@ target_include_directories(upper17 PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/upper17>)
 option(UPPER17_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(upper17 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math $<$<BOOL:${UPPER17_NATIVE}>:-march=native>)
+  target_compile_options(upper17 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer $<$<BOOL:${UPPER17_NATIVE}>:-march=native>)
 endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)
