@@ -76,3 +76,18 @@ def test_singular_block_gives_nonfinite_or_huge():
     values = ca.DM(ca.Sparsity.dense(*A.shape), A.ravel(order="F").tolist())
     got = np.array(f(values[sp]))
     assert not np.all(np.isfinite(got)) or 1.0 / np.linalg.norm(got) < 1e-6
+
+
+def test_structurally_singular_falls_back_to_a_plain_solve():
+    """A zero row (a task no joint moves) leaves no square block-triangular form; the inverse is then
+    the plain solve, non-finite or huge, so the q0 check and the runtime guard both see the singularity."""
+    pattern = PATTERNS["dense"].copy()
+    pattern[2, :] = False
+    f, sp = _inverse_function(pattern)
+    A = np.where(pattern, np.random.default_rng(9).normal(size=pattern.shape), 0.0)
+    values = ca.DM(ca.Sparsity.dense(*A.shape), A.ravel(order="F").tolist())
+    got = np.array(f(values[sp]))
+    J = ca.SX.sym("J", sp)
+    plain = np.array(ca.Function("plain", [J], [ca.densify(ca.solve(J, ca.SX.eye(6)))])(values[sp]))
+    np.testing.assert_array_equal(got, plain)
+    assert not np.all(np.isfinite(got)) or 1.0 / np.linalg.norm(got) < 1e-6

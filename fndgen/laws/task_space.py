@@ -26,7 +26,9 @@ def block_triangular_inverse(J: ca.SX) -> ca.SX:
     A⁻¹_kk = solve(A_kk, I), A⁻¹_kl = −A⁻¹_kk Σ_{l≤m<k} A_km A⁻¹_ml. Its diagonal blocks are diagonal
     blocks of A⁻¹, so none is worse conditioned than J; structural zeros of J⁻¹ stay zero."""
     n = J.size1()
-    nb, rp, cp, rb, _, _, _ = J.sparsity().btf()
+    nb, rp, cp, rb, cb, _, _ = J.sparsity().btf()
+    if list(rb) != list(cb):  # structurally singular: no square blocks; the q0 check reports the tasks
+        return ca.solve(J, ca.SX.eye(n))
     A = J[rp, cp]
     blocks = [slice(rb[k], rb[k + 1]) for k in range(nb)]
     size = [b.stop - b.start for b in blocks]
@@ -55,7 +57,6 @@ class TaskSpaceDynamics:
 
     def __post_init__(self):
         d, t = self.dyn, self.tasks
-        n = self.spec.dof
         self.slices = self.spec.task_slices()
         self.q, self.dq, self.M, self.C, self.g = d.q, d.dq, d.M, d.C, d.g
         self.x, self.J, self.Jdot, self.Jdot_dq = t.x, t.J, t.Jdot, t.Jdot_dq
