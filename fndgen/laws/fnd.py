@@ -28,11 +28,8 @@ def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
         + MJ⁻¹ẍ_d + MJ⁻¹Ω_d⁻¹(μ_dẋ_d − Dẋ̃ − Kx̃)                   (line 3)
       = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − (μ_d + D)ẋ̃ − Kx̃)).
     """
-    K, D = ts.block(u.K), ts.block(u.D)
-    x_err, xdot_err = ts.errors(u)                        # (5)
-    feedback = u.alpha * u.F_ext - ts.mu_d_times(xdot_err) - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
-    task_acceleration = u.ddx_d - ts.Jdot_dq + ts.Omega_d_solve(feedback)  # ẍ of (28)/(29) minus J̇q̇
-    return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.MJinv, task_acceleration)
+    feedback, xdot_err = ts.pd_feedback(u)
+    return ts.decoupled_torque(u, ts.Omega_d_solve, feedback - ts.mu_d_times(xdot_err))
 
 
 def storage(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:

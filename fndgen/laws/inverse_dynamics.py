@@ -15,13 +15,9 @@ from .task_space import TaskSpaceDynamics, block_diagonal, solve_block_diagonal
 
 
 def _torque(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_inv) -> ca.SX:
-    """With JᵀΩΩ_d⁻¹μ̂ẋ = Cq̇ − MJ⁻¹J̇q̇ and JᵀΩΩ_d⁻¹Ω_dẍ_d = MJ⁻¹ẍ_d:
-    τ = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − Dẋ̃ − Kx̃))."""
-    K, D = ts.block(u.K), ts.block(u.D)
-    x_err, xdot_err = ts.errors(u)
-    feedback = u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
-    task_acceleration = u.ddx_d - ts.Jdot_dq + Omega_d_inv(feedback)
-    return ts.g + ca.mtimes(ts.C, ts.dq) - u.alpha * u.tau_ext + ca.mtimes(ts.MJinv, task_acceleration)
+    """τ = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − Dẋ̃ − Kx̃))."""
+    feedback, _ = ts.pd_feedback(u)
+    return ts.decoupled_torque(u, Omega_d_inv, feedback)
 
 
 def torque_id1(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:

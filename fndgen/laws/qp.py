@@ -67,9 +67,7 @@ def qp_patterns(spec) -> dict:
 
 def _target_force(ts: TaskSpaceDynamics, u: LawInputs, metric: str) -> ca.SX:
     """W a* for the metric (see module docstring)."""
-    K, D = ts.block(u.K), ts.block(u.D)
-    x_err, xdot_err = ts.errors(u)
-    feedback = u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
+    feedback, xdot_err = ts.pd_feedback(u)
     if metric == "fnd":
         return ca.mtimes(ts.Omega_d, u.ddx_d) + feedback - ts.mu_d_times(xdot_err)
     if metric == "identity":

@@ -90,6 +90,18 @@ class TaskSpaceDynamics:
             x_err = ca.vertcat(*wrapped)
         return x_err, self.xdot - u.dx_d
 
+    def pd_feedback(self, u) -> tuple[ca.SX, ca.SX]:
+        """(αF_ext − Dẋ̃ − Kx̃, ẋ̃) with the block-diagonal gains (26), (27) and the errors (5)."""
+        K, D = self.block(u.K), self.block(u.D)
+        x_err, xdot_err = self.errors(u)
+        return u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err), xdot_err
+
+    def decoupled_torque(self, u, Omega_d_inv, feedback: ca.SX) -> ca.SX:
+        """τ = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹ feedback), the form shared by (25) and inverse
+        dynamics: JᵀΩΩ_d⁻¹ = MJ⁻¹Ω_d⁻¹, JᵀΩΩ_d⁻¹Ω_dẍ_d = MJ⁻¹ẍ_d, JᵀΩΩ_d⁻¹μ̂ẋ = Cq̇ − MJ⁻¹J̇q̇ (no M⁻¹)."""
+        task_acceleration = u.ddx_d - self.Jdot_dq + Omega_d_inv(feedback)  # ẍ of (28)/(29) minus J̇q̇
+        return self.g + ca.mtimes(self.C, self.dq) - u.alpha * u.tau_ext + ca.mtimes(self.MJinv, task_acceleration)
+
     def Omega_d_solve(self, b: ca.SX) -> ca.SX:
         """Ω_d⁻¹ b."""
         return solve_block_diagonal(self.Omega, self.slices, b)

@@ -109,7 +109,7 @@ int planar6_fnd(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[247];
+  casadi_real w[249];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

@@ -109,7 +109,7 @@ int upper17_fnd(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2028];
+  casadi_real w[2094];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
