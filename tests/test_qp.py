@@ -33,8 +33,6 @@ def _build_with_qp(name, out):
     u = LawInputs.symbols(spec.dof)
     # only what these tests call (and `gravity`, the safe output of the guarded laws): faster builds
     entries = [e for e in entry_points(ts, u) if e.name in KEEP or e.name.startswith("qp_")]
-    have = {e.name for e in entries}
-    entries += [e for e in laws_qp.entry_points(ts, u) if e.name not in have]  # before/after integration
     manifest = codegen.generate(spec, entries, out)
     codegen.compile_library(out, manifest)
     if "qp" not in manifest or not (out / qp.QP_DIR).is_dir():

@@ -72,7 +72,7 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
                                          Port("mu_d", ts.mu_d, "block diagonal of mu (23)"),
                                          Port("mu_hat", ts.mu_hat(), "Omega_d (J M^-1 C - Jdot) J^-1 (21)")],
                    "Task-space Coriolis/centrifugal matrices (17), (21), (23)."),
-        EntryPoint("fnd", [q, dq, *refs, *ext, *gains], [Port("tau", fnd.torque(ts, u), "joint torques (25)")],
+        EntryPoint("fnd", law_inputs, [Port("tau", fnd.torque(ts, u), "joint torques (25)")],
                    "Full natural decoupling control law (25).", guard=guard),
         EntryPoint("scaling_fnd", [q], [Port("S", fnd.scaling(ts), "J^T Omega Omega_d^-1")],
                    "FND feedback scaling matrix (Table I, third column).", batch=True),
@@ -101,4 +101,4 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
                    [Port("ddq", ts.dyn.forward_dynamics(ts.q, ts.dq, tau), "joint accelerations")],
                    "Forward dynamics (1) from Pinocchio's aba (for simulation)."),
     ]
-    return entries + qp.entry_points(ts, u)
+    return entries + qp.entry_points(ts, u, law_inputs)

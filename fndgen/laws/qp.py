@@ -97,21 +97,14 @@ def qp_data(ts: TaskSpaceDynamics, u: LawInputs, metric: str = "fnd", tau_min: c
             "patterns": pat}
 
 
-def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list:
-    """`qp_fnd_data`, `qp_identity_data` (inputs as `fnd` plus tau_min, tau_max; outputs P_x, q, A_x, l, u)
-    (the `gravity` entry point gives the safe output when the QP fails)."""
+def entry_points(ts: TaskSpaceDynamics, u: LawInputs, law_inputs: list) -> list:
+    """`qp_fnd_data`, `qp_identity_data` (inputs: the ports `law_inputs` of `fnd` plus tau_min, tau_max;
+    outputs P_x, q, A_x, l, u) (the `gravity` entry point gives the safe output when the QP fails)."""
     from . import EntryPoint, Port  # late: fndgen.laws imports this module
 
     n = ts.spec.dof
     tau_min, tau_max = ca.SX.sym("tau_min", n), ca.SX.sym("tau_max", n)
-    base = [Port("q", ts.q, "joint positions [rad | m]"), Port("dq", ts.dq, "joint velocities [rad/s | m/s]"),
-            Port("x_d", u.x_d, "desired task coordinates (8)"), Port("dx_d", u.dx_d, "desired task velocities"),
-            Port("ddx_d", u.ddx_d, "desired task accelerations"),
-            Port("F_ext", u.F_ext, "external task-space forces (12)"),
-            Port("tau_ext", u.tau_ext, "external joint torques (1)"),
-            Port("alpha", u.alpha, "1: feed back external forces, 0: do not (25)"),
-            Port("K", u.K, "stiffness (26), n x n, only diagonal blocks read"),
-            Port("D", u.D, "damping (27), n x n, only diagonal blocks read"),
+    base = [*law_inputs,
             Port("tau_min", tau_min, "lower torque bounds (-inf allowed)"),
             Port("tau_max", tau_max, "upper torque bounds (+inf allowed)")]
     out = []
