@@ -168,12 +168,6 @@ def _pattern_of(ctrl) -> dict:
     return ctrl.manifest.get("qp", {}).get("pattern") or qp_pattern(ctrl.n)
 
 
-def _gravity(ctrl, q):
-    if "gravity" in ctrl.functions:
-        return ctrl.functions["gravity"](q)
-    return ctrl.functions["dynamics"](q, np.zeros(ctrl.n))[2]
-
-
 def _vec(v, n, name):
     a = np.asarray(v, float).reshape(-1)
     if a.shape != (n,):
@@ -205,7 +199,7 @@ def fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, metric="fn
             ctrl._zeros(F_ext), ctrl._zeros(tau_ext), float(alpha), K, D]
 
     def fail(status, res=None):
-        g = _gravity(ctrl, q) if np.all(np.isfinite(q)) else np.zeros(n)
+        g = ctrl.functions["gravity"](q) if np.all(np.isfinite(q)) else np.zeros(n)
         out = safe_torque(g, tau_min, tau_max)
         return (out, status, res) if return_info else (out, status)
 

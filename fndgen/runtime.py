@@ -87,7 +87,6 @@ class EntryPoint:
         status = self._fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
         return (outs[0] if len(outs) == 1 else tuple(outs)), status
 
-
     def batch(self, first, *shared):
         """Evaluate for every row of `first` (items x size of the first input) in one C loop; the
         other inputs are shared. Outputs get a leading item axis."""
