@@ -94,7 +94,7 @@ class Scenario:
     terms: list[Term] = field(default_factory=list)
     gains: dict | None = None                    # {task: {"K": .., "D": ..}}; None: the build's defaults
     controllers: tuple[str, ...] | None = None
-    wrap_angles: bool = True                     # wrap orientation errors to (-pi, pi]
+    wrap_angles: bool = True                     # record x_d shifted so that x - x_d is wrapped
     hold: str = "zoh"                            # "zoh" or "continuous", see simulate()
     tau_min: np.ndarray | None = None            # torque_limits (QP / clipped controllers); None: -effort
     tau_max: np.ndarray | None = None            # None: +effort of the URDF
@@ -630,7 +630,8 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
             x, J, _ = ctrl.tasks(q, dq)
             if wrap is not None:
                 # The generated orientation coordinates are atan2 angles in (-pi, pi]: shift x_d by a
-                # multiple of 2 pi so that the error the controller sees is the wrapped one.
+                # multiple of 2 pi so that the recorded error x - x_d is the wrapped one (the laws
+                # wrap their errors themselves).
                 x_d[wrap] += 2 * np.pi * np.round((x[wrap] - x_d[wrap]) / (2 * np.pi))
             tau = law(q, dq, x_d, dx_d, ddx_d, **kwargs)
             if statuses is not None:
@@ -653,7 +654,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
         if k == rows - 1:
             break
         if continuous:
-            q, dq = plant.rk4(q, dq, _law_at(law, t, dt, sub, st, kwargs, wrap, ctrl), dt / sub, sub)
+            q, dq = plant.rk4(q, dq, _law_at(law, t, dt, sub, st, kwargs), dt / sub, sub)
         else:
             q, dq = plant.rk4(q, dq, tau, dt / sub, sub)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
@@ -729,9 +730,10 @@ def qp_metrics(r: SimResult, step_task: int = 0, fraction: float = 0.01) -> dict
             "diverged": r.diverged}
 
 
-def _law_at(law, t0, dt, sub, st, kwargs, wrap, ctrl):
+def _law_at(law, t0, dt, sub, st, kwargs):
     """tau(q, dq) for the continuous-time mode; RK4 stages are visited in the order
-    t0, t0+h/2, t0+h/2, t0+h, t0+h, ... so the stage time is tracked with a counter."""
+    t0, t0+h/2, t0+h/2, t0+h, t0+h, ... so the stage time is tracked with a counter. The laws wrap
+    orientation errors themselves (TaskSpaceDynamics.errors), so x_d is passed as the reference gives it."""
     h, count = dt / sub, [0]
     offsets = [0.0, 0.5, 0.5, 1.0]
 
@@ -739,11 +741,7 @@ def _law_at(law, t0, dt, sub, st, kwargs, wrap, ctrl):
         i = count[0]
         count[0] += 1
         t = t0 + (i // 4 + offsets[i % 4]) * h
-        x_d, dx_d, ddx_d = st.reference(t)
-        if wrap is not None:
-            x = ctrl.tasks(q, dq)[0]
-            x_d[wrap] += 2 * np.pi * np.round((x[wrap] - x_d[wrap]) / (2 * np.pi))
-        return law(q, dq, x_d, dx_d, ddx_d, **kwargs)
+        return law(q, dq, *st.reference(t), **kwargs)
 
     return tau
 
