@@ -23,10 +23,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-ROBOTS = ("planar6", "lwr7", "upper17")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-sys.path.insert(0, str(ROOT))
-
+from latency import ROBOTS, robot_files  # noqa: E402  (also puts the repository on sys.path)
 from fndgen import bridge_build, codegen, pipeline  # noqa: E402
 
 COLD_BRIDGE = "from fndgen import bridge_build; bridge_build.bridge_executable()"
@@ -37,10 +36,9 @@ def say(msg: str) -> None:
 
 
 def time_build(robot: str, scratch: Path) -> tuple[float, float]:
-    d = ROOT / "robots" / robot
     out = scratch / robot
     t0 = time.perf_counter()
-    manifest = pipeline.build(d / f"{robot}.urdf", d / "tasks.yaml", out, compile=False, quiet=True)
+    manifest = pipeline.build(*robot_files(robot), out, compile=False, quiet=True)
     t1 = time.perf_counter()
     codegen.compile_library(out, manifest)
     t2 = time.perf_counter()
