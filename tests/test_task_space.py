@@ -27,11 +27,21 @@ PATTERNS = {
 }
 
 
-def _inverse_function(pattern: np.ndarray) -> ca.Function:
+def _inverse_function(pattern: np.ndarray, inverse=block_triangular_inverse) -> ca.Function:
     rows, cols = np.nonzero(pattern.T)  # column-major nonzero order
     sp = ca.Sparsity.triplet(pattern.shape[0], pattern.shape[1], cols.tolist(), rows.tolist())
     J = ca.SX.sym("J", sp)
-    return ca.Function("Jinv", [J], [ca.densify(block_triangular_inverse(J))]), sp
+    return ca.Function("Jinv", [J], [ca.densify(inverse(J))]), sp
+
+
+def _evaluate(f: ca.Function, sp: ca.Sparsity, A: np.ndarray) -> np.ndarray:
+    """f at the nonzeros (pattern `sp`) of the dense matrix A."""
+    return np.array(f(ca.DM(A)[sp]))
+
+
+def _reported_singular(Jinv: np.ndarray) -> bool:
+    """What the C wrappers' guard 1/||J⁻¹||_F < SIGMA_MIN (default 1e-6) sees as SINGULAR."""
+    return not np.all(np.isfinite(Jinv)) or 1.0 / np.linalg.norm(Jinv) < 1e-6
 
 
 @pytest.mark.parametrize("name", sorted(PATTERNS))
@@ -44,8 +54,7 @@ def test_matches_numpy_inverse(name):
         A[pattern & (np.eye(len(A)) > 0)] += 3.0 * np.sign(A[pattern & (np.eye(len(A)) > 0)])
         if np.linalg.cond(A) > 1e8:
             continue
-        values = ca.DM(ca.Sparsity.dense(*A.shape), A.ravel(order="F").tolist())
-        got = np.array(f(values[sp]))
+        got = _evaluate(f, sp, A)
         want = np.linalg.inv(A)
         assert np.abs(got - want).max() <= 1e-10 * np.linalg.cond(A) * max(1.0, np.abs(want).max())
 
@@ -73,9 +82,7 @@ def test_singular_block_gives_nonfinite_or_huge():
     rng = np.random.default_rng(5)
     A = np.where(pattern, rng.normal(size=pattern.shape), 0.0)
     A[1, :] = A[0, :]  # two equal rows in the right-hand block
-    values = ca.DM(ca.Sparsity.dense(*A.shape), A.ravel(order="F").tolist())
-    got = np.array(f(values[sp]))
-    assert not np.all(np.isfinite(got)) or 1.0 / np.linalg.norm(got) < 1e-6
+    assert _reported_singular(_evaluate(f, sp, A))
 
 
 def test_structurally_singular_falls_back_to_a_plain_solve():
@@ -85,9 +92,7 @@ def test_structurally_singular_falls_back_to_a_plain_solve():
     pattern[2, :] = False
     f, sp = _inverse_function(pattern)
     A = np.where(pattern, np.random.default_rng(9).normal(size=pattern.shape), 0.0)
-    values = ca.DM(ca.Sparsity.dense(*A.shape), A.ravel(order="F").tolist())
-    got = np.array(f(values[sp]))
-    J = ca.SX.sym("J", sp)
-    plain = np.array(ca.Function("plain", [J], [ca.densify(ca.solve(J, ca.SX.eye(6)))])(values[sp]))
-    np.testing.assert_array_equal(got, plain)
-    assert not np.all(np.isfinite(got)) or 1.0 / np.linalg.norm(got) < 1e-6
+    got = _evaluate(f, sp, A)
+    plain, _ = _inverse_function(pattern, lambda J: ca.solve(J, ca.SX.eye(J.size1())))
+    np.testing.assert_array_equal(got, _evaluate(plain, sp, A))
+    assert _reported_singular(got)
