@@ -8,7 +8,7 @@ namespace fndgen_bridge
   {
     ADData data(model);
     SX q = SX::sym("q", model.nq);
-    pinocchio::crba(model, data, to_eigen(q));
+    pinocchio::crba(model, data, to_eigen(q), pinocchio::Convention::WORLD);
     data.M.triangularView<Eigen::StrictlyLower>() =
       data.M.transpose().triangularView<Eigen::StrictlyLower>();
     return casadi::Function("crba", {q}, {to_casadi(data.M)}, {"q"}, {"M"});

@@ -85,7 +85,7 @@ int lwr7_inertia(const double q[7], double Omega[49], double Omega_d[49]) {
   const casadi_real* arg[1];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[142];
+  casadi_real w[240];
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
@@ -96,7 +96,7 @@ int lwr7_coriolis(const double q[7], const double dq[7], double mu[49], double m
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[736];
+  casadi_real w[712];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -109,7 +109,7 @@ int lwr7_fnd(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[885];
+  casadi_real w[862];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -151,7 +151,7 @@ int lwr7_scaling_fnd(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[155];
+  casadi_real w[240];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -170,7 +170,7 @@ int lwr7_id1(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[837];
+  casadi_real w[806];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -212,7 +212,7 @@ int lwr7_id2(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[843];
+  casadi_real w[812];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -256,7 +256,7 @@ int lwr7_pdplus(const double q[7], const double dq[7], const double x_d[7], cons
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[871];
+  casadi_real w[842];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -292,7 +292,7 @@ int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], c
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1487];
+  casadi_real w[1529];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -328,7 +328,7 @@ int lwr7_scaling_id1(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[138];
+  casadi_real w[238];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -347,7 +347,7 @@ int lwr7_scaling_id2(const double q[7], const double Omega_d_ref[49], double S[4
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[155];
+  casadi_real w[256];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -386,7 +386,7 @@ int lwr7_scaling_nullspace(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[211];
+  casadi_real w[236];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_nullspace_kernel(arg, res, iw, w, 0);
@@ -405,7 +405,7 @@ int lwr7_storage(const double q[7], const double dq[7], const double x_d[7], con
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[194];
+  casadi_real w[284];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -431,7 +431,7 @@ int lwr7_qp_fnd_data(const double q[7], const double dq[7], const double x_d[7],
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[903];
+  casadi_real w[896];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -457,7 +457,7 @@ int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[550];
+  casadi_real w[546];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

@@ -40,7 +40,7 @@ int planar6_dynamics(const double q[6], const double dq[6], double M[36], double
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[85];
+  casadi_real w[103];
   arg[0] = q;
   arg[1] = dq;
   res[0] = M;
@@ -85,7 +85,7 @@ int planar6_inertia(const double q[6], double Omega[36], double Omega_d[36]) {
   const casadi_real* arg[1];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[84];
+  casadi_real w[78];
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
@@ -96,7 +96,7 @@ int planar6_coriolis(const double q[6], const double dq[6], double mu[36], doubl
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[249];
+  casadi_real w[238];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -109,7 +109,7 @@ int planar6_fnd(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[249];
+  casadi_real w[245];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -151,7 +151,7 @@ int planar6_scaling_fnd(const double q[6], double S[36]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[94];
+  casadi_real w[93];
   arg[0] = q;
   res[0] = S;
   return planar6_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -170,7 +170,7 @@ int planar6_id1(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[217];
+  casadi_real w[205];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -212,7 +212,7 @@ int planar6_id2(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[221];
+  casadi_real w[209];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -256,7 +256,7 @@ int planar6_pdplus(const double q[6], const double dq[6], const double x_d[6], c
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[243];
+  casadi_real w[236];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -328,7 +328,7 @@ int planar6_scaling_id1(const double q[6], double S[36]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[78];
+  casadi_real w[77];
   arg[0] = q;
   res[0] = S;
   return planar6_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -347,7 +347,7 @@ int planar6_scaling_id2(const double q[6], const double Omega_d_ref[36], double 
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[93];
+  casadi_real w[92];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -386,7 +386,7 @@ int planar6_scaling_nullspace(const double q[6], double S[36]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[105];
+  casadi_real w[106];
   arg[0] = q;
   res[0] = S;
   return planar6_scaling_nullspace_kernel(arg, res, iw, w, 0);
@@ -405,7 +405,7 @@ int planar6_storage(const double q[6], const double dq[6], const double x_d[6], 
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[101];
+  casadi_real w[90];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -457,7 +457,7 @@ int planar6_qp_identity_data(const double q[6], const double dq[6], const double
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[120];
+  casadi_real w[135];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

@@ -40,7 +40,7 @@ int upper17_dynamics(const double q[17], const double dq[17], double M[289], dou
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[1298];
+  casadi_real w[1304];
   arg[0] = q;
   arg[1] = dq;
   res[0] = M;
@@ -85,7 +85,7 @@ int upper17_inertia(const double q[17], double Omega[289], double Omega_d[289]) 
   const casadi_real* arg[1];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[386];
+  casadi_real w[468];
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
@@ -96,7 +96,7 @@ int upper17_coriolis(const double q[17], const double dq[17], double mu[289], do
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[1775];
+  casadi_real w[1699];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -109,7 +109,7 @@ int upper17_fnd(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2094];
+  casadi_real w[1981];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -151,7 +151,7 @@ int upper17_scaling_fnd(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[377];
+  casadi_real w[444];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -170,7 +170,7 @@ int upper17_id1(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2046];
+  casadi_real w[1922];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -212,7 +212,7 @@ int upper17_id2(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2055];
+  casadi_real w[1928];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -256,7 +256,7 @@ int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17]
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2491];
+  casadi_real w[2393];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -292,7 +292,7 @@ int upper17_nullspace(const double q[17], const double dq[17], const double x_d[
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[12557];
+  casadi_real w[12574];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -328,7 +328,7 @@ int upper17_scaling_id1(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[342];
+  casadi_real w[458];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -347,7 +347,7 @@ int upper17_scaling_id2(const double q[17], const double Omega_d_ref[289], doubl
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[370];
+  casadi_real w[476];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -405,7 +405,7 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[442];
+  casadi_real w[521];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -431,7 +431,7 @@ int upper17_qp_fnd_data(const double q[17], const double dq[17], const double x_
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[1869];
+  casadi_real w[2070];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -457,7 +457,7 @@ int upper17_qp_identity_data(const double q[17], const double dq[17], const doub
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[1447];
+  casadi_real w[1440];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
