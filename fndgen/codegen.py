@@ -159,12 +159,11 @@ def _guarded_body(spec: RobotSpec, e: EntryPoint) -> list[str]:
 def _helpers(spec: RobotSpec) -> list[str]:
     n = spec.dof
     return [
+        "/* Branch-free, so the compiler may vectorise it: v - v is NaN for NaN and +-Inf, else 0. */",
         "static int all_finite(const double* v, int count) {",
-        "  int i;",
-        "  for (i = 0; i < count; ++i) {",
-        "    if (!(v[i] - v[i] == 0.0)) return 0; /* false for NaN and +-Inf */",
-        "  }",
-        "  return 1;",
+        "  int i, ok = 1;",
+        "  for (i = 0; i < count; ++i) ok &= v[i] - v[i] == 0.0;",
+        "  return ok;",
         "}",
         "",
         "/* Gravity compensation g(q) when q is finite, zero torque otherwise. */",

@@ -20,12 +20,11 @@
 #include "planar6_qp_fnd_data.h"
 #include "planar6_qp_identity_data.h"
 
+/* Branch-free, so the compiler may vectorise it: v - v is NaN for NaN and +-Inf, else 0. */
 static int all_finite(const double* v, int count) {
-  int i;
-  for (i = 0; i < count; ++i) {
-    if (!(v[i] - v[i] == 0.0)) return 0; /* false for NaN and +-Inf */
-  }
-  return 1;
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= v[i] - v[i] == 0.0;
+  return ok;
 }
 
 /* Gravity compensation g(q) when q is finite, zero torque otherwise. */
