@@ -8,6 +8,8 @@ namespace fndgen_bridge
   {
     ADData data(model);
     SX q = SX::sym("q", model.nq);
+    // WORLD: oMi, the joint columns and oYcrb are the same expressions as in computeCoriolisMatrix,
+    // so the kernels' CSE pass shares them (docs/latency.md).
     pinocchio::crba(model, data, to_eigen(q), pinocchio::Convention::WORLD);
     data.M.triangularView<Eigen::StrictlyLower>() =
       data.M.transpose().triangularView<Eigen::StrictlyLower>();
