@@ -694,9 +694,10 @@ static int solve(int metric, const double* q, const double* dq, const double* x_
       }} else if (st <= {name.upper()}_QP_MAX_ITER) st = {name.upper()}_QP_SOLVER_ERROR;
     }}
   }}
-  if (st > {name.upper()}_QP_MAX_ITER) safe_output(q, tau_min, tau_max, tau);
-  if (st > {name.upper()}_QP_MAX_ITER) osqp_cold_start(s);  /* do not warm start from a failed solve */
-  (void)flag;
+  if (st > {name.upper()}_QP_MAX_ITER) {{
+    safe_output(q, tau_min, tau_max, tau);
+    osqp_cold_start(s);  /* do not warm start from a failed solve */
+  }}
   if (status) *status = st;
   return st;
 }}
@@ -723,8 +724,6 @@ def compile_qp_library(outdir, manifest: dict, target: Path | None = None) -> Pa
 
     outdir = Path(outdir)
     info = manifest.get("qp") or json.loads((outdir / QP_DIR / QP_INFO).read_text())
-    if "sources" not in info:
-        info = {**info, **json.loads((outdir / QP_DIR / QP_INFO).read_text())}
     cc = toolchain.compiler("c")
     target = Path(target) if target else outdir / info["library"]
     inc = [f"-I{outdir / i}" for i in info["includes"]]

@@ -33,10 +33,6 @@ def _ordered(results: dict) -> list:
     return [results[c] for c in ORDER if c in results] + [r for c, r in results.items() if c not in ORDER]
 
 
-def _unit(coord_unit: str) -> str:
-    return {"m": "m", "rad": "rad"}.get(coord_unit, coord_unit)
-
-
 def _force_unit(joint: dict) -> str:
     return "N" if joint.get("unit") == "m" or joint.get("type") == "prismatic" else "Nm"
 
@@ -138,9 +134,7 @@ def settling_times(r: sim.SimResult, fraction: float = 0.01) -> list[float]:
         if not peak > 0:
             out.append(0.0)
             continue
-        above = np.nonzero(v > fraction * peak)[0]
-        k = above[-1] + 1 if len(above) else 0
-        out.append(r.t[k] if k < len(r.t) and not r.diverged else math.nan)
+        out.append(r.settled_after(v, fraction * peak))
     return out
 
 

@@ -483,6 +483,12 @@ class SimResult:
     def max_abs_tau(self) -> np.ndarray:
         return np.max(np.abs(self.tau), axis=0) if len(self.tau) else np.full(len(self.joint_names), np.nan)
 
+    def settled_after(self, y: np.ndarray, level: float) -> float:
+        """First recorded time after which y stays at or below `level` (nan: never, or the run diverged)."""
+        above = np.nonzero(y > level)[0]
+        k = above[-1] + 1 if len(above) else 0
+        return float(self.t[k]) if k < len(self.t) and not self.diverged else math.nan
+
     def at_limit(self, rtol: float = 1e-6) -> np.ndarray:
         """Boolean (steps x n): tau_j within rtol * |bound| (absolute for a zero bound) of tau_min_j or
         tau_max_j; all False for a run without torque limits."""
@@ -587,7 +593,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
     if hold not in HOLDS:
         raise FndgenError(f"unknown hold {hold!r} (known: {', '.join(HOLDS)})")
     continuous = hold == "continuous"
-    known = tuple(ctrl.CONTROLLERS) + tuple(QP_CONTROLLERS)
+    known = controller_names()
     if controller not in known:
         raise FndgenError(f"unknown controller {controller!r} (known: {', '.join(known)})")
     plant = plant or Plant(find_urdf(sc, urdf), ctrl.manifest)
@@ -718,9 +724,7 @@ def qp_metrics(r: SimResult, step_task: int = 0, fraction: float = 0.01) -> dict
     control steps with each joint (and any joint) at a torque limit."""
     e0 = r.task_error(step_task)
     others = {n: float(np.max(r.task_error(i))) for i, n in enumerate(r.task_names) if i != step_task}
-    above = np.nonzero(e0 > fraction * e0[0])[0]
-    k = above[-1] + 1 if len(above) else 0
-    t_conv = float(r.t[k]) if k < len(r.t) and not r.diverged else math.nan
+    t_conv = r.settled_after(e0, fraction * e0[0])
     lim = r.at_limit()
     return {"controller": r.controller, "label": r.label, "solver": r.solver, "others": others,
             "max_other": max(others.values()) if others else 0.0, "t_conv": t_conv, "final": float(e0[-1]),

@@ -35,10 +35,7 @@ def _build_with_qp(name, out):
     entries = [e for e in entry_points(ts, u) if e.name in KEEP or e.name.startswith("qp_")]
     manifest = codegen.generate(spec, entries, out)
     codegen.compile_library(out, manifest)
-    if "qp" not in manifest or not (out / qp.QP_DIR).is_dir():
-        qp.add_to_build(out, spec, manifest)
-    elif not (out / manifest["qp"]["library"]).exists():
-        qp.compile_qp_library(out, manifest)
+    qp.add_to_build(out, spec, manifest)
     return out
 
 
