@@ -70,19 +70,22 @@ def _current_build(folder: Path, robot: str, urdf: Path, tasks: Path) -> bool:
     return m.get("inputs") == spec_mod.load(urdf, tasks).input_hashes()
 
 
-def build_dir(robot: str, build_root: Path | None, scratch: Path) -> Path:
+def build_dir(robot: str, build_root: Path | None, scratch: Path, qp: bool = False) -> Path:
+    """A current build of `robot` under `build_root` (with the embedded QP solver if `qp`), else a new one."""
     urdf, tasks = robot_files(robot)
+    kind = "--qp build" if qp else "build"
     if build_root is not None:
         for cand in (build_root / robot, build_root):
-            if _current_build(cand, robot, urdf, tasks):
-                say(f"{robot}: reusing the build in {cand}")
+            if _current_build(cand, robot, urdf, tasks) and (
+                    not qp or "qp" in json.loads((cand / codegen.MANIFEST).read_text())):
+                say(f"{robot}: reusing the {kind} in {cand}")
                 return cand
         out = build_root / robot
     else:
         out = scratch / robot
-    say(f"{robot}: building into {out} ...")
+    say(f"{robot}: building ({kind}) into {out} ...")
     t0 = time.monotonic()
-    fndgen.build(urdf, tasks, out, quiet=True)
+    fndgen.build(urdf, tasks, out, quiet=True, qp=qp)
     say(f"{robot}: built in {time.monotonic() - t0:.1f} s")
     return out
 

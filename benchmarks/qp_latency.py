@@ -22,7 +22,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -30,34 +29,15 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import latency  # noqa: E402  (benchmarks/latency.py: robot files, states, pinning, CPU model)
-import fndgen  # noqa: E402
 from fndgen import codegen  # noqa: E402
 
 HARNESS = HERE / "qp_harness.c"
 ROBOTS = ("planar6", "lwr7")
-CFLAGS = ["-std=c99", "-O3"]
+CFLAGS = latency.CFLAGS
 
 
 def say(msg: str) -> None:
     print(f"qp_latency: {msg}", file=sys.stderr, flush=True)
-
-
-def qp_build(robot: str, build_root: Path | None, scratch: Path) -> Path:
-    urdf, tasks = latency.robot_files(robot)
-    if build_root is not None:
-        for cand in (build_root / robot, build_root):
-            if latency._current_build(cand, robot, urdf, tasks) and "qp" in json.loads(
-                    (cand / codegen.MANIFEST).read_text()):
-                say(f"{robot}: reusing the --qp build in {cand}")
-                return cand
-        out = build_root / robot
-    else:
-        out = scratch / robot
-    say(f"{robot}: building (--qp) into {out} ...")
-    t0 = time.monotonic()
-    fndgen.build(urdf, tasks, out, quiet=True, qp=True)
-    say(f"{robot}: built in {time.monotonic() - t0:.1f} s")
-    return out
 
 
 def compile_harness(folder: Path, exe: Path) -> None:
@@ -113,7 +93,7 @@ def main(argv=None) -> int:
         scratch = Path(scratch)
         exes, files = {}, {}
         for r in args.robots:
-            folder = qp_build(r, args.build_root, scratch)
+            folder = latency.build_dir(r, args.build_root, scratch, qp=True)
             exes[r] = scratch / f"qp_harness_{r}"
             say(f"{r}: compiling the harness ({' '.join(CFLAGS)})")
             compile_harness(folder, exes[r])
