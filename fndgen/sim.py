@@ -401,26 +401,31 @@ class Plant:
         return self.pin.aba(self.model, self.data, q, dq, tau)
 
     def rk4(self, q, dq, tau, h, steps):
-        """`steps` RK4 steps of length h; tau is a constant vector (zero-order hold) or a
-        callable tau(q, dq) evaluated at every RK4 stage (continuous-time control law)."""
-        if callable(tau):
-            law = tau
+        """`rk4` on this plant's forward dynamics."""
+        return rk4(self.accel, q, dq, tau, h, steps)
 
-            def f(q, dq, _):
-                return self.accel(q, dq, law(q, dq))
-        else:
-            f = self.accel
-        for _ in range(steps):
-            a1 = f(q, dq, tau)
-            q2, v2 = q + 0.5 * h * dq, dq + 0.5 * h * a1
-            a2 = f(q2, v2, tau)
-            q3, v3 = q + 0.5 * h * v2, dq + 0.5 * h * a2
-            a3 = f(q3, v3, tau)
-            q4, v4 = q + h * v3, dq + h * a3
-            a4 = f(q4, v4, tau)
-            q = q + h / 6.0 * (dq + 2 * v2 + 2 * v3 + v4)
-            dq = dq + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-        return q, dq
+
+def rk4(accel, q, dq, tau, h, steps):
+    """`steps` RK4 steps of length h of q̈ = accel(q, q̇, τ); tau is a constant vector (zero-order hold)
+    or a callable tau(q, dq) evaluated at every RK4 stage (continuous-time control law)."""
+    if callable(tau):
+        law = tau
+
+        def f(q, dq, _):
+            return accel(q, dq, law(q, dq))
+    else:
+        f = accel
+    for _ in range(steps):
+        a1 = f(q, dq, tau)
+        q2, v2 = q + 0.5 * h * dq, dq + 0.5 * h * a1
+        a2 = f(q2, v2, tau)
+        q3, v3 = q + 0.5 * h * v2, dq + 0.5 * h * a2
+        a3 = f(q3, v3, tau)
+        q4, v4 = q + h * v3, dq + h * a3
+        a4 = f(q4, v4, tau)
+        q = q + h / 6.0 * (dq + 2 * v2 + 2 * v3 + v4)
+        dq = dq + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+    return q, dq
 
 
 def find_urdf(sc: Scenario, urdf=None) -> Path:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
+from fndgen import sim
 from fndgen.errors import ControllerStatusError
 
 C_TESTS = Path(__file__).parent / "c"
@@ -72,23 +73,17 @@ def scenario_file(path, ctrl, duration=3.0, substeps=4):
 
 
 def python_closed_loop(ctrl, K, D, duration, substeps):
-    """The same loop as examples/closed_loop.c, through the Python callables: ZOH at 1 kHz, RK4."""
+    """The same loop as examples/closed_loop.c, through the Python callables: ZOH at 1 kHz, the
+    simulator's RK4 on the generated forward dynamics."""
     dt, n = 1e-3, ctrl.n
     q, dq = np.array(ctrl.manifest["q0"]), np.zeros(n)
     x0 = ctrl.tasks(q, dq)[0]
     x_d, z = x0 - np.array(SIM2_ERR0), np.zeros(n)
-    f = lambda q, v, tau: ctrl.forward_dynamics(q, v, tau)  # noqa: E731
-    rows, h = [], dt / substeps
+    rows = []
     for k in range(int(round(duration / dt)) + 1):
         tau = ctrl.fnd(q, dq, x_d, z, z, K=K, D=D)
         rows.append(np.concatenate([[k * dt], q, dq, tau]))
-        for _ in range(substeps):
-            k1q, k1v = dq, f(q, dq, tau)
-            k2q, k2v = dq + 0.5 * h * k1v, f(q + 0.5 * h * k1q, dq + 0.5 * h * k1v, tau)
-            k3q, k3v = dq + 0.5 * h * k2v, f(q + 0.5 * h * k2q, dq + 0.5 * h * k2v, tau)
-            k4q, k4v = dq + h * k3v, f(q + h * k3q, dq + h * k3v, tau)
-            q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-            dq = dq + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        q, dq = sim.rk4(ctrl.forward_dynamics, q, dq, tau, dt / substeps, substeps)
     return np.array(rows)
 
 
