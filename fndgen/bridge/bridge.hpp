@@ -46,4 +46,6 @@ namespace fndgen_bridge
   casadi::Function make_gravity(const ADModel & model);
   /// (q, dq, tau) -> ddq of aba (forward dynamics).
   casadi::Function make_aba(const ADModel & model);
+  /// (q) -> world position of the centre of mass (centerOfMass).
+  casadi::Function make_com(const ADModel & model);
 } // namespace fndgen_bridge

@@ -1,12 +1,15 @@
 // fndgen_bridge URDF OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]...
 // Loads the URDF with Pinocchio, locks joints (buildReducedModel), sets gravity, casts the model
-// to casadi::SX and saves kinematics, crba, coriolis, gravity and aba as casadi Function files.
+// to casadi::SX and saves kinematics, crba, coriolis, gravity, aba and com as casadi Function files.
+// The functions take Pinocchio's configuration (nq entries: (cos, sin) for a continuous joint).
+// A locked joint's VALUE is its angle (or prismatic position), also for continuous joints.
 #include "bridge.hpp"
 
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <stdexcept>
@@ -45,10 +48,15 @@ int main(int argc, char ** argv)
       if (!full.existJointName(name))
         return fail("unknown joint to lock: " + name);
       const pinocchio::JointIndex id = full.getJointId(name);
-      if (full.joints[id].nq() != 1)
+      const int nq = full.joints[id].nq(), iq = full.joints[id].idx_q();
+      const double value = std::atof(argv[a + 1]);
+      if (full.joints[id].nv() != 1 || nq > 2)
         return fail("only 1-dof joints can be locked: " + name);
       locked.push_back(id);
-      q_ref[full.joints[id].idx_q()] = std::atof(argv[a + 1]);
+      if (nq == 1)
+        q_ref[iq] = value;
+      else
+        q_ref.segment<2>(iq) << std::cos(value), std::sin(value);
     }
     pinocchio::Model model =
       locked.empty() ? full : pinocchio::buildReducedModel(full, locked, q_ref);
@@ -72,6 +80,7 @@ int main(int argc, char ** argv)
     make_coriolis(ad_model).save(outdir + "/coriolis.casadi");
     make_gravity(ad_model).save(outdir + "/gravity.casadi");
     make_aba(ad_model).save(outdir + "/aba.casadi");
+    make_com(ad_model).save(outdir + "/com.casadi");
   }
   catch (const std::exception & e)
   {
