@@ -289,8 +289,10 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
     for t, s in zip(spec.tasks, spec.task_slices()):
         tasks.append({
             "name": t.name, "type": t.kind, "description": t.description, "dim": t.dim,
-            "start": s.start, "stop": s.stop, "units": t.units(),
+            "start": s.start, "stop": s.stop, "units": t.units(), "angular": t.angular(),
             **({"frame": t.frame} if t.frame else {}),
+            **({"relative_to": t.relative_to} if t.relative_to else {}),
+            **({"expressed_in": t.expressed_in} if t.expressed_in else {}),
             **({"axes": list(t.axes)} if t.axes else {}),
             **({"coordinates": t.coordinates} if t.coordinates else {}),
             **({"joints": list(t.joints)} if t.joints else {}),
@@ -299,10 +301,11 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
         "generator": GENERATOR,
         "name": spec.name,
         "dof": spec.dof,
-        "joints": [{"name": j, "type": ty, "unit": u, "lower": lo, "upper": hi, "effort": ef, "velocity": ve}
-                   for j, ty, u, lo, hi, ef, ve in zip(spec.joint_names, spec.joint_types, joint_units,
-                                                       spec.lower.tolist(), spec.upper.tolist(),
-                                                       spec.effort.tolist(), spec.velocity.tolist())],
+        "joints": [{"name": j, "type": ty, "unit": u, "lower": None if c else lo, "upper": None if c else hi,
+                    "effort": ef, "velocity": ve}
+                   for j, ty, c, u, lo, hi, ef, ve in zip(spec.joint_names, spec.joint_types, spec.continuous,
+                                                          joint_units, spec.lower.tolist(), spec.upper.tolist(),
+                                                          spec.effort.tolist(), spec.velocity.tolist())],
         "locked_joints": spec.locked_joints,
         "gravity": spec.gravity.tolist(),
         "q0": spec.q0.tolist(),

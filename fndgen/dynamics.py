@@ -2,8 +2,10 @@
 
 The C++ bridge (`fndgen/bridge`, compiled once by `bridge_build`) evaluates Pinocchio's
 `forwardKinematics`/`updateFramePlacements`, `crba`, `computeCoriolisMatrix`,
-`computeGeneralizedGravity` and `aba` on SX and saves them as casadi Functions.
-This module runs it and exposes the results as SX expressions in q and dq.
+`computeGeneralizedGravity`, `aba` and `centerOfMass` on SX and saves them as casadi Functions of
+Pinocchio's configuration. This module runs it and exposes the results as SX expressions in one
+angle or position per joint, q ∈ ℝⁿ, and dq: a continuous joint's angle enters Pinocchio as
+(cos q_i, sin q_i), inside the same graph.
 """
 
 from __future__ import annotations
@@ -31,7 +33,16 @@ class SymbolicDynamics:
     g: ca.SX
     frame_position: dict[str, ca.SX]
     frame_rotation: dict[str, ca.SX]
+    com: ca.SX                     # world position of the centre of mass
     forward_dynamics: ca.Function  # (q, dq, tau) -> ddq, Pinocchio's aba
+
+
+def configuration(q: ca.SX, continuous: list[bool]) -> ca.SX:
+    """Pinocchio's configuration of the joint angles/positions q: (cos q_i, sin q_i) for a
+    continuous joint, q_i otherwise (q itself when there is no continuous joint)."""
+    if not any(continuous):
+        return q
+    return ca.vertcat(*[ca.vertcat(ca.cos(q[i]), ca.sin(q[i])) if c else q[i] for i, c in enumerate(continuous)])
 
 
 def _run_bridge(spec: RobotSpec, outdir: Path) -> None:
@@ -51,15 +62,20 @@ def build(spec: RobotSpec) -> SymbolicDynamics:
     with tempfile.TemporaryDirectory(prefix="fndgen-bridge-") as tmp:
         _run_bridge(spec, Path(tmp))
         load = lambda name: ca.Function.load(str(Path(tmp) / f"{name}.casadi"))  # noqa: E731
-        kin, crba, cor, grav, aba = (load(n) for n in ("kinematics", "crba", "coriolis", "gravity", "aba"))
-    n = spec.dof
-    if crba.size1_out(0) != n:
-        raise FndgenError(f"{spec.urdf_path}: the bridge model has {crba.size1_out(0)} DOF, expected {n}")
+        kin, crba, cor, grav, aba, com = (load(n) for n in ("kinematics", "crba", "coriolis", "gravity", "aba",
+                                                            "com"))
+    n, nq = spec.dof, spec.dof + sum(spec.continuous)
+    if crba.size1_out(0) != n or crba.size1_in(0) != nq:
+        raise FndgenError(f"{spec.urdf_path}: the bridge model has nv = {crba.size1_out(0)}, nq = {crba.size1_in(0)}; "
+                          f"expected {n} and {nq}")
     q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
-    placements = kin.call([q]) if spec.frames else []
+    qc = configuration(q, spec.continuous)
+    placements = kin.call([qc]) if spec.frames else []
+    tau = ca.SX.sym("tau", n)
+    forward = aba if qc is q else ca.Function("aba", [q, dq, tau], [aba(qc, dq, tau)], ["q", "dq", "tau"], ["ddq"])
     return SymbolicDynamics(
-        q=q, dq=dq, M=crba(q), C=cor(q, dq), g=grav(q),
+        q=q, dq=dq, M=crba(qc), C=cor(qc, dq), g=grav(qc),
         frame_position={f: placements[2 * k] for k, f in enumerate(spec.frames)},
         frame_rotation={f: placements[2 * k + 1] for k, f in enumerate(spec.frames)},
-        forward_dynamics=aba,
+        com=com(qc), forward_dynamics=forward,
     )

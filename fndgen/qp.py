@@ -214,8 +214,8 @@ def fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, metric="fn
         js = ctrl.manifest["joints"]
         jl = dict(joint_limits)
         lo, hi = acceleration_bounds(q, dq, jl.get("horizon"),
-                                     jl.get("q_min", [j["lower"] for j in js]),
-                                     jl.get("q_max", [j["upper"] for j in js]),
+                                     jl.get("q_min", [-np.inf if j["lower"] is None else j["lower"] for j in js]),
+                                     jl.get("q_max", [np.inf if j["upper"] is None else j["upper"] for j in js]),
                                      jl.get("dq_max", [j["velocity"] for j in js]))
         l, u = l.copy(), u.copy()
         l[n:], u[n:] = lo, hi
@@ -391,8 +391,9 @@ void {name}_qp_last_info(int* iterations, int* osqp_status, int* polished, doubl
 def _c_source(name, n, pattern, work, patterns, joints, rho0) -> str:
     nz, m, nnzP, nnzA = pattern["nz"], pattern["m"], pattern["P"]["nnz"], pattern["A"]["nnz"]
     big = OSQP_INFTY
-    q_lo = [j["lower"] if np.isfinite(j["lower"]) and abs(j["lower"]) < big else -big for j in joints]
-    q_hi = [j["upper"] if np.isfinite(j["upper"]) and abs(j["upper"]) < big else big for j in joints]
+    finite = lambda v: v is not None and np.isfinite(v) and abs(v) < big  # noqa: E731  (None: continuous joint)
+    q_lo = [j["lower"] if finite(j["lower"]) else -big for j in joints]
+    q_hi = [j["upper"] if finite(j["upper"]) else big for j in joints]
     v_hi = [j["velocity"] if np.isfinite(j["velocity"]) and 0 < j["velocity"] < big else big for j in joints]
     kkt = nz + m  # upper bound of the polish system size
     ws = {k: {kk: max(1, int(vv)) for kk, vv in w.items()} for k, w in work.items()}

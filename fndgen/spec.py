@@ -19,8 +19,20 @@ import yaml
 from .errors import FndgenError
 
 AXES = ("x", "y", "z")
-ORIENTATION_COORDINATES = ("euler_xyz", "x", "y", "z")
-TASK_TYPES = ("position", "orientation", "joint")
+EULER = ("euler_xyz", "euler_zyx")
+ORIENTATION_COORDINATES = (*EULER, "x", "y", "z")
+TASK_TYPES = ("position", "orientation", "relative_position", "relative_orientation", "com", "joint")
+FRAME_TASKS = ("position", "orientation", "relative_position", "relative_orientation")
+ORIENTATION_TASKS = ("orientation", "relative_orientation")
+EXPRESSED_IN = ("relative_to", "world")
+_TASK_KEYS = {
+    "position": {"frame", "axes"},
+    "orientation": {"frame", "coordinates"},
+    "relative_position": {"frame", "relative_to", "expressed_in", "axes"},
+    "relative_orientation": {"frame", "relative_to", "coordinates"},
+    "com": {"axes"},
+    "joint": {"joints"},
+}
 _C_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -34,19 +46,35 @@ class Task:
     K: np.ndarray
     D: np.ndarray
     frame: str | None = None
+    relative_to: str | None = None
+    expressed_in: str | None = None
     axes: tuple[str, ...] = ()
     coordinates: str | None = None
     joints: tuple[str, ...] = ()
     description: str = ""
     line: int = 0
     joint_units: tuple[str, ...] = ()
+    joint_angular: tuple[bool, ...] = ()
 
     def units(self) -> list[str]:
-        if self.kind == "position":
-            return ["m"] * self.dim
-        if self.kind == "orientation":
+        if self.kind in ORIENTATION_TASKS:
             return ["rad"] * self.dim
-        return list(self.joint_units)
+        if self.kind == "joint":
+            return list(self.joint_units)
+        return ["m"] * self.dim
+
+    def angular(self) -> list[bool]:
+        """Per coordinate: an angle on the circle (Euler/axis angles, continuous joints), whose
+        error is compared modulo 2π."""
+        if self.kind in ORIENTATION_TASKS:
+            return [True] * self.dim
+        if self.kind == "joint":
+            return list(self.joint_angular)
+        return [False] * self.dim
+
+    def euler_pitch(self) -> int | None:
+        """Index within the task of the Euler pitch (the Euler-rate map is singular at ±π/2)."""
+        return 1 if self.kind in ORIENTATION_TASKS and self.coordinates in EULER else None
 
 
 @dataclass
@@ -71,6 +99,21 @@ class RobotSpec:
     @property
     def dof(self) -> int:
         return len(self.joint_names)
+
+    @property
+    def continuous(self) -> list[bool]:
+        """Per joint: a continuous joint (Pinocchio configuration (cos q, sin q), no limits)."""
+        return [t == "continuous" for t in self.joint_types]
+
+    def angular_coordinates(self) -> list[int]:
+        """Indices of x whose errors are compared on the circle (TaskSpaceDynamics.errors)."""
+        return [i for t, s in zip(self.tasks, self.task_slices())
+                for i, a in zip(range(s.start, s.stop), t.angular()) if a]
+
+    def euler_pitches(self) -> list[tuple[str, int]]:
+        """(task name, index in x) of every Euler pitch coordinate."""
+        return [(t.name, s.start + t.euler_pitch()) for t, s in zip(self.tasks, self.task_slices())
+                if t.euler_pitch() is not None]
 
     def task_slices(self) -> list[slice]:
         out, start = [], 0
@@ -210,6 +253,45 @@ def _vector(where: _Where, node: _Map, key: str, length: int) -> np.ndarray:
     return a
 
 
+def _joint_type(jm) -> str | None:
+    """fndgen's name of a Pinocchio joint model, None when it is not a 1-dof joint."""
+    if jm.nv != 1:
+        return None
+    if jm.nq == 2:
+        return "continuous"
+    if jm.nq == 1:
+        return "prismatic" if jm.shortname().startswith("JointModelP") else "revolute"
+    return None
+
+
+def _configuration(model, values: dict[str, float]):
+    """Pinocchio configuration: neutral, with each named joint at its angle or position."""
+    import pinocchio as pin
+
+    q = pin.neutral(model)
+    for j, v in values.items():
+        jm = model.joints[model.getJointId(j)]
+        q[jm.idx_q:jm.idx_q + jm.nq] = [v] if jm.nq == 1 else [np.cos(v), np.sin(v)]
+    return q
+
+
+def _axes(w: _Where, raw: _Map, tname: str) -> tuple[str, ...]:
+    axes = raw.get("axes", list(AXES))
+    if (not isinstance(axes, list) or not axes or any(not isinstance(a, str) or a not in AXES for a in axes)
+            or len(set(axes)) != len(axes)):
+        w.fail("axes", f"task '{tname}': axes must be distinct entries of x, y, z, got {axes!r}")
+    return tuple(axes)
+
+
+def _frame(w: _Where, raw: _Map, key: str, tname: str, model) -> str:
+    frame = raw.get(key)
+    if not isinstance(frame, str) or not model.existFrame(frame):
+        known_frames = sorted({f.name for f in model.frames if f.name != "universe"})
+        what = "frame" if key == "frame" else f"{key} frame"
+        w.fail(key, f"task '{tname}': unknown {what} {frame!r} (frames: {', '.join(known_frames)})")
+    return frame
+
+
 def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
     """Parse and validate both inputs; the result is consistent (dimensions add up to n)."""
     import pinocchio as pin
@@ -239,22 +321,22 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
             top.fail("locked_joints", f"locked joint '{j}' needs a numeric value, got {v!r}")
     model = full
     if locked:
-        q_ref = pin.neutral(full)
-        for j, v in locked.items():
-            jid = full.getJointId(j)
-            if full.joints[jid].nq != 1:
-                top.fail("locked_joints", f"only 1-dof joints can be locked: '{j}'")
-            q_ref[full.joints[jid].idx_q] = float(v)
+        for j in locked:
+            jm = full.joints[full.getJointId(j)]
+            if _joint_type(jm) is None:
+                top.fail("locked_joints", f"only 1-dof joints can be locked: '{j}' ({jm.shortname()})")
+        q_ref = _configuration(full, {j: float(v) for j, v in locked.items()})
         model = pin.buildReducedModel(full, [full.getJointId(j) for j in locked], q_ref)
 
     joint_names = list(model.names)[1:]
     joint_types = []
     for jid in range(1, model.njoints):
         jm = model.joints[jid]
-        if jm.nq != 1 or jm.nv != 1:
+        kind = _joint_type(jm)
+        if kind is None:
             raise FndgenError(f"{urdf_path}: joint '{model.names[jid]}' ({jm.shortname()}) has nq={jm.nq}, nv={jm.nv}; "
-                              "fndgen supports 1-dof revolute/prismatic joints with limits (no continuous/floating)")
-        joint_types.append("prismatic" if jm.shortname().startswith("JointModelP") else "revolute")
+                              "fndgen supports 1-dof revolute, prismatic and continuous joints (no floating/planar)")
+        joint_types.append(kind)
     n = model.nv
     if n == 0:
         raise FndgenError(f"{urdf_path}: the robot has no movable joints")
@@ -264,6 +346,7 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
         top.fail("tasks", "'tasks' must be a non-empty list")
     tasks, seen, frames = [], {}, []
     joint_units = {j: ("m" if t == "prismatic" else "rad") for j, t in zip(joint_names, joint_types)}
+    joint_angular = {j: t == "continuous" for j, t in zip(joint_names, joint_types)}
     for raw in raw_tasks:
         if not isinstance(raw, _Map):
             top.fail("tasks", "each task must be a mapping with name, type and gains")
@@ -277,32 +360,39 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
         kind = raw.get("type")
         if kind not in TASK_TYPES:
             w.fail("type", f"task '{tname}': unknown type {kind!r} (known: {', '.join(TASK_TYPES)})")
-        allowed = {"position": {"frame", "axes"}, "orientation": {"frame", "coordinates"}, "joint": {"joints"}}
-        keys_ok = {"name", "type", "K", "D", "description"} | allowed[kind]
+        keys_ok = {"name", "type", "K", "D", "description"} | _TASK_KEYS[kind]
         for key in raw:
             if key not in keys_ok:
-                w.fail(key, f"task '{tname}': unknown key '{key}' for a {kind} task")
+                w.fail(key, f"task '{tname}': unknown key '{key}' for a {kind} task "
+                            f"(known: {', '.join(sorted(keys_ok))})")
         fields: dict = {}
-        if kind in ("position", "orientation"):
-            frame = raw.get("frame")
-            if not isinstance(frame, str) or not model.existFrame(frame):
-                known_frames = sorted({f.name for f in model.frames if f.name != "universe"})
-                w.fail("frame", f"task '{tname}': unknown frame {frame!r} (frames: {', '.join(known_frames)})")
-            fields["frame"] = frame
-            if frame not in frames:
-                frames.append(frame)
-        if kind == "position":
-            axes = raw.get("axes", list(AXES))
-            if (not isinstance(axes, list) or not axes or any(a not in AXES for a in axes)
-                    or len(set(axes)) != len(axes)):
-                w.fail("axes", f"task '{tname}': axes must be distinct entries of x, y, z, got {axes!r}")
-            fields["axes"], dim = tuple(axes), len(axes)
-        elif kind == "orientation":
+        if kind in FRAME_TASKS:
+            fields["frame"] = _frame(w, raw, "frame", tname, model)
+        if kind.startswith("relative_"):
+            if "relative_to" not in raw:
+                w.fail(None, f"task '{tname}': a {kind} task needs 'relative_to' (the frame B it is measured from)")
+            fields["relative_to"] = _frame(w, raw, "relative_to", tname, model)
+            if fields["relative_to"] == fields["frame"]:
+                w.fail("relative_to", f"task '{tname}': relative_to is the task's own frame "
+                                      f"'{fields['frame']}'; a frame relative to itself is constant")
+        for key in ("frame", "relative_to"):
+            if key in fields and fields[key] not in frames:
+                frames.append(fields[key])
+        if kind == "relative_position":
+            where = raw.get("expressed_in", "relative_to")
+            if where not in EXPRESSED_IN:
+                w.fail("expressed_in", f"task '{tname}': expressed_in must be one of "
+                                       f"{', '.join(EXPRESSED_IN)}, got {where!r}")
+            fields["expressed_in"] = where
+        if kind in ("position", "relative_position", "com"):
+            fields["axes"] = _axes(w, raw, tname)
+            dim = len(fields["axes"])
+        elif kind in ORIENTATION_TASKS:
             coords = raw.get("coordinates", "euler_xyz")
-            if coords not in ORIENTATION_COORDINATES:
+            if not isinstance(coords, str) or coords not in ORIENTATION_COORDINATES:
                 w.fail("coordinates", f"task '{tname}': coordinates must be one of "
                                       f"{', '.join(ORIENTATION_COORDINATES)}, got {coords!r}")
-            fields["coordinates"], dim = coords, (3 if coords == "euler_xyz" else 1)
+            fields["coordinates"], dim = coords, (3 if coords in EULER else 1)
         else:
             joints = raw.get("joints")
             if isinstance(joints, str):
@@ -316,6 +406,7 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
                     w.fail("joints", f"task '{tname}': unknown joint {j!r} (joints: {', '.join(joint_names)})")
             fields["joints"], dim = tuple(joints), len(joints)
             fields["joint_units"] = tuple(joint_units[j] for j in joints)
+            fields["joint_angular"] = tuple(joint_angular[j] for j in joints)
         K, D = _gain(w, raw, "K", dim), _gain(w, raw, "D", dim)
         tasks.append(Task(name=tname, kind=kind, dim=dim, K=K, D=D, description=str(raw.get("description", "")),
                           line=raw.line, **fields))
@@ -325,8 +416,12 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
         top.fail("tasks", f"task dimensions add up to {total} but the robot has {n} DOF "
                           f"({' + '.join(f'{t.name}:{t.dim}' for t in tasks)}); they must be equal (Section II-B)")
 
-    q0 = _vector(top, doc, "q0", n) if "q0" in doc else pin.neutral(model).copy()
-    lower, upper = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+    first_q = [model.joints[jid].idx_q for jid in range(1, model.njoints)]
+    neutral = np.asarray(pin.neutral(model), float)
+    cont = [t == "continuous" for t in joint_types]
+    q0 = _vector(top, doc, "q0", n) if "q0" in doc else np.where(cont, 0.0, neutral[first_q])
+    lower = np.where(cont, -np.inf, np.asarray(model.lowerPositionLimit, float)[first_q])
+    upper = np.where(cont, np.inf, np.asarray(model.upperPositionLimit, float)[first_q])
     for i, (lo, hi, v) in enumerate(zip(lower, upper, q0)):
         if not lo - 1e-12 <= v <= hi + 1e-12:
             top.fail("q0", f"q0[{i}] = {v} for joint '{joint_names[i]}' is outside its limits [{lo}, {hi}]")

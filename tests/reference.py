@@ -1,7 +1,10 @@
 """Independent numeric reference written from the paper's formulas with numeric Pinocchio + numpy.
 
 Nothing here uses casadi or fndgen's symbolic path: frame Jacobians come from Pinocchio with the
-Euler-rate mapping, Ω from (15) with numpy inverses, the laws term by term.
+Euler-rate mapping, Ω from (15) with numpy inverses, the laws term by term. A continuous joint's
+angle q_i enters Pinocchio as (cos q_i, sin q_i). J̇ of the relative and euler_zyx tasks comes from
+Richardson-extrapolated central differences of J along q̇, the centre of mass from Pinocchio's
+`jacobianCenterOfMass` and `centerOfMass` (its acceleration at q̈ = 0 is J̇q̇).
 """
 
 from __future__ import annotations
@@ -12,6 +15,36 @@ import yaml
 
 AXES = "xyz"
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+EULER = ("euler_xyz", "euler_zyx")
+ORIENTATION = ("orientation", "relative_orientation")
+
+
+def _continuous(joint):
+    return joint.nq == 2 and joint.nv == 1
+
+
+def rot(axis, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    i, j = [(1, 2), (2, 0), (0, 1)][AXES.index(axis)]
+    R = np.eye(3)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def zyx_angles(R):
+    """(a, b, c) with R = Rx(a) Ry(b) Rz(c)."""
+    return np.array([np.arctan2(-R[1, 2], R[2, 2]), np.arcsin(np.clip(R[0, 2], -1, 1)), np.arctan2(-R[0, 1], R[0, 0])])
+
+
+def zyx_rate_map(abc):
+    """E with ω = E (ȧ, ḃ, ċ) for R = Rx(a) Ry(b) Rz(c), ω in the axes R is expressed in."""
+    a, b, _ = abc
+    ex, ey, ez = np.eye(3)
+    return np.column_stack([ex, rot("x", a) @ ey, rot("x", a) @ rot("y", b) @ ez])
+
+
+def skew(v):
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
 class Reference:
@@ -22,12 +55,19 @@ class Reference:
         if locked:
             q_ref = pin.neutral(full)
             for j, v in locked.items():
-                q_ref[full.joints[full.getJointId(j)].idx_q] = v
+                joint = full.joints[full.getJointId(j)]
+                q_ref[joint.idx_q:joint.idx_q + joint.nq] = [np.cos(v), np.sin(v)] if _continuous(joint) else [v]
             full = pin.buildReducedModel(full, [full.getJointId(j) for j in locked], q_ref)
         self.model = full
         self.model.gravity.linear = np.array(doc.get("gravity", [0, 0, -9.81]), float)
-        self.data = self.model.createData()
+        self.data, self.fd_data = self.model.createData(), self.model.createData()
         self.n = self.model.nv
+        joints = [self.model.joints[i] for i in range(1, self.model.njoints)]
+        self.continuous = np.array([_continuous(j) for j in joints])
+        self.joint_names = list(self.model.names)[1:]
+        first = [j.idx_q for j in joints]
+        self.lower = np.where(self.continuous, -np.pi, self.model.lowerPositionLimit[first])
+        self.upper = np.where(self.continuous, np.pi, self.model.upperPositionLimit[first])
         self.tasks = doc["tasks"]
         self.q0 = np.array(doc.get("q0", np.zeros(self.n)), float)
         self.slices, start = [], 0
@@ -44,31 +84,100 @@ class Reference:
 
     @staticmethod
     def _dim(t):
-        if t["type"] == "position":
-            return len(t.get("axes", AXES))
-        if t["type"] == "orientation":
-            return 3 if t.get("coordinates", "euler_xyz") == "euler_xyz" else 1
-        return len(t["joints"])
+        if t["type"] in ORIENTATION:
+            return 3 if t.get("coordinates", "euler_xyz") in EULER else 1
+        if t["type"] == "joint":
+            return len(t["joints"])
+        return len(t.get("axes", AXES))
+
+    def config(self, q):
+        """Pinocchio's configuration of one angle/position per joint."""
+        parts = [[np.cos(v), np.sin(v)] if c else [v] for v, c in zip(q, self.continuous)]
+        return np.concatenate(parts)
 
     # --------------------------------------------------------------------- joint space (1)
     def dynamics(self, q, dq):
-        m, d = self.model, self.data
+        m, d, q = self.model, self.data, self.config(q)
         M = pin.crba(m, d, q).copy()
         M = np.triu(M) + np.triu(M, 1).T
         C = pin.computeCoriolisMatrix(m, d, q, dq).copy()
         g = pin.computeGeneralizedGravity(m, d, q).copy()
         return M, C, g
 
+    def aba(self, q, dq, tau):
+        return pin.aba(self.model, self.data, self.config(q), dq, tau).copy()
+
+    # --------------------------------------------------------------------- new task types
+    def _placement_jacobian(self, d, frame, q):
+        """(p, R, J6 in LOCAL_WORLD_ALIGNED) of a frame, from data `d` after the kinematics at q."""
+        fid = self.model.getFrameId(frame)
+        return d.oMf[fid].translation.copy(), d.oMf[fid].rotation.copy(), pin.getFrameJacobian(self.model, d, fid, LWA)
+
+    def _numeric_task(self, t, q):
+        """(x, J) of a relative, euler_zyx or com task at q (no velocities needed)."""
+        m, d, qc = self.model, self.fd_data, self.config(q)
+        if t["type"] == "com":
+            idx = [AXES.index(a) for a in t.get("axes", AXES)]
+            c = pin.centerOfMass(m, d, qc).copy()
+            return c[idx], pin.jacobianCenterOfMass(m, d, qc)[idx]
+        pin.computeJointJacobians(m, d, qc)
+        pin.updateFramePlacements(m, d)
+        pA, RA, JA = self._placement_jacobian(d, t["frame"], q)
+        if "relative_to" in t:
+            pB, RB, JB = self._placement_jacobian(d, t["relative_to"], q)
+        else:
+            pB, RB, JB = np.zeros(3), np.eye(3), np.zeros((6, self.n))
+        if t["type"] == "relative_position":
+            idx = [AXES.index(a) for a in t.get("axes", AXES)]
+            p, Jp = pA - pB, JA[:3] - JB[:3]
+            if t.get("expressed_in", "relative_to") == "relative_to":   # d/dt R_Bᵀ(p_A − p_B)
+                p, Jp = RB.T @ p, RB.T @ (Jp + skew(pA - pB) @ JB[3:])
+            return p[idx], Jp[idx]
+        R, Jw = RB.T @ RA, RB.T @ (JA[3:] - JB[3:])                        # ω of R_Bᵀ R_A in B's axes
+        coords = t.get("coordinates", "euler_xyz")
+        if coords == "euler_xyz":
+            rpy = pin.rpy.matrixToRpy(R)
+            return rpy, np.linalg.solve(pin.rpy.computeRpyJacobian(rpy, pin.ReferenceFrame.WORLD), Jw)
+        if coords == "euler_zyx":
+            abc = zyx_angles(R)
+            return abc, np.linalg.solve(zyx_rate_map(abc), Jw)
+        a = AXES.index(coords)
+        angle = {0: np.arctan2(R[2, 1], R[1, 1]), 1: np.arctan2(R[0, 2], R[0, 0]), 2: np.arctan2(R[1, 0], R[0, 0])}[a]
+        return np.array([angle]), Jw[a:a + 1]
+
+    def _numeric_task_rate(self, t, q, dq, h=4e-3):
+        """(x, J, J̇) with J̇ = d/dt J(q + t q̇) by twice Richardson-extrapolated central differences (O(h⁶))."""
+        x, J = self._numeric_task(t, q)
+        f = lambda k: self._numeric_task(t, q + k * dq)[1]  # noqa: E731
+        d = [(f(k) - f(-k)) / (2 * k) for k in (h, h / 2, h / 4)]
+        r = [(4 * d[1] - d[0]) / 3, (4 * d[2] - d[1]) / 3]
+        return x, J, (16 * r[1] - r[0]) / 15
+
+    @staticmethod
+    def _numeric(t):
+        return (t["type"] in ("relative_position", "relative_orientation", "com")
+                or t.get("coordinates") == "euler_zyx")
+
     # --------------------------------------------------------------------- tasks (2)-(4)
     def tasks_full(self, q, dq):
         """x, J, J̇ (matrix), J̇q̇ (from the classical frame acceleration)."""
-        m, d = self.model, self.data
-        pin.forwardKinematics(m, d, q, dq, np.zeros(self.n))
+        m, d, qc = self.model, self.data, self.config(q)
+        pin.forwardKinematics(m, d, qc, dq, np.zeros(self.n))
         pin.updateFramePlacements(m, d)
-        pin.computeJointJacobians(m, d, q)
-        pin.computeJointJacobiansTimeVariation(m, d, q, dq)
+        pin.computeJointJacobians(m, d, qc)
+        pin.computeJointJacobiansTimeVariation(m, d, qc, dq)
         xs, Js, Jds, adqs = [], [], [], []
         for t in self.tasks:
+            if t["type"] == "com":    # J̇q̇ = the CoM acceleration at q̈ = 0
+                x, Jt, Jdt = self._numeric_task_rate(t, q, dq)
+                pin.centerOfMass(m, self.fd_data, qc, dq, np.zeros(self.n))
+                idx = [AXES.index(a) for a in t.get("axes", AXES)]
+                xs.append(x); Js.append(Jt); Jds.append(Jdt); adqs.append(self.fd_data.acom[0][idx].copy())
+                continue
+            if self._numeric(t):
+                x, Jt, Jdt = self._numeric_task_rate(t, q, dq)
+                xs.append(x); Js.append(Jt); Jds.append(Jdt); adqs.append(Jdt @ dq)
+                continue
             if t["type"] == "joint":
                 idx = [m.joints[m.getJointId(j)].idx_v for j in t["joints"]]
                 Jt = np.zeros((len(idx), self.n))
@@ -103,12 +212,22 @@ class Reference:
         return np.concatenate(xs), np.vstack(Js), np.vstack(Jds), np.concatenate(adqs)
 
     # --------------------------------------------------------------------- (15)-(23)
-    def task_error(self, x, x_d):
-        """x − x_d with orientation coordinates compared on the circle, in [−π, π)."""
-        e = np.asarray(x, float) - x_d
+    def angular(self):
+        """Indices of the angle-valued coordinates: orientation tasks and continuous joints."""
+        out = []
         for t, s in zip(self.tasks, self.slices):
-            if t["type"] == "orientation":
-                e[s] = (e[s] + np.pi) % (2 * np.pi) - np.pi
+            if t["type"] in ORIENTATION:
+                out += range(s.start, s.stop)
+            elif t["type"] == "joint":
+                out += [s.start + k for k, j in enumerate(t["joints"])
+                        if self.continuous[self.joint_names.index(j)]]
+        return out
+
+    def task_error(self, x, x_d):
+        """x − x_d with angle-valued coordinates compared on the circle, in [−π, π)."""
+        e = np.asarray(x, float) - x_d
+        a = self.angular()
+        e[a] = (e[a] + np.pi) % (2 * np.pi) - np.pi
         return e
 
     def blockdiag(self, A):
@@ -151,14 +270,15 @@ class Reference:
                          for s in self.slices])
 
     def pitches(self, x):
-        """Euler pitch of every euler_xyz task (the Euler-rate map is singular at ±π/2)."""
+        """Euler pitch of every Euler task, absolute or relative (the Euler-rate map is singular at ±π/2)."""
         return [x[s][1] for t, s in zip(self.tasks, self.slices)
-                if t["type"] == "orientation" and t.get("coordinates", "euler_xyz") == "euler_xyz"]
+                if t["type"] in ORIENTATION and t.get("coordinates", "euler_xyz") in EULER]
 
     def random_state(self, rng, sigma_min=0.05, max_pitch=1.25):
-        """q uniform within limits with σ_min(J) ≥ sigma_min and Euler pitch within ±max_pitch
-        (≥ 0.32 rad from gimbal lock, where the Euler-rate map loses rank), plus random velocities."""
-        lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        """q uniform within limits (continuous joints over [−π, π]) with σ_min(J) ≥ sigma_min and Euler
+        pitch within ±max_pitch (≥ 0.32 rad from gimbal lock, where the Euler-rate map loses rank), plus
+        random velocities."""
+        lo, hi = self.lower, self.upper
         while True:
             q = rng.uniform(lo, hi)
             x, J, _, _ = self.tasks_full(q, np.zeros(self.n))

@@ -79,11 +79,10 @@ class TaskSpaceDynamics:
         return ca.vertcat(*out)
 
     def errors(self, u) -> tuple[ca.SX, ca.SX]:
-        """x̃ = x − x_d and its rate (5); angles computed by atan2 (orientation tasks) are compared on
-        the circle, x̃ ∈ [−π, π), so a reference across ±π does not jump by 2π."""
+        """x̃ = x − x_d and its rate (5); angle-valued coordinates (orientation tasks, continuous joints)
+        are compared on the circle, x̃ ∈ [−π, π), so a reference across ±π does not jump by 2π."""
         x_err = self.x - u.x_d
-        angles = [i for t, s in zip(self.spec.tasks, self.slices) if t.kind == "orientation"
-                  for i in range(s.start, s.stop)]
+        angles = self.spec.angular_coordinates()
         if angles:
             wrapped = [x_err[i] - 2 * ca.pi * ca.floor((x_err[i] + ca.pi) / (2 * ca.pi)) if i in angles else x_err[i]
                        for i in range(x_err.numel())]
