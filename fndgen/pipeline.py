@@ -19,6 +19,8 @@ from .laws import LawInputs, TaskSpaceDynamics, entry_points
 
 #: σ_min(J(q0)) below this is reported as a singular reference configuration.
 SINGULAR_THRESHOLD = 1e-6
+#: an Euler pitch closer than this to ±π/2 at q0 is reported as gimbal lock [rad].
+EULER_LOCK_MARGIN = 1e-6
 
 
 def _say(msg: str, quiet: bool) -> None:
@@ -41,8 +43,16 @@ def check_output_folder(out: Path) -> None:
 
 
 def check_reference_configuration(spec, ts) -> None:
-    """Assumption 4 at q0: J(q0) must be invertible; name the tasks along the weakest direction."""
+    """Assumption 4 at q0: J(q0) must be invertible; name the tasks along the weakest direction.
+    An Euler pitch at ±π/2 (gimbal lock of the Euler-rate map) is named first: J is not finite there."""
+    x = np.array(ca.Function("x", [ts.q], [ts.x])(spec.q0)).ravel()
+    for name, i in spec.euler_pitches():
+        if abs(abs(x[i]) - np.pi / 2) < EULER_LOCK_MARGIN:
+            raise FndgenError(f"{spec.tasks_path}: task '{name}': the Euler pitch at q0 is {x[i]:.6g} rad, at the "
+                              "singularity ±π/2 of its Euler angles; choose another q0 or Euler convention")
     J = np.array(ca.Function("J", [ts.q], [ts.J])(spec.q0))
+    if not np.all(np.isfinite(J)):
+        raise FndgenError(f"{spec.tasks_path}: J(q0) is not finite")
     U, s, _ = np.linalg.svd(J)
     if s[-1] < SINGULAR_THRESHOLD * max(1.0, s[0]):
         weak = U[:, -1]

@@ -1,0 +1,252 @@
+"""Continuous joints and the relative_position, relative_orientation, com and euler_zyx tasks against the
+independent numeric reference (numeric Pinocchio with the same (cos, sin) mapping + numpy)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+TOL = 1e-9
+STATES = 100
+CONT6 = ROOT / "tests" / "robots" / "cont6"
+URDF = CONT6 / "cont6.urdf"
+VARIANTS = ("relative", "com", "world")
+
+
+def kinova_urdf() -> Path | None:
+    from fndgen import toolchain
+
+    path = toolchain.cmeel_prefix() / "share" / "example-robot-data" / "robots" / "kinova_description" / "robots"
+    return path / "kinova.urdf" if (path / "kinova.urdf").is_file() else None
+
+
+def rel_err(a, b):
+    return np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max())
+
+
+_builds = {}
+
+
+def build(urdf, tasks, build_root):
+    import fndgen
+
+    key = (str(urdf), str(tasks))
+    if key not in _builds:
+        out = build_root / f"{Path(tasks).stem}-{len(_builds)}"
+        fndgen.build(urdf, tasks, out, quiet=True)
+        _builds[key] = (fndgen.load(out), out)
+    return _builds[key]
+
+
+def compare(ctrl, ref, rng, states):
+    """Worst relative error per quantity over random states (continuous joints over [−π, π])."""
+    worst = {}
+    for _ in range(states):
+        q, dq = ref.random_state(rng)
+        Q = ref.quantities(q, dq)
+        n = ref.n
+        M, C, g = ctrl.dynamics(q, dq)
+        x, J, Jdot_dq = ctrl.tasks(q, dq)
+        Omega, Omega_d = ctrl.inertia(q)
+        got = dict(M=M, C=C, g=g, x=x, J=J, Jdot_dq=Jdot_dq, Omega=Omega, Omega_d=Omega_d)
+        x_d = Q["x"] + 0.2 * rng.normal(size=n)
+        dx_d, ddx_d, F, tau_ext = (rng.normal(size=n) for _ in range(4))
+        for alpha in (0, 1):
+            got[f"fnd(alpha={alpha})"] = ctrl.fnd(q, dq, x_d, dx_d, ddx_d, F_ext=F, tau_ext=tau_ext, alpha=alpha)
+            Q[f"fnd(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, ref.D)
+        tau = 5 * rng.normal(size=n)
+        got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
+        for key, value in got.items():
+            worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
+    return worst
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_continuous_joints_and_new_tasks_match_reference(variant, build_root):
+    from reference import Reference
+
+    tasks = CONT6 / f"{variant}.yaml"
+    ctrl, _ = build(URDF, tasks, build_root)
+    worst = compare(ctrl, Reference(URDF, tasks), np.random.default_rng(7), STATES)
+    bad = {k: v for k, v in worst.items() if not v <= TOL}
+    assert not bad, f"{variant}: relative errors above {TOL}: {bad}"
+
+
+def test_kinova_matches_reference(build_root):
+    from reference import Reference
+
+    urdf = kinova_urdf()
+    if urdf is None:
+        pytest.skip("example-robot-data is not installed")
+    tasks = ROOT / "tests" / "robots" / "kinova" / "tasks.yaml"
+    ctrl, _ = build(urdf, tasks, build_root)
+    assert [j["type"] for j in ctrl.manifest["joints"]].count("continuous") == 3
+    worst = compare(ctrl, Reference(urdf, tasks), np.random.default_rng(3), STATES)
+    bad = {k: v for k, v in worst.items() if not v <= TOL}
+    assert not bad, f"kinova: relative errors above {TOL}: {bad}"
+
+
+def test_manifest_marks_continuous_joints_and_angular_coordinates(build_root):
+    ctrl, _ = build(URDF, CONT6 / "relative.yaml", build_root)
+    joints = ctrl.manifest["joints"]
+    assert [j["type"] for j in joints] == ["continuous", "revolute", "revolute", "continuous", "revolute",
+                                           "continuous"]
+    assert all(j["lower"] is None and j["upper"] is None for j in joints if j["type"] == "continuous")
+    assert all(j["lower"] < j["upper"] for j in joints if j["type"] == "revolute")
+    tasks = {t["name"]: t for t in ctrl.manifest["tasks"]}
+    assert tasks["tool_in_arm"]["relative_to"] == "link2" and tasks["tool_in_arm"]["expressed_in"] == "relative_to"
+    assert tasks["tool_in_arm"]["angular"] == [False] * 3 and tasks["tool_in_arm"]["units"] == ["m"] * 3
+    assert [tasks[k]["angular"] for k in ("yaw", "shoulder", "flange")] == [[True], [False], [True]]
+    wrist = {t["name"]: t for t in build(URDF, CONT6 / "com.yaml", build_root)[0].manifest["tasks"]}["wrist"]
+    assert wrist["angular"] == [True] * 3 and wrist["coordinates"] == "euler_zyx"
+
+
+def test_angle_valued_errors_are_compared_on_the_circle(build_root):
+    """A continuous joint's task and a relative orientation: a reference shifted by 2π gives the same torque;
+    a revolute joint's task is not an angle on the circle (its limits keep it in one turn): the torque changes."""
+    from reference import Reference
+
+    rng = np.random.default_rng(5)
+    for variant, wrapped, plain in (("relative", [3, 5], [4]), ("com", [3, 4, 5], [0])):
+        tasks = CONT6 / f"{variant}.yaml"
+        ctrl, ref = build(URDF, tasks, build_root)[0], Reference(URDF, tasks)
+        q, dq = ref.random_state(rng)
+        x = ctrl.tasks(q, dq)[0]
+        z = np.zeros(ref.n)
+        near = x + 0.05
+        base = ctrl.fnd(q, dq, near, z, z)
+        for i in wrapped:
+            across = near.copy()
+            across[i] += 2 * np.pi
+            for law in ("fnd", "id1", "pdplus", "nullspace"):
+                call = ctrl.controller(law)
+                np.testing.assert_allclose(call(q, dq, across, z, z), call(q, dq, near, z, z), rtol=1e-12, atol=1e-9)
+        for i in plain:
+            across = near.copy()
+            across[i] += 2 * np.pi
+            assert np.abs(ctrl.fnd(q, dq, across, z, z) - base).max() > 1e-3
+
+
+def test_continuous_joint_angles_are_periodic(build_root):
+    """q and q + 2π on a continuous joint are the same configuration: same M, g, task positions and τ."""
+    from reference import Reference
+
+    tasks = CONT6 / "world.yaml"
+    ctrl, ref = build(URDF, tasks, build_root)[0], Reference(URDF, tasks)
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        q, dq = ref.random_state(rng)
+        shifted = q + 2 * np.pi * rng.integers(-2, 3, size=ref.n) * ref.continuous
+        x, J, _ = ctrl.tasks(q, dq)
+        z = np.zeros(ref.n)
+        for a, b in zip(ctrl.dynamics(q, dq) + ctrl.tasks(q, dq), ctrl.dynamics(shifted, dq) + ctrl.tasks(shifted, dq)):
+            np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(ctrl.fnd(shifted, dq, x + 0.1, z, z), ctrl.fnd(q, dq, x + 0.1, z, z),
+                                   rtol=1e-9, atol=1e-9)
+
+
+def test_locked_continuous_joint(tmp_path):
+    """A continuous joint in locked_joints is locked at that angle (Pinocchio configuration (cos, sin))."""
+    import fndgen
+    from reference import Reference
+
+    text = (CONT6 / "relative.yaml").read_text()
+    flange = "  - {name: flange, type: joint, joints: [j6], K: 20.0, D: 4.0}\n"
+    assert flange in text
+    tasks = tmp_path / "locked.yaml"
+    tasks.write_text(text.replace(flange, "").replace("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]",
+                                                      "locked_joints: {j6: 2.4}\nq0: [0.0, 0.3, 0.8, 0.5, 0.9]"))
+    manifest = fndgen.build(URDF, tasks, tmp_path / "out", quiet=True)
+    assert manifest["dof"] == 5 and manifest["locked_joints"] == {"j6": 2.4}
+    ctrl, ref = fndgen.load(tmp_path / "out"), Reference(URDF, tasks)
+    worst = compare(ctrl, ref, np.random.default_rng(4), 20)
+    assert all(v <= TOL for v in worst.values()), worst
+    # the lock angle matters (link6's centre of mass is off its axis)
+    q = ref.q0
+    unlocked = Reference(URDF, CONT6 / "relative.yaml")
+    assert rel_err(ctrl.dynamics(q, np.zeros(5))[2], unlocked.dynamics(np.append(q, 2.4), np.zeros(6))[2][:5]) <= TOL
+    assert rel_err(ctrl.dynamics(q, np.zeros(5))[2], unlocked.dynamics(np.append(q, 0.0), np.zeros(6))[2][:5]) > 1e-4
+
+
+def test_reference_euler_zyx_is_rx_ry_rz():
+    """The reference's euler_zyx angles rebuild R = Rx(a) Ry(b) Rz(c); its rate map gives ω."""
+    import pinocchio as pin
+    from reference import rot, zyx_angles, zyx_rate_map
+
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        R = pin.exp3(rng.normal(size=3))
+        a, b, c = zyx_angles(R)
+        np.testing.assert_allclose(rot("x", a) @ rot("y", b) @ rot("z", c), R, atol=1e-12)
+        abc, rate, h = np.array([a, b, c]), rng.normal(size=3), 1e-6
+        Rf = lambda s: rot("x", abc[0] + s * rate[0]) @ rot("y", abc[1] + s * rate[1]) @ rot("z", abc[2] + s * rate[2])  # noqa: E731
+        Rdot = (Rf(h) - Rf(-h)) / (2 * h)
+        W = Rdot @ R.T
+        np.testing.assert_allclose(zyx_rate_map(abc) @ rate, [W[2, 1], W[0, 2], W[1, 0]], atol=1e-8)
+
+
+def test_euler_pitch_coordinates_cover_new_orientation_tasks():
+    """spec.euler_pitches names the pitch of absolute and relative, euler_xyz and euler_zyx tasks."""
+    from fndgen import spec
+
+    assert spec.load(URDF, CONT6 / "com.yaml").euler_pitches() == [("wrist", 4)]
+    assert spec.load(URDF, CONT6 / "world.yaml").euler_pitches() == [("tool_rpy", 4)]
+    assert spec.load(URDF, CONT6 / "relative.yaml").euler_pitches() == []
+
+
+def test_euler_pitch_at_gimbal_lock_in_q0_is_refused(tmp_path):
+    """q0 with the wrist's euler_zyx pitch at π/2 (j4 = 0, j5 = π/2: R_rel = Ry(π/2) Rz(j6))."""
+    import fndgen
+    from fndgen.errors import FndgenError
+
+    tasks = tmp_path / "t.yaml"
+    tasks.write_text((CONT6 / "com.yaml").read_text().replace("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]",
+                                                              "q0: [0.0, 0.3, 0.8, 0.0, 1.5707963267948966, 0.0]"))
+    with pytest.raises(FndgenError, match=r"task 'wrist': the Euler pitch at q0 is 1.5708 rad"):
+        fndgen.build(URDF, tasks, tmp_path / "out", quiet=True, compile=False)
+    assert not (tmp_path / "out").exists()
+
+
+BAD_TASKS = {
+    "unknown relative_to": ("relative_to: link2", "relative_to: hand", ":5: task 'tool_in_arm': unknown relative_to "
+                                                                       "frame 'hand'"),
+    "relative_to is frame": ("relative_to: link2", "relative_to: tool", ":5: task 'tool_in_arm': relative_to is the "
+                                                                        "task's own frame 'tool'"),
+    "missing relative_to": ("relative_to: link2, ", "", ":5: task 'tool_in_arm': a relative_position task needs "
+                                                        "'relative_to'"),
+    "bad expressed_in": ("relative_to: link2,", "relative_to: link2, expressed_in: tool,",
+                         ":5: task 'tool_in_arm': expressed_in must be one of relative_to, world, got 'tool'"),
+    "bad axes": ("relative_to: link2,", "relative_to: link2, axes: [x, x],",
+                 ":5: task 'tool_in_arm': axes must be distinct entries of x, y, z, got ['x', 'x']"),
+    "com with frame": ("{name: tool_in_arm, type: relative_position, frame: tool, relative_to: link2,",
+                       "{name: tool_in_arm, type: com, frame: tool,",
+                       ":5: task 'tool_in_arm': unknown key 'frame' for a com task"),
+    "bad coordinates": ("{name: tool_in_arm, type: relative_position, frame: tool, relative_to: link2,",
+                        "{name: tool_in_arm, type: relative_orientation, frame: tool, relative_to: link2, "
+                        "coordinates: euler_zxy,",
+                        ":5: task 'tool_in_arm': coordinates must be one of euler_xyz, euler_zyx, x, y, z"),
+    "expressed_in on orientation": ("{name: tool_in_arm, type: relative_position,",
+                                    "{name: tool_in_arm, type: relative_orientation, expressed_in: world,",
+                                    ":5: task 'tool_in_arm': unknown key 'expressed_in' for a relative_orientation "
+                                    "task"),
+    "unknown task type": ("type: relative_position", "type: relative_pose",
+                          ":5: task 'tool_in_arm': unknown type 'relative_pose'"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_TASKS))
+def test_bad_new_task_keys_name_file_and_line(case, tmp_path):
+    from fndgen import spec
+    from fndgen.errors import FndgenError
+
+    old, new, message = BAD_TASKS[case]
+    text = (CONT6 / "relative.yaml").read_text()
+    assert old in text
+    tasks = tmp_path / "t.yaml"
+    tasks.write_text(text.replace(old, new, 1))
+    with pytest.raises(FndgenError) as err:
+        spec.load(URDF, tasks)
+    assert str(err.value).startswith(f"{tasks}{message}"), str(err.value)
+    assert "\n" not in str(err.value)
