@@ -32,7 +32,7 @@ def euler_xyz(R: ca.SX) -> ca.SX:
 
 
 def euler_zyx(R: ca.SX) -> ca.SX:
-    """(a, b, c) with R = Rx(a) Ry(b) Rz(c): rotations about the moving z, y, x axes; singular at b = ±π/2."""
+    """(a, b, c) with R = Rx(a) Ry(b) Rz(c): rotations about world z, y, x (moving x, y, z); singular at b = ±π/2."""
     a = ca.atan2(-R[1, 2], R[2, 2])
     b = ca.atan2(R[0, 2], ca.sqrt(R[0, 0] ** 2 + R[0, 1] ** 2))
     c = ca.atan2(-R[0, 1], R[0, 0])

@@ -72,6 +72,9 @@ CASES = {
                   ["K of task 'T2'", "not symmetric positive definite"]),
     "D not symmetric": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"D: 40.0": "D: [[40, 1], [0, 40]]"}))),
                         ["D of task 'T1'", "not symmetric"]),
+    "relative to itself": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"type: position\n    frame: tcp": "type: relative_position\n    frame: tcp\n    relative_to: tcp"}))),
+                           ["t.yaml:9", "task 'T1': relative_to is the task's own frame 'tcp'"]),
     "singular q0": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
         **{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
            "-0.7853981633974483]": "q0: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"}))),
