@@ -317,8 +317,8 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
     for j, v in locked.items():
         if j not in full_names:
             top.fail("locked_joints", f"unknown joint '{j}' in locked_joints (joints: {', '.join(full_names)})")
-        if not isinstance(v, (int, float)) or isinstance(v, bool):
-            top.fail("locked_joints", f"locked joint '{j}' needs a numeric value, got {v!r}")
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not np.isfinite(v):
+            top.fail("locked_joints", f"locked joint '{j}' needs a finite numeric value, got {v!r}")
     model = full
     if locked:
         for j in locked:

@@ -153,7 +153,7 @@ def test_locked_continuous_joint(tmp_path):
     from reference import Reference
 
     text = (CONT6 / "relative.yaml").read_text()
-    flange = "  - {name: flange, type: joint, joints: [j6], K: 20.0, D: 4.0}\n"
+    flange = "  - {name: flange, type: joint, joints: [j6], K: 2.0, D: 0.2}\n"
     assert flange in text
     tasks = tmp_path / "locked.yaml"
     tasks.write_text(text.replace(flange, "").replace("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]",
@@ -277,3 +277,27 @@ def test_every_task_variant_at_the_tasks_stage():
         got = [np.array(v).squeeze() for v in f(q, dq)]
         worst = np.maximum(worst, [rel_err(a, b) for a, b in zip(got, (x, J, Jdot_dq))])
     assert np.all(worst <= TOL), worst
+
+
+def test_closed_loop_decouples_and_turns_the_short_way(build_root):
+    """FND (25) on the numeric plant (reference aba, continuous time, RK4 1 ms): a yaw step across ±π on
+    the continuous joint j1 (3.0 → −3.0 rad, 0.283 rad ahead on the circle) turns the short way, and the
+    other tasks stay at zero error (28)."""
+    from fndgen import sim
+    from reference import Reference
+
+    tasks = CONT6 / "relative.yaml"
+    ctrl, ref = build(URDF, tasks, build_root)[0], Reference(URDF, tasks)
+    q = ref.q0.copy()
+    q[0] = 3.0
+    dq = np.zeros(ref.n)
+    x_d = ctrl.tasks(q, dq)[0]
+    x_d[3] = -3.0
+    z = np.zeros(ref.n)
+    worst_other = 0.0
+    for _ in range(300):
+        q, dq = sim.rk4(ref.aba, q, dq, lambda q, dq: ctrl.fnd(q, dq, x_d, z, z), 1e-3, 10)
+        e = ref.task_error(ctrl.tasks(q, dq)[0], x_d)
+        worst_other = max(worst_other, np.abs(np.delete(e, 3)).max())
+    assert worst_other < 1e-8, worst_other
+    assert abs(q[0] - (2 * np.pi - 3.0)) < 1e-3, q[0]

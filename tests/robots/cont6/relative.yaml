@@ -5,4 +5,4 @@ tasks:
   - {name: tool_in_arm, type: relative_position, frame: tool, relative_to: link2, K: 100.0, D: 20.0}
   - {name: yaw, type: joint, joints: [j1], K: 50.0, D: 10.0}
   - {name: shoulder, type: joint, joints: [j2], K: 50.0, D: 10.0}
-  - {name: flange, type: joint, joints: [j6], K: 20.0, D: 4.0}
+  - {name: flange, type: joint, joints: [j6], K: 2.0, D: 0.2}
