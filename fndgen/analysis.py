@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
+from .controllers import LABELS, TABLE_I as CONTROLLERS
 from .runtime import Controller
 
-CONTROLLERS = Controller.CONTROLLERS
 DEFAULT_THRESHOLDS = (0.01,) + tuple(float(t) for t in np.round(np.arange(0.025, 0.3001, 0.025), 3))
 
 
@@ -77,9 +77,6 @@ def scaling_sweep(ctrl: Controller, samples: int = 100_000, seed: int = 0, thres
             result[key][name] = stats[key]
     _progress(progress, steps, steps, "done")
     return result
-
-
-LABELS = {"fnd": "FND", "id1": "Inv. dyn. #1", "id2": "Inv. dyn. #2", "pdplus": "PD+", "nullspace": "Nullspace"}
 
 
 def plot_scaling(result: dict, png_path) -> None:

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import controllers
 from .errors import FndgenError
 
 
@@ -32,7 +33,7 @@ def _simulate(args) -> int:
         raise FndgenError("simulate: --scenario SCENARIO.yaml is required")
     sc = sim.Scenario.load(args.scenario)
     if args.controller in (None, "all"):
-        names = sc.controllers or Controller.CONTROLLERS
+        names = sc.controllers or controllers.TABLE_I
     else:
         names = tuple(c.strip() for c in args.controller.split(","))
         known = sim.controller_names()
@@ -80,7 +81,8 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("build_dir", type=Path, help="build folder (fndgen build ... -o DIR)")
     m.add_argument("--scenario", type=Path, help="scenario YAML (docs/scenarios.md)")
     m.add_argument("--controller", default="all",
-                   help="fnd, id1, id2, pdplus, nullspace, fnd_qp, identity_qp, fnd_clipped, a comma list, or all")
+                   help=f"{', '.join(controllers.REGISTRY)}, a comma list, or all (default: the scenario's "
+                        f"list, else {', '.join(controllers.TABLE_I)})")
     m.add_argument("-o", "--output", type=Path, help="output folder (default: sim/<scenario name>)")
     m.add_argument("--urdf", type=Path, help="plant URDF (default: robot.urdf of the scenario)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from . import sim
+from .controllers import LABELS, TABLE_I as ORDER
 from .errors import FndgenError
-
-ORDER = ("fnd", "id1", "id2", "pdplus", "nullspace")
+from .metrics import settling_times
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -112,7 +112,8 @@ def torque_table(results: dict, joints: list[dict]) -> str:
     head = [f"J{j + 1} [{_force_unit(jt)}]" for j, jt in enumerate(joints)]
     lines = ["| Controller | " + " | ".join(head) + " | note |", "|---|" + "---:|" * len(head) + "---|"]
     for r in _ordered(results):
-        note = f"diverged at t = {r.t_diverged:.3f} s ({r.reason})" if r.diverged else ""
+        note = (f"e-stop at t = {r.t_estop:.3f} s ({r.estop_reason})" if r.estop else
+                f"diverged at t = {r.t_diverged:.3f} s ({r.reason})" if r.diverged else "")
         lines.append(f"| {r.label} | " + " | ".join(_fmt(v) for v in r.max_abs_tau()) + f" | {note} |")
     return "\n".join(lines)
 
@@ -123,19 +124,6 @@ def scaling_table(results: dict) -> str:
     for r in _ordered(results):
         lines.append(f"| {r.label} | {_fmt(r.S_max[0], 3)} | {_fmt(np.nanmax(r.S_max), 3)} |")
     return "\n".join(lines)
-
-
-def settling_times(r: sim.SimResult, fraction: float = 0.01) -> list[float]:
-    """Per task: first time after which V_i stays below `fraction` of its maximum (nan: never)."""
-    out = []
-    for i in range(len(r.task_names)):
-        v = r.V[:, i]
-        peak = np.nanmax(v) if len(v) else 0.0
-        if not peak > 0:
-            out.append(0.0)
-            continue
-        out.append(r.settled_after(v, fraction * peak))
-    return out
 
 
 def settling_table(results: dict, fraction: float = 0.01) -> str:
@@ -208,7 +196,7 @@ def coupling_runs(ctrl, sc: sim.Scenario, steps: dict, duration: float = 2.0, ho
                   controllers=ORDER, progress=False) -> dict:
     """For each task i (key of `steps`, value = the step x_d - x(q_d0) in that task only) and controller:
     max over time of |x~_j| for every other task j (j != i); nan on the diagonal."""
-    plant = sim.Plant(sim.find_urdf(sc), ctrl.manifest)
+    plant = sim.scenario_plant(ctrl, sc)
     names = ctrl.task_names
     out = {}
     for c in controllers:
@@ -236,7 +224,7 @@ def coupling_summary(coupling: dict, names: list[str]) -> str:
             continue
         M = coupling[c]
         up, down = _upward(M), _downward(M)
-        lines.append(f"| {sim.LABELS[c]} | " + " | ".join(_g(np.nanmax(M[i])) if np.any(np.isfinite(M[i])) else "–"
+        lines.append(f"| {LABELS[c]} | " + " | ".join(_g(np.nanmax(M[i])) if np.any(np.isfinite(M[i])) else "–"
                                                         for i in range(len(names)))
                      + f" | {_g(up)} | {_g(down)} |")
     return "\n".join(lines)
@@ -335,8 +323,8 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
 def _sweep_table(sweep: dict) -> str:
     from .analysis import CONTROLLERS
 
-    lines = ["| σ_min ≥ | valid | " + " | ".join(f"max {sim.LABELS[c]}" for c in CONTROLLERS)
-             + " | " + " | ".join(f"median {sim.LABELS[c]}" for c in CONTROLLERS) + " |",
+    lines = ["| σ_min ≥ | valid | " + " | ".join(f"max {LABELS[c]}" for c in CONTROLLERS)
+             + " | " + " | ".join(f"median {LABELS[c]}" for c in CONTROLLERS) + " |",
              "|---:|---:|" + "---:|" * (2 * len(CONTROLLERS))]
     for i, t in enumerate(sweep["thresholds"]):
         lines.append(f"| {t:g} | {sweep['valid'][i]} | "
@@ -347,7 +335,7 @@ def _sweep_table(sweep: dict) -> str:
 
 def _rank(values: dict) -> str:
     items = sorted(values.items(), key=lambda kv: kv[1])
-    return " ≤ ".join(f"{sim.LABELS[c]} ({v:.4g})" for c, v in items)
+    return " ≤ ".join(f"{LABELS[c]} ({v:.4g})" for c, v in items)
 
 
 def _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samples, seed, seconds) -> str:
@@ -399,7 +387,7 @@ def _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samp
           "(T1 highest, as in the nullspace controller).", "",
           "Zero-order hold at the control rate (as in Sims #1, #2):", "", coupling_summary(coupling, names), ""]
     for c in ORDER:
-        L += [f"<details><summary>{sim.LABELS[c]}: per-task matrix</summary>", "", _matrix_table(coupling[c], names),
+        L += [f"<details><summary>{LABELS[c]}: per-task matrix</summary>", "", _matrix_table(coupling[c], names),
               "", "</details>", ""]
     L += ["Continuous-time law (evaluated at every RK4 stage, no sampling) for steps in "
           f"{names[0]} and {names[-1]}:", "", coupling_summary(coupling_ct, names), ""]
@@ -417,18 +405,18 @@ def _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samp
     i01 = sweep["thresholds"].index(0.1) if 0.1 in sweep["thresholds"] else None
     L += ["## Comparison (from the numbers above)", ""]
     L += [f"- **Decoupling.** With the continuous-time law, a step in {names[0]} or {names[-1]} leaves every other "
-          f"task below 1e-6 for: {', '.join(sim.LABELS[c] for c in dec_ct) or 'none'} (max cross-task error "
-          + ", ".join(f"{sim.LABELS[c]} {_g(cross_ct[c])}" for c in dec_ct) + ")."
-          + (f" {', '.join(sim.LABELS[c] for c in top_down)}: steps disturb only lower-priority tasks "
+          f"task below 1e-6 for: {', '.join(LABELS[c] for c in dec_ct) or 'none'} (max cross-task error "
+          + ", ".join(f"{LABELS[c]} {_g(cross_ct[c])}" for c in dec_ct) + ")."
+          + (f" {', '.join(LABELS[c] for c in top_down)}: steps disturb only lower-priority tasks "
              f"(max in higher-priority tasks " + ", ".join(_g(up_ct[c]) for c in top_down)
              + ", in lower-priority tasks " + ", ".join(_g(down_ct[c]) for c in top_down) + ")." if top_down else "")
-          + (f" Coupled in both directions: {', '.join(sim.LABELS[c] for c in coupled)} (max cross-task error "
+          + (f" Coupled in both directions: {', '.join(LABELS[c] for c in coupled)} (max cross-task error "
              + ", ".join(_g(cross_ct[c]) for c in coupled) + ")." if coupled else ""),
           f"- **Sampling.** With the 1 kHz zero-order hold the decoupled laws show small residual cross-task errors "
-          "(max over all one-task steps: " + ", ".join(f"{sim.LABELS[c]} {_g(cross[c])}" for c in ORDER)
+          "(max over all one-task steps: " + ", ".join(f"{LABELS[c]} {_g(cross[c])}" for c in ORDER)
           + f"; the smallest step is {_g(step_mag)}). For the steps rerun with the continuous-time law "
           f"({names[0]}, {names[-1]}) they drop to "
-          + ", ".join(f"{sim.LABELS[c]} {_g(cross_ct[c])}" for c in dec_ct)
+          + ", ".join(f"{LABELS[c]} {_g(cross_ct[c])}" for c in dec_ct)
           + ", so they come from the sampling, not from the law.",
           f"- **Feedback scaling (Sims #1, #2).** max over time of max |S_jk|: Sim #1: {_rank(smax['sim1_tracking'])}; "
           f"Sim #2: {_rank(smax['sim2_regulation'])}.",
@@ -440,7 +428,7 @@ def _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samp
           "- **Joint torques (Sim #2).** max |τ| over all joints: "
           + _rank({c: float(np.max(r.max_abs_tau())) for c, r in res2.items()}) + ".",
           ""]
-    div = [f"{sim.LABELS[c]} in {key} at t = {r.t_diverged:.3f} s ({r.reason})" for key, (_, res, _) in sims.items()
+    div = [f"{LABELS[c]} in {key} at t = {r.t_diverged:.3f} s ({r.reason})" for key, (_, res, _) in sims.items()
            for c, r in res.items() if r.diverged]
     if div:
         L += ["Diverged runs: " + "; ".join(div) + ".", ""]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import codegen
+from . import codegen, controllers
 from .bridge_build import cache_root
 from .errors import ControllerStatusError, FndgenError
 
@@ -219,13 +219,16 @@ class Controller:
         """(μ, μ_d, μ̂) of (17), (23), (21)."""
         return self.functions["coriolis"](q, dq)
 
-    CONTROLLERS = ("fnd", "id1", "id2", "pdplus", "nullspace")
+    CONTROLLERS = controllers.TABLE_I
 
     def controller(self, name):
-        """The torque callable of controller `name` (one of CONTROLLERS)."""
-        if name not in self.CONTROLLERS:
-            raise ValueError(f"unknown controller {name!r} (known: {', '.join(self.CONTROLLERS)})")
-        return getattr(self, name)
+        """The torque callable of a closed-form controller `name` (kind "law" in fndgen.controllers;
+        variants with ext_feedback return the law they call, to be given F_ext, tau_ext, alpha = 1)."""
+        info = controllers.REGISTRY.get(name)
+        if info is None or info.kind != "law":
+            known = ", ".join(controllers.names("law"))
+            raise ValueError(f"unknown controller {name!r} (known: {known})")
+        return getattr(self, info.law)
 
     def scaling(self, name, q, q_ref=None, Omega_d_ref=None):
         """Feedback scaling matrix of controller `name` (Table I, third column)."""

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from fndgen import sim
+from fndgen import plant
 from fndgen.errors import ControllerStatusError
 
 C_TESTS = Path(__file__).parent / "c"
@@ -83,7 +83,7 @@ def python_closed_loop(ctrl, K, D, duration, substeps):
     for k in range(int(round(duration / dt)) + 1):
         tau = ctrl.fnd(q, dq, x_d, z, z, K=K, D=D)
         rows.append(np.concatenate([[k * dt], q, dq, tau]))
-        q, dq = sim.rk4(ctrl.forward_dynamics, q, dq, tau, dt / substeps, substeps)
+        q, dq = plant.rk4(ctrl.forward_dynamics, q, dq, tau, dt / substeps, substeps)
     return np.array(rows)
 
 

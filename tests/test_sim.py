@@ -13,7 +13,7 @@ import yaml
 
 from conftest import ROOT
 
-from fndgen import report, sim
+from fndgen import metrics, plant as plants, report, scenario, sim
 
 SCENARIOS = ROOT / "robots" / "planar6" / "scenarios"
 SIM1, SIM2 = SCENARIOS / "sim1_tracking.yaml", SCENARIOS / "sim2_regulation.yaml"
@@ -26,12 +26,12 @@ def ctrl(controller):
 
 @pytest.fixture(scope="module")
 def sim2():
-    return sim.Scenario.load(SIM2)
+    return scenario.Scenario.load(SIM2)
 
 
 @pytest.fixture(scope="module")
 def plant(ctrl, sim2):
-    return sim.Plant(sim.find_urdf(sim2), ctrl.manifest)
+    return plants.PinocchioPlant(sim.find_urdf(sim2), ctrl.manifest)
 
 
 def cross_errors(r, task):
@@ -50,7 +50,7 @@ DECOUPLED_TOL = 1e-6
 
 @pytest.mark.parametrize("name", ["fnd", "id1", "id2", "pdplus"])
 def test_step_in_t1_only(ctrl, sim2, plant, name):
-    v = sim.step_variant(sim2, "T1", [0.05, 0.05]).with_(duration=3.0)
+    v = scenario.step_variant(sim2, "T1", [0.05, 0.05]).with_(duration=3.0)
     r = sim.simulate(ctrl, v, name, plant=plant, hold="continuous", substeps=1, progress=False)
     assert not r.diverged
     assert np.max(r.task_error(0)) == pytest.approx(np.hypot(0.05, 0.05), rel=1e-9)   # the step is there
@@ -63,17 +63,17 @@ def test_step_in_t1_only(ctrl, sim2, plant, name):
 
 def test_nullspace_top_down(ctrl, sim2, plant):
     """Lowest-priority step (T5) leaves T1..T4 untouched; a T1 step may disturb the lower ones."""
-    low = sim.simulate(ctrl, sim.step_variant(sim2, "T5", [0.1]).with_(duration=3.0), "nullspace", plant=plant,
+    low = sim.simulate(ctrl, scenario.step_variant(sim2, "T5", [0.1]).with_(duration=3.0), "nullspace", plant=plant,
                        hold="continuous", substeps=1, progress=False)
     assert max(cross_errors(low, "T5").values()) < DECOUPLED_TOL
-    high = sim.simulate(ctrl, sim.step_variant(sim2, "T1", [0.05, 0.05]).with_(duration=1.0), "nullspace",
+    high = sim.simulate(ctrl, scenario.step_variant(sim2, "T1", [0.05, 0.05]).with_(duration=1.0), "nullspace",
                         plant=plant, hold="continuous", substeps=1, progress=False)
     assert max(cross_errors(high, "T1").values()) > 1e-3      # measured ~2.6e-2 (T2)
 
 
 def test_zoh_decoupling_is_first_order_in_the_period(ctrl, sim2, plant):
     """With zero-order hold the cross-task error of FND is small and shrinks with the control period."""
-    v = sim.step_variant(sim2, "T1", [0.05, 0.05]).with_(duration=0.5)
+    v = scenario.step_variant(sim2, "T1", [0.05, 0.05]).with_(duration=0.5)
     coarse = sim.simulate(ctrl, v, "fnd", plant=plant, progress=False)                   # 1 ms, 4 substeps
     fine = sim.simulate(ctrl, v, "fnd", plant=plant, control_period=2.5e-4, substeps=1, progress=False)
     c, f = max(cross_errors(coarse, "T1").values()), max(cross_errors(fine, "T1").values())
@@ -93,7 +93,7 @@ def _balance(r):
 def test_storage_balance_continuous(ctrl, plant, path):
     # Continuous-time law: the residual is the trapezoid error of the quadrature, O(dt²); measured
     # relative max residual 7.7e-6 (Sim #2) and 1.4e-5 (Sim #1) at 1 ms, 4x smaller at 0.5 ms.
-    sc = sim.Scenario.load(path).with_(duration=2.0)
+    sc = scenario.Scenario.load(path).with_(duration=2.0)
     r = sim.simulate(ctrl, sc, "fnd", plant=plant, hold="continuous", substeps=1, progress=False)
     V, res = _balance(r)
     assert np.max(np.abs(res)) < 1e-4 * V[0]
@@ -114,7 +114,7 @@ def test_storage_balance_zoh(ctrl, sim2, plant):
 # ------------------------------------------------------------------------ (c) Sims #1 and #2, all controllers
 @pytest.mark.parametrize("path", [SIM1, SIM2], ids=["sim1", "sim2"])
 def test_scenarios_run_for_all_controllers(ctrl, path, tmp_path):
-    sc = sim.Scenario.load(path).with_(duration=1.0)
+    sc = scenario.Scenario.load(path).with_(duration=1.0)
     results = sim.run_all(ctrl, sc, progress=False)
     assert list(results) == list(ctrl.CONTROLLERS)
     for name, r in results.items():
@@ -135,7 +135,7 @@ def test_scenarios_run_for_all_controllers(ctrl, path, tmp_path):
 
 def test_sim2_initial_errors(ctrl, sim2):
     """x~(0) of Sim #2 as in the paper, at rest in q_d(0) = q0; id2 freezes Ω_d at q(0)."""
-    st = sim.resolve(ctrl, sim2)
+    st = scenario.resolve(ctrl, sim2)
     x0 = ctrl.tasks(st.q_init, st.dq_init)[0]
     want = [-0.17, -0.24, np.radians(34), np.radians(-12), -0.28, np.radians(-25)]
     np.testing.assert_allclose(x0 - st.reference(0.0)[0], want, atol=1e-12)
@@ -144,7 +144,7 @@ def test_sim2_initial_errors(ctrl, sim2):
 
 
 def test_sim1_reference_is_analytic(ctrl):
-    st = sim.resolve(ctrl, sim.Scenario.load(SIM1))
+    st = scenario.resolve(ctrl, scenario.Scenario.load(SIM1))
     x, dx, ddx = st.reference(0.0)
     np.testing.assert_allclose(x, st.x_origin)
     np.testing.assert_allclose(dx, 0)
@@ -231,7 +231,7 @@ def qp_ctrl(tmp_path_factory):
 
 def test_qp_step_limits_follow_the_documented_rule(ctrl, plant):
     """qp_step.yaml's torque_limits = max(0.6 peak |tau_FND|, 1.5 |g(goal)|) per joint, 4 digits."""
-    sc = sim.Scenario.load(QP_STEP)
+    sc = scenario.Scenario.load(QP_STEP)
     assert sc.controllers == ("fnd_qp", "identity_qp", "fnd_clipped")
     np.testing.assert_array_equal(sc.tau_min, -sc.tau_max)
     free = sc.with_(tau_min=None, tau_max=None)
@@ -246,7 +246,7 @@ def test_qp_step_limits_follow_the_documented_rule(ctrl, plant):
 def test_qp_demo_runs_and_fnd_qp_disturbs_least(qp_ctrl, plant, tmp_path):
     # Measured over the full 4 s (docs/qp.md): max |x~| of T2..T5 = 0.0134 (FND-QP), 0.0296 (identity QP),
     # 0.185 (clipped FND); all within the peaks by 0.3 s. 1.5 s keeps the test short.
-    sc = sim.Scenario.load(QP_STEP).with_(duration=1.5)
+    sc = scenario.Scenario.load(QP_STEP).with_(duration=1.5)
     results = sim.run_all(qp_ctrl, sc, progress=False)
     m = {}
     for name, r in results.items():
@@ -255,7 +255,7 @@ def test_qp_demo_runs_and_fnd_qp_disturbs_least(qp_ctrl, plant, tmp_path):
         assert r.solver == ("clip" if name == "fnd_clipped" else "embedded C")
         if name != "fnd_clipped":
             assert np.all(r.qp_status == 0), (name, np.unique(r.qp_status))
-        m[name] = sim.qp_metrics(r)
+        m[name] = metrics.qp_metrics(r)
         assert m[name]["frac_any_limit"] > 0.01, name                     # the limits do bind
         assert m[name]["final"] < 1e-2, name                              # T1 converges (~0.294 m at t = 0)
     assert m["fnd_qp"]["max_other"] <= m["fnd_clipped"]["max_other"], {k: v["max_other"] for k, v in m.items()}
@@ -272,7 +272,7 @@ def test_qp_controller_python_fallback_matches_embedded(ctrl, qp_ctrl, plant):
     """A build without --qp runs the QP controllers on Python OSQP (ctrl.fnd_qp); same torques."""
     if "qp_fnd_data" not in ctrl.functions:
         pytest.skip("plain build has no QP-data kernels")
-    sc = sim.Scenario.load(QP_STEP).with_(duration=0.1)
+    sc = scenario.Scenario.load(QP_STEP).with_(duration=0.1)
     a = sim.simulate(ctrl, sc, "fnd_qp", plant=plant, progress=False)
     b = sim.simulate(qp_ctrl, sc, "fnd_qp", plant=plant, progress=False)
     assert a.solver == "python OSQP" and b.solver == "embedded C"
@@ -286,8 +286,8 @@ def test_torque_limits_bad_input(tmp_path):
                      ({"max": "a lot"}, "must be a number")):
         d = dict(doc, torque_limits=bad)
         with pytest.raises(sim.FndgenError, match=msg):
-            sim.Scenario.from_dict(d, tmp_path / "x.yaml")
+            scenario.Scenario.from_dict(d, tmp_path / "x.yaml")
     with pytest.raises(sim.FndgenError, match="unknown controller"):
-        sim.Scenario.from_dict(dict(doc, controllers=["fnd_qpp"]), tmp_path / "x.yaml")
-    sc = sim.Scenario.from_dict(dict(doc, torque_limits={"max": 5.0}), tmp_path / "x.yaml")
+        scenario.Scenario.from_dict(dict(doc, controllers=["fnd_qpp"]), tmp_path / "x.yaml")
+    sc = scenario.Scenario.from_dict(dict(doc, torque_limits={"max": 5.0}), tmp_path / "x.yaml")
     assert sc.tau_max.tolist() == [5.0] and sc.tau_min.tolist() == [-5.0]   # broadcast per joint in resolve
