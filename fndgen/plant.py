@@ -208,7 +208,7 @@ class ActuatedPlant:
     def __init__(self, rigid: PinocchioPlant, loop=None, viscous=None, coulomb=None, velocity_scale: float = 0.01,
                  disturbance=None, where: str = ""):
         self.rigid, self.loop, self.n = rigid, loop, rigid.n
-        self.viscous, self.coulomb, self.v_s = viscous, coulomb, velocity_scale
+        self.viscous, self.coulomb, self.inv_v_s = viscous, coulomb, 1.0 / velocity_scale
         self.wrenches, self.joint_torques = [], []
         if disturbance is not None:
             for w in disturbance.wrenches:
@@ -218,6 +218,7 @@ class ActuatedPlant:
                     raise FndgenError(f"{where}: disturbance joint {jt.joint!r} is not a joint of the plant "
                                       f"({', '.join(rigid.joint_names)})")
                 self.joint_torques.append((rigid.joint_names.index(jt.joint), jt.torque, jt.profile))
+        self.disturbed = bool(self.wrenches or self.joint_torques)
         self.nz = 0 if loop is None else (self.n if loop.kind == "first_order" else 2 * self.n)
 
     def initial_loop_state(self, tau_ref: np.ndarray) -> np.ndarray:
@@ -230,7 +231,7 @@ class ActuatedPlant:
     def friction(self, dq) -> np.ndarray:
         if self.viscous is None:
             return np.zeros(self.n)
-        return -(self.viscous * dq + self.coulomb * np.tanh(dq / self.v_s))
+        return -(self.viscous * dq + self.coulomb * np.tanh(dq * self.inv_v_s))
 
     def external(self, t: float, q) -> np.ndarray:
         """True tau_ext(t, q) of the disturbance."""
@@ -243,37 +244,35 @@ class ActuatedPlant:
             out[j] += torque * prof(t)
         return out
 
-    def _f(self, t, q, dq, z, tau_ref):
-        tau = self.applied(z, tau_ref) + self.friction(dq) + self.external(t, q)
+    def _f(self, t, y, tau_ref):
+        """d/dt (q, dq, z) at time t."""
+        n = self.n
+        q, dq, z = y[:n], y[n:2 * n], y[2 * n:]
+        if callable(tau_ref):
+            tau_ref = tau_ref(q, dq)
+        tau = z[:n] if self.nz else tau_ref
+        if self.viscous is not None:
+            tau = tau - (self.viscous * dq + self.coulomb * np.tanh(dq * self.inv_v_s))
+        if self.disturbed:
+            tau = tau + self.external(t, q)
         ddq = self.rigid.accel(q, dq, tau)
         if not self.nz:
-            return ddq, z
+            return np.concatenate((dq, ddq))
         w = self.loop.omega
         if self.loop.kind == "first_order":
-            return ddq, w * (tau_ref - z)
-        ta, dta = z[:self.n], z[self.n:]
-        return ddq, np.concatenate([dta, w * w * (tau_ref - ta) - 2.0 * self.loop.damping * w * dta])
+            return np.concatenate((dq, ddq, w * (tau_ref - z)))
+        return np.concatenate((dq, ddq, z[n:], w * w * (tau_ref - z[:n]) - 2.0 * self.loop.damping * w * z[n:]))
 
     def step(self, t, q, dq, z, tau_ref, h, steps):
         """`steps` RK4 steps of length h of (q, dq, z) from time t with the reference held; tau_ref may be a
         callable tau(q, dq) (continuous-time law; no torque loop)."""
-        law = tau_ref if callable(tau_ref) else None
+        n, f = self.n, self._f
+        y = np.concatenate((q, dq, z))
         for i in range(steps):
             t0 = t + i * h
-
-            def f(tt, qq, vv, zz):
-                return self._f(tt, qq, vv, zz, law(qq, vv) if law else tau_ref)
-
-            a1, k1 = f(t0, q, dq, z)
-            q2, v2, z2 = q + 0.5 * h * dq, dq + 0.5 * h * a1, z + 0.5 * h * k1
-            a2, k2 = f(t0 + 0.5 * h, q2, v2, z2)
-            q3, v3, z3 = q + 0.5 * h * v2, dq + 0.5 * h * a2, z + 0.5 * h * k2
-            a3, k3 = f(t0 + 0.5 * h, q3, v3, z3)
-            q4, v4, z4 = q + h * v3, dq + h * a3, z + h * k3
-            a4, k4 = f(t0 + h, q4, v4, z4)
-            q = q + h / 6.0 * (dq + 2 * v2 + 2 * v3 + v4)
-            dq = dq + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-            z = z + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return q, dq, z
-
-
+            k1 = f(t0, y, tau_ref)
+            k2 = f(t0 + 0.5 * h, y + 0.5 * h * k1, tau_ref)
+            k3 = f(t0 + 0.5 * h, y + 0.5 * h * k2, tau_ref)
+            k4 = f(t0 + h, y + h * k3, tau_ref)
+            y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return y[:n], y[n:2 * n], y[2 * n:]

@@ -87,6 +87,37 @@ class EntryPoint:
         status = self._fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
         return (outs[0] if len(outs) == 1 else tuple(outs)), status
 
+    def bind(self, fixed: dict):
+        """fn(*others) -> outputs: this entry point with the inputs named in `fixed` checked and converted
+        once; the others are given positionally in input order. Raises on a non-zero status like a call."""
+        slots = [self._prepare(name, shape, fixed[name]) if name in fixed else None for name, shape in self.inputs]
+        free = [(i, name, shape) for i, (name, shape) in enumerate(self.inputs) if name not in fixed]
+        out_shapes = [shape if shape[1] != 1 else shape[0] for _, shape in self.outputs]
+        fn, prepare, status_names = self._fn, self._prepare, self.status_names
+
+        def call(*args):
+            if len(args) != len(free):
+                raise TypeError(f"{self.name} (bound) takes {', '.join(n for _, n, _ in free)}, got {len(args)} inputs")
+            c_args = [s[0] if s is not None else None for s in slots]
+            keep = []
+            for (i, name, shape), value in zip(free, args):
+                c_args[i], arr = prepare(name, shape, value)
+                keep.append(arr)
+            outs = [np.zeros(shape, order="F") for shape in out_shapes]
+            status = fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
+            res = outs[0] if len(outs) == 1 else tuple(outs)
+            if status != 0:
+                raise ControllerStatusError(f"{self.c_name} returned status {status} "
+                                            f"({status_names.get(status, 'error')})", status, res)
+            return res
+
+        call.keep = slots
+        return call
+
+    @property
+    def input_names(self) -> list[str]:
+        return [name for name, _ in self.inputs]
+
     def batch(self, first, *shared):
         """Evaluate for every row of `first` (items x size of the first input) in one C loop; the
         other inputs are shared. Outputs get a leading item axis."""
@@ -132,6 +163,9 @@ class Controller:
         self.D0 = np.array(self.manifest["default_gains"]["D"])
         self.task_slices = [slice(t["start"], t["stop"]) for t in self.manifest["tasks"]]
         self.task_names = [t["name"] for t in self.manifest["tasks"]]
+        self._off_block = np.ones((self.n, self.n), dtype=bool)
+        for s in self.task_slices:
+            self._off_block[s, s] = False
 
     def __repr__(self):
         return f"<fndgen.Controller {self.manifest['name']}: {self.n} DOF, tasks {', '.join(self.task_names)}>"
@@ -142,10 +176,7 @@ class Controller:
         for label, G in (("K", K), ("D", D)):
             if G.shape != (self.n, self.n):
                 raise ValueError(f"{label} must have shape ({self.n}, {self.n}), got {G.shape}")
-            mask = np.ones_like(G, dtype=bool)
-            for s in self.task_slices:
-                mask[s, s] = False
-            if np.any(G[mask] != 0):
+            if np.any(G[self._off_block] != 0):
                 raise ValueError(f"{label} must be block-diagonal per task (26)-(27); off-block entries are nonzero")
         return K, D
 
@@ -229,6 +260,32 @@ class Controller:
             known = ", ".join(controllers.names("law"))
             raise ValueError(f"unknown controller {name!r} (known: {known})")
         return getattr(self, info.law)
+
+    def bound(self, name, K=None, D=None, Omega_d_ref=None):
+        """law(q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0) -> tau of controller `name`
+        (kind "law") with the gains (and id2's Omega_d_ref) checked and converted once: the same C call as
+        `controller(name)(...)`, for loops that call it every sample."""
+        law = self.controller(name).__name__
+        K, D = self._gains(K, D)
+        ep = self.functions[law]
+        fixed = {"K": K, "D": D}
+        if law == "id2":
+            fixed["Omega_d_ref"] = self.omega_d_ref(Omega_d_ref=Omega_d_ref)
+        call = ep.bind(fixed)
+        zeros = np.zeros(self.n)
+        if "F_ext" in ep.input_names:
+            def bound_law(q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0):
+                if alpha not in (0, 1):
+                    raise ValueError(f"alpha must be 0 or 1 (25), got {alpha!r}")
+                return call(q, dq, x_d, dx_d, ddx_d, zeros if F_ext is None else F_ext,
+                            zeros if tau_ext is None else tau_ext, alpha)
+        else:
+            def bound_law(q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0):
+                if F_ext is not None or tau_ext is not None or alpha:
+                    raise ValueError(f"the {law} law of this build takes no F_ext, tau_ext, alpha")
+                return call(q, dq, x_d, dx_d, ddx_d)
+        bound_law.takes_ext = "F_ext" in ep.input_names
+        return bound_law
 
     def scaling(self, name, q, q_ref=None, Omega_d_ref=None):
         """Feedback scaling matrix of controller `name` (Table I, third column)."""

@@ -30,7 +30,6 @@ control step with the measured state and the torque applied at that sample, afte
 from __future__ import annotations
 
 import csv
-import inspect
 import math
 import sys
 from dataclasses import dataclass
@@ -230,19 +229,22 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
     steps = int(round(sc.duration / dt))
     n = ctrl.n
     K, D = st.K, st.D
-    kwargs = {"K": K, "D": D}
-    scale_kwargs = {}
     statuses = None
+    Omd_ref = ctrl.omega_d_ref(q_ref=st.q_init) if info.law == "id2" else None
     if info.kind == "limited":
-        law, solver, tau_lo, tau_hi, statuses = limited_law(ctrl, controller, st.tau_min, st.tau_max)
+        limited, solver, tau_lo, tau_hi, statuses = limited_law(ctrl, controller, st.tau_min, st.tau_max)
+
+        def law(q, dq, x_d, dx_d, ddx_d):
+            return limited(q, dq, x_d, dx_d, ddx_d, K=K, D=D)
     else:
-        law, solver, tau_lo, tau_hi = ctrl.controller(info.law), "", None, None
-    if info.ext_feedback and "F_ext" not in inspect.signature(law).parameters:
-        raise FndgenError(f"{controller}: the {info.law} law of this build takes no F_ext")
-    if info.law == "id2":
-        Omd_ref = ctrl.omega_d_ref(q_ref=st.q_init)
-        kwargs["Omega_d_ref"] = Omd_ref
-        scale_kwargs["Omega_d_ref"] = Omd_ref
+        law, solver, tau_lo, tau_hi = ctrl.bound(controller, K, D, Omega_d_ref=Omd_ref), "", None, None
+        if info.ext_feedback and not law.takes_ext:
+            raise FndgenError(f"{controller}: the {info.law} law of this build takes no F_ext")
+    # the recorded quantities, with their fixed inputs converted once
+    tasks = ctrl.functions["tasks"].bind({})
+    ctrl.storage(st.q_init, st.dq_init, st.x_origin, np.zeros(ctrl.n), K=K)       # checks K once
+    storage = ctrl.functions["storage"].bind({"K": K})
+    scaling = ctrl.functions[f"scaling_{info.scaling}"].bind({} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
 
     act = sc.actuation
     fric = sc.friction
@@ -283,9 +285,9 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
         if rng is not None:
             qm = q + st.noise_q * rng.standard_normal(n)
             dqm = dq + st.noise_dq * rng.standard_normal(n)
-        tau_ext = body.external(t, q) if body is not None and body.wrenches + body.joint_torques else zeros
+        tau_ext = body.external(t, q) if body is not None and body.disturbed else zeros
         try:
-            x, J, _ = ctrl.tasks(q, dq)
+            x, J, _ = tasks(q, dq)
             if wrap is not None:
                 # The generated orientation coordinates are atan2 angles in (-pi, pi]: shift x_d by a
                 # multiple of 2 pi so that the recorded error x - x_d is the wrapped one (the laws
@@ -301,13 +303,13 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
                     fed_tau, fed_F = estimator.step(qm, dqm, tau_applied)
                 ext = {"F_ext": fed_F, "tau_ext": fed_tau, "alpha": 1}
                 rec["tau_ext_fed"][k], rec["F_ext_fed"][k] = fed_tau, fed_F
-            tau = law(qm, dqm, x_d, dx_d, ddx_d, **kwargs, **ext)
+            tau = law(qm, dqm, x_d, dx_d, ddx_d, **ext)
             if statuses is not None:
                 rec_status[k] = statuses[-1]
                 del statuses[:]           # only the latest is needed (continuous hold calls it per stage)
             if not lean:
-                Vk = ctrl.storage(q, dq, x_d, dx_d, K=K)
-                S = ctrl.scaling(info.scaling, q, **scale_kwargs)
+                Vk = storage(q, dq, x_d, dx_d)
+                S = scaling(q)
         except FndgenError as err:
             diverged, t_div, reason, k_end = True, t, f"controller error: {err}", k
             break
@@ -334,7 +336,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
         if k == rows - 1:
             break
         if continuous:
-            tau_ref = _law_at(law, t, dt, sub, st, kwargs)
+            tau_ref = _law_at(law, t, dt, sub, st)
         if body is None:
             q, dq = rigid.rk4(q, dq, tau_ref, dt / sub, sub)
         else:
@@ -396,7 +398,7 @@ def peak_torques(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant=N
     return r.max_abs_tau()
 
 
-def _law_at(law, t0, dt, sub, st, kwargs):
+def _law_at(law, t0, dt, sub, st):
     """tau(q, dq) for the continuous-time mode; RK4 stages are visited in the order
     t0, t0+h/2, t0+h/2, t0+h, t0+h, ... so the stage time is tracked with a counter. The laws wrap
     orientation errors themselves (TaskSpaceDynamics.errors), so x_d is passed as the reference gives it."""
@@ -407,7 +409,7 @@ def _law_at(law, t0, dt, sub, st, kwargs):
         i = count[0]
         count[0] += 1
         t = t0 + (i // 4 + offsets[i % 4]) * h
-        return law(q, dq, *st.reference(t), **kwargs)
+        return law(q, dq, *st.reference(t))
 
     return tau
 
