@@ -53,8 +53,9 @@ def scaling_sweep(ctrl: Controller, samples: int = 100_000, seed: int = 0, thres
     """Fig. 11 data. Inverse dynamics #2 freezes Ω_d at `q_ref` (default: the build's q0)."""
     thresholds = list(DEFAULT_THRESHOLDS if thresholds is None else thresholds)
     n = ctrl.n
-    lower = np.array([j["lower"] for j in ctrl.manifest["joints"]])
-    upper = np.array([j["upper"] for j in ctrl.manifest["joints"]])
+    # a continuous joint (lower/upper null) is sampled over one turn
+    lower = np.array([-np.pi if j["lower"] is None else j["lower"] for j in ctrl.manifest["joints"]], float)
+    upper = np.array([np.pi if j["upper"] is None else j["upper"] for j in ctrl.manifest["joints"]], float)
     rng = np.random.default_rng(seed)
     Q = rng.uniform(lower, upper, size=(samples, n))
     steps = 2 + len(CONTROLLERS)
