@@ -220,6 +220,13 @@ class ActuatedPlant:
                 self.joint_torques.append((rigid.joint_names.index(jt.joint), jt.torque, jt.profile))
         self.disturbed = bool(self.wrenches or self.joint_torques)
         self.nz = 0 if loop is None else (self.n if loop.kind == "first_order" else 2 * self.n)
+        if loop is not None:                     # z' = A z + B r, the loop's state equation
+            w, n, eye = loop.omega, self.n, np.eye(self.n)
+            if loop.kind == "first_order":
+                self.A, self.B = -w * eye, w * eye
+            else:
+                self.A = np.block([[np.zeros((n, n)), eye], [-w * w * eye, -2.0 * loop.damping * w * eye]])
+                self.B = np.vstack([np.zeros((n, n)), w * w * eye])
 
     def initial_loop_state(self, tau_ref: np.ndarray) -> np.ndarray:
         """The loop at rest at `tau_ref` (applied = reference, zero rate)."""
@@ -244,35 +251,33 @@ class ActuatedPlant:
             out[j] += torque * prof(t)
         return out
 
-    def _f(self, t, y, tau_ref):
-        """d/dt (q, dq, z) at time t."""
+    def _f(self, t, y, tau_ref, loop_input=None):
+        """d/dt (q, dq, z) at time t; loop_input = B tau_ref (computed once per held reference)."""
         n = self.n
         q, dq, z = y[:n], y[n:2 * n], y[2 * n:]
         if callable(tau_ref):
             tau_ref = tau_ref(q, dq)
         tau = z[:n] if self.nz else tau_ref
         if self.viscous is not None:
-            tau = tau - (self.viscous * dq + self.coulomb * np.tanh(dq * self.inv_v_s))
+            tau = tau - self.viscous * dq - self.coulomb * np.tanh(dq * self.inv_v_s)
         if self.disturbed:
             tau = tau + self.external(t, q)
         ddq = self.rigid.accel(q, dq, tau)
         if not self.nz:
             return np.concatenate((dq, ddq))
-        w = self.loop.omega
-        if self.loop.kind == "first_order":
-            return np.concatenate((dq, ddq, w * (tau_ref - z)))
-        return np.concatenate((dq, ddq, z[n:], w * w * (tau_ref - z[:n]) - 2.0 * self.loop.damping * w * z[n:]))
+        return np.concatenate((dq, ddq, self.A @ z + (self.B @ tau_ref if loop_input is None else loop_input)))
 
     def step(self, t, q, dq, z, tau_ref, h, steps):
         """`steps` RK4 steps of length h of (q, dq, z) from time t with the reference held; tau_ref may be a
         callable tau(q, dq) (continuous-time law; no torque loop)."""
         n, f = self.n, self._f
+        u = self.B @ tau_ref if self.nz else None
         y = np.concatenate((q, dq, z))
         for i in range(steps):
             t0 = t + i * h
-            k1 = f(t0, y, tau_ref)
-            k2 = f(t0 + 0.5 * h, y + 0.5 * h * k1, tau_ref)
-            k3 = f(t0 + 0.5 * h, y + 0.5 * h * k2, tau_ref)
-            k4 = f(t0 + h, y + h * k3, tau_ref)
+            k1 = f(t0, y, tau_ref, u)
+            k2 = f(t0 + 0.5 * h, y + 0.5 * h * k1, tau_ref, u)
+            k3 = f(t0 + 0.5 * h, y + 0.5 * h * k2, tau_ref, u)
+            k4 = f(t0 + h, y + h * k3, tau_ref, u)
             y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         return y[:n], y[n:2 * n], y[2 * n:]
