@@ -24,7 +24,8 @@ embedded C solver (a `--qp` build) or else Python OSQP, with the scenario's `tor
 External forces: controllers with `ext_feedback` (fndgen.controllers) get F_ext, tau_ext and alpha = 1.
 By default they are the true disturbance (tau_ext, and F_ext = J^-T tau_ext); `simulate(...,
 estimator=obs)` feeds instead obs.step(q, dq, tau_applied) -> (tau_ext_hat, F_ext_hat), called once per
-control step with the measured state and the torque applied at that sample, after obs.reset(q, dq).
+control step with the measured state and the torque applied at the previous sample (zero at t = 0),
+after obs.reset(q, dq) with the first measured state.
 """
 
 from __future__ import annotations
@@ -240,9 +241,8 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
         law, solver, tau_lo, tau_hi = ctrl.bound(controller, K, D, Omega_d_ref=Omd_ref), "", None, None
         if info.ext_feedback and not law.takes_ext:
             raise FndgenError(f"{controller}: the {info.law} law of this build takes no F_ext")
-    # the recorded quantities, with their fixed inputs converted once
+    # the recorded quantities, with their fixed inputs converted once (K is checked by the law)
     tasks = ctrl.functions["tasks"].bind({})
-    ctrl.storage(st.q_init, st.dq_init, st.x_origin, np.zeros(ctrl.n), K=K)       # checks K once
     storage = ctrl.functions["storage"].bind({"K": K})
     scaling = ctrl.functions[f"scaling_{info.scaling}"].bind({} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
 
@@ -336,7 +336,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
         if k == rows - 1:
             break
         if continuous:
-            tau_ref = _law_at(law, t, dt, sub, st)
+            tau_ref = _law_at(law, t, dt, sub, st, ext)
         if body is None:
             q, dq = rigid.rk4(q, dq, tau_ref, dt / sub, sub)
         else:
@@ -398,10 +398,11 @@ def peak_torques(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant=N
     return r.max_abs_tau()
 
 
-def _law_at(law, t0, dt, sub, st):
+def _law_at(law, t0, dt, sub, st, ext):
     """tau(q, dq) for the continuous-time mode; RK4 stages are visited in the order
     t0, t0+h/2, t0+h/2, t0+h, t0+h, ... so the stage time is tracked with a counter. The laws wrap
-    orientation errors themselves (TaskSpaceDynamics.errors), so x_d is passed as the reference gives it."""
+    orientation errors themselves (TaskSpaceDynamics.errors), so x_d is passed as the reference gives it.
+    F_ext feedback (`ext`) is held over the control period."""
     h, count = dt / sub, [0]
     offsets = [0.0, 0.5, 0.5, 1.0]
 
@@ -409,7 +410,7 @@ def _law_at(law, t0, dt, sub, st):
         i = count[0]
         count[0] += 1
         t = t0 + (i // 4 + offsets[i % 4]) * h
-        return law(q, dq, *st.reference(t))
+        return law(q, dq, *st.reference(t), **ext)
 
     return tau
 
