@@ -26,17 +26,17 @@ def _scaling(args) -> int:
 
 
 def _simulate(args) -> int:
-    from . import report, sim
+    from . import report, scenario, sim
     from .runtime import Controller
 
     if args.scenario is None:
         raise FndgenError("simulate: --scenario SCENARIO.yaml is required")
-    sc = sim.Scenario.load(args.scenario)
+    sc = scenario.Scenario.load(args.scenario)
     if args.controller in (None, "all"):
         names = sc.controllers or controllers.TABLE_I
     else:
         names = tuple(c.strip() for c in args.controller.split(","))
-        known = sim.controller_names()
+        known = controllers.names()
         bad = [c for c in names if c not in known]
         if bad:
             raise FndgenError(f"unknown controller {', '.join(bad)} (known: {', '.join(known)}, all)")

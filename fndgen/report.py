@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import sim
+from . import scenario, sim
 from .controllers import LABELS, TABLE_I as ORDER
 from .errors import FndgenError
 from .metrics import settling_times
@@ -114,6 +114,7 @@ def torque_table(results: dict, joints: list[dict]) -> str:
     for r in _ordered(results):
         note = (f"e-stop at t = {r.t_estop:.3f} s ({r.estop_reason})" if r.estop else
                 f"diverged at t = {r.t_diverged:.3f} s ({r.reason})" if r.diverged else "")
+        note = note.replace("|", "\\|")              # a reason like "|dq| > 1e3" inside a table cell
         lines.append(f"| {r.label} | " + " | ".join(_fmt(v) for v in r.max_abs_tau()) + f" | {note} |")
     return "\n".join(lines)
 
@@ -192,7 +193,7 @@ def write_simulation(ctrl, results: dict, out, title: str = "", description: str
 
 
 # ============================================================================ paper
-def coupling_runs(ctrl, sc: sim.Scenario, steps: dict, duration: float = 2.0, hold: str = "zoh",
+def coupling_runs(ctrl, sc: scenario.Scenario, steps: dict, duration: float = 2.0, hold: str = "zoh",
                   controllers=ORDER, progress=False) -> dict:
     """For each task i (key of `steps`, value = the step x_d - x(q_d0) in that task only) and controller:
     max over time of |x~_j| for every other task j (j != i); nan on the diagonal."""
@@ -204,7 +205,7 @@ def coupling_runs(ctrl, sc: sim.Scenario, steps: dict, duration: float = 2.0, ho
         for i, task in enumerate(names):
             if task not in steps:
                 continue
-            v = sim.step_variant(sc, task, steps[task]).with_(duration=duration)
+            v = scenario.step_variant(sc, task, steps[task]).with_(duration=duration)
             r = sim.simulate(ctrl, v, c, plant=plant, hold=hold, substeps=1 if hold == "continuous" else None,
                              progress=progress)
             for j in range(len(names)):
@@ -291,7 +292,7 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     names = ctrl.task_names
     sims = {}
     for key, title in (("sim1_tracking", "Simulation #1 (tracking)"), ("sim2_regulation", "Simulation #2 (regulation)")):
-        sc = sim.Scenario.load(scenarios / f"{key}.yaml")
+        sc = scenario.Scenario.load(scenarios / f"{key}.yaml")
         say(f"{title}: {', '.join(ORDER)} ({time.monotonic() - start:.0f} s)")
         res = sim.run_all(ctrl, sc, ORDER, progress=progress)
         write_simulation(ctrl, res, out / key, title, sc.description)
@@ -300,7 +301,7 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
 
     # coupling: one-task steps with the Sim #2 gains and the Sim #2 step size of that task
     sc2 = sims["sim2_regulation"][0]
-    st2 = sim.resolve(ctrl, sc2)
+    st2 = scenario.resolve(ctrl, sc2)
     steps = {n: st2.offset[s] for n, s in zip(names, ctrl.task_slices)}
     say(f"coupling: one-task steps, zero-order hold ({time.monotonic() - start:.0f} s)")
     coupling = coupling_runs(ctrl, sc2, steps, duration=2.0, hold="zoh")

@@ -51,11 +51,6 @@ ERROR_LIMIT = 1e3
 RECORDS = ("full", "lean")
 
 
-def controller_names() -> tuple[str, ...]:
-    """Every controller `simulate` accepts (fndgen.controllers.REGISTRY)."""
-    return controllers.names()
-
-
 def find_urdf(sc: Scenario, urdf=None) -> Path:
     if urdf is not None:
         return Path(urdf)
