@@ -225,33 +225,13 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
     steps = int(round(sc.duration / dt))
     n = ctrl.n
     K, D = st.K, st.D
-    statuses = None
     Omd_ref = ctrl.omega_d_ref(q_ref=st.q_init) if info.law == "id2" else None
-    if info.kind == "limited":
-        limited, solver, tau_lo, tau_hi, statuses = limited_law(ctrl, controller, st.tau_min, st.tau_max)
-
-        def law(q, dq, x_d, dx_d, ddx_d):
-            return limited(q, dq, x_d, dx_d, ddx_d, K=K, D=D)
-    else:
-        law, solver, tau_lo, tau_hi = ctrl.bound(controller, K, D, Omega_d_ref=Omd_ref), "", None, None
-        if info.ext_feedback and not law.takes_ext:
-            raise FndgenError(f"{controller}: the {info.law} law of this build takes no F_ext")
+    law, solver, tau_lo, tau_hi, statuses = _controller_law(ctrl, info, st, Omd_ref)
     # the recorded quantities, with their fixed inputs converted once (K is checked by the law)
     tasks = ctrl.functions["tasks"].bind({})
     storage = ctrl.functions["storage"].bind({"K": K})
     scaling = ctrl.functions[f"scaling_{info.scaling}"].bind({} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
-
-    act = sc.actuation
-    fric = sc.friction
-    actuated = act is not None or fric is not None or sc.disturbance is not None
-    body = None
-    if actuated:
-        body = ActuatedPlant(rigid, act.torque_loop if act else None, st.friction_viscous, st.friction_coulomb,
-                             fric.velocity_scale if fric else 0.01, sc.disturbance, sc.where)
-    actuator = None
-    if act is not None and (act.delay or act.saturation is not None):
-        sat = act.saturation
-        actuator = Actuator(act.delay, None if sat is None else -sat * st.effort, None if sat is None else sat * st.effort)
+    body, actuator = _actuation_chain(rigid, sc, st)
     rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
     estop = st.dq_stop is not None
     lean = record == "lean"
@@ -352,6 +332,36 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
                      estop=stopped, t_estop=t_stop, estop_reason=stop_reason,
                      control_period=dt, substeps=sub, hold=hold, tau_min=tau_lo, tau_max=tau_hi,
                      qp_status=rec_status[cut].copy() if statuses is not None else None, solver=solver)
+
+
+def _controller_law(ctrl, info, st: Setup, Omd_ref):
+    """(law(q, dq, x_d, dx_d, ddx_d, [F_ext=, tau_ext=, alpha=]) -> tau, solver, tau_min, tau_max, statuses)
+    of registry entry `info` with the gains of `st`."""
+    if info.kind == "limited":
+        limited, solver, tau_lo, tau_hi, statuses = limited_law(ctrl, info.name, st.tau_min, st.tau_max)
+
+        def law(q, dq, x_d, dx_d, ddx_d):
+            return limited(q, dq, x_d, dx_d, ddx_d, K=st.K, D=st.D)
+
+        return law, solver, tau_lo, tau_hi, statuses
+    law = ctrl.bound(info.name, st.K, st.D, Omega_d_ref=Omd_ref)
+    if info.ext_feedback and not law.takes_ext:
+        raise FndgenError(f"{info.name}: the {info.law} law of this build takes no F_ext")
+    return law, "", None, None, None
+
+
+def _actuation_chain(rigid: PinocchioPlant, sc: Scenario, st: Setup):
+    """(ActuatedPlant or None for the ideal rigid plant, Actuator or None) of the scenario's sections."""
+    act, fric = sc.actuation, sc.friction
+    body = None
+    if act is not None or fric is not None or sc.disturbance is not None:
+        body = ActuatedPlant(rigid, act.torque_loop if act else None, st.friction_viscous, st.friction_coulomb,
+                             fric.velocity_scale if fric else 0.01, sc.disturbance, sc.where)
+    actuator = None
+    if act is not None and (act.delay or act.saturation is not None):
+        lim = None if act.saturation is None else act.saturation * st.effort
+        actuator = Actuator(act.delay, None if lim is None else -lim, lim)
+    return body, actuator
 
 
 def limited_law(ctrl, controller: str, tau_min=None, tau_max=None):
