@@ -27,11 +27,19 @@ from .errors import FndgenError
 
 
 class Plant(Protocol):
-    """What the loop needs of a rigid plant: q̈ of (1) in the controller's coordinates."""
+    """What the loop and `ActuatedPlant` need of a rigid plant, in the controller's coordinates."""
 
     n: int
+    joint_names: list[str]
 
-    def accel(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray: ...
+    def accel(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ of (1) with tau_ext = 0."""
+
+    def frame_id(self, frame: str, where: str = "") -> int:
+        """Index of a frame (FndgenError naming `where` if there is none)."""
+
+    def frame_jacobian(self, frame_id: int, q: np.ndarray) -> np.ndarray:
+        """6 x n: linear and angular velocity of the frame origin in world axes."""
 
 
 def rk4(accel, q, dq, tau, h, steps):
@@ -205,7 +213,7 @@ class ActuatedPlant:
     """Rigid plant + torque loop + friction + known disturbance; state (q, dq, z), z the loop state
     (first order: tau_a; second order: tau_a, dtau_a; none: empty)."""
 
-    def __init__(self, rigid: PinocchioPlant, loop=None, viscous=None, coulomb=None, velocity_scale: float = 0.01,
+    def __init__(self, rigid: Plant, loop=None, viscous=None, coulomb=None, velocity_scale: float = 0.01,
                  disturbance=None, where: str = ""):
         self.rigid, self.loop, self.n = rigid, loop, rigid.n
         self.viscous, self.coulomb, self.inv_v_s = viscous, coulomb, 1.0 / velocity_scale

@@ -197,7 +197,7 @@ def _coord_names(ctrl) -> list[str]:
 
 
 # ============================================================================ run
-def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: PinocchioPlant | None = None,
+def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plants.Plant | None = None,
              substeps: int | None = None, control_period: float | None = None, progress: bool | None = None,
              setup: Setup | None = None, hold: str | None = None, estimator=None, record: str = "full") -> SimResult:
     """Run controller `controller` of build `ctrl` through scenario `sc`; see the module docstring.
@@ -313,7 +313,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Pino
         if continuous:
             tau_ref = _law_at(law, t, dt, sub, st, ext)
         if body is None:
-            q, dq = rigid.rk4(q, dq, tau_ref, dt / sub, sub)
+            q, dq = plants.rk4(rigid.accel, q, dq, tau_ref, dt / sub, sub)
         else:
             q, dq, z = body.step(t, q, dq, z if z is not None else np.zeros(0), tau_ref, dt / sub, sub)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
@@ -350,7 +350,7 @@ def _controller_law(ctrl, info, st: Setup, Omd_ref):
     return law, "", None, None, None
 
 
-def _actuation_chain(rigid: PinocchioPlant, sc: Scenario, st: Setup):
+def _actuation_chain(rigid: plants.Plant, sc: Scenario, st: Setup):
     """(ActuatedPlant or None for the ideal rigid plant, Actuator or None) of the scenario's sections."""
     act, fric = sc.actuation, sc.friction
     body = None
