@@ -42,7 +42,7 @@ from . import controllers, plant as plants
 from .errors import FndgenError
 from .plant import ActuatedPlant, Actuator, PinocchioPlant
 from .progress import Progress
-from .scenario import HOLDS, Scenario, Setup, resolve, step_variant  # noqa: F401  (the simulation's inputs)
+from .scenario import HOLDS, Scenario, Setup, resolve
 
 #: Divergence thresholds on |dq| (rad/s | m/s) and on |x~| (rad | m).
 DQ_LIMIT = 1e3
