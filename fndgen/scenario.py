@@ -18,6 +18,7 @@ import yaml
 
 from . import controllers
 from .errors import FndgenError
+from .spec import _LineLoader, _Map      # the tasks file's YAML loader: mappings remember their key lines
 
 HOLDS = ("zoh", "continuous")
 LOOP_TYPES = ("first_order", "second_order")
@@ -28,27 +29,6 @@ _DEG = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*deg\s*$")
 
 
 # ============================================================================ YAML with line numbers
-class _Map(dict):
-    """A YAML mapping that remembers the (1-based) line of itself and of each key."""
-
-    line: int | None = None
-    key_lines: dict
-
-
-class _Loader(yaml.SafeLoader):
-    pass
-
-
-def _construct_mapping(loader, node):
-    m = _Map(loader.construct_mapping(node, deep=True))
-    m.line = node.start_mark.line + 1
-    m.key_lines = {k.value: k.start_mark.line + 1 for k, _ in node.value if isinstance(k, yaml.ScalarNode)}
-    return m
-
-
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
 class _Where:
     """file[:line] prefixes for error messages."""
 
@@ -234,13 +214,17 @@ class Scenario:
             text = path.read_text()
         except OSError as e:
             raise FndgenError(f"{path}: cannot read scenario ({e.strerror})") from None
+        loader = _LineLoader(text)
+        loader.name = str(path)
         try:
-            doc = yaml.load(text, Loader=_Loader)
+            doc = loader.get_single_data()
         except yaml.YAMLError as e:
             mark = getattr(e, "problem_mark", None)
             where = f":{mark.line + 1}" if mark is not None else ""
             problem = getattr(e, "problem", None) or str(e).splitlines()[0]
             raise FndgenError(f"{path}{where}: malformed YAML ({problem})") from None
+        finally:
+            loader.dispose()
         return cls.from_dict(doc, path)
 
     @classmethod
