@@ -235,12 +235,6 @@ class Scenario:
         """A copy with some fields replaced (e.g. a shorter duration for tests)."""
         return dataclasses.replace(self, **changes)
 
-    @property
-    def ideal_plant(self) -> bool:
-        """No actuation, friction, noise, model error or disturbance: the plant of Sec. V."""
-        return all(v is None for v in (self.actuation, self.friction, self.noise, self.model_error,
-                                       self.disturbance))
-
 
 def step_variant(sc: Scenario, task: str, offset) -> Scenario:
     """`sc` with the reference replaced by a constant step in `task` only (all other tasks start at zero
