@@ -384,3 +384,15 @@ def test_cli_bad_actuation_exit_2(built, tmp_path):
                         str(path), "-q", "-o", str(tmp_path / "out")], capture_output=True, text=True)
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "bandwidth_hz must be positive" in p.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_nullspace_with_f_ext_feedback(ctrl, tmp_path):
+    """nullspace_ext feeds F_ext, tau_ext, alpha = 1 to the nullspace law when the build's law takes them;
+    with zero external force it commands what nullspace does. A build whose law has no F_ext input gets
+    a one-line error."""
+    sc = make(tmp_path).with_(duration=0.02)
+    if "F_ext" not in ctrl.functions["nullspace"].input_names:
+        with pytest.raises(FndgenError, match="nullspace_ext: the nullspace law of this build takes no F_ext"):
+            run(ctrl, sc, "nullspace_ext")
+        return
+    np.testing.assert_allclose(run(ctrl, sc, "nullspace_ext").tau, run(ctrl, sc, "nullspace").tau, rtol=1e-12, atol=1e-12)
