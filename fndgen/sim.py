@@ -421,8 +421,8 @@ def _law_at(law, t0, dt, sub, st, ext):
 
 
 def _angle_coordinates(ctrl):
-    idx = [i for t, s in zip(ctrl.manifest["tasks"], ctrl.task_slices) if t["type"] == "orientation"
-           for i in range(s.start, s.stop)]
+    idx = [i for t, s in zip(ctrl.manifest["tasks"], ctrl.task_slices)
+           for i, angular in zip(range(s.start, s.stop), t["angular"]) if angular]
     return np.array(idx, dtype=int) if idx else None
 
 
