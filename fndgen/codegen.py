@@ -18,6 +18,7 @@ import casadi as ca
 
 from . import __version__, toolchain
 from .laws import EntryPoint
+from .laws.observer import ObserverKernels
 from .spec import RobotSpec
 
 MANIFEST = "manifest.json"
@@ -123,7 +124,9 @@ def _header(spec: RobotSpec, entries: list[EntryPoint]) -> str:
     lines += [
         "/* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */",
         f"void {spec.name}_default_gains(double K[{spec.dof * spec.dof}], double D[{spec.dof * spec.dof}]);",
-        "", "#ifdef __cplusplus", "}", "#endif", f"#endif /* {N}_H */", "",
+        "", "#ifdef __cplusplus", "}", "#endif", "",
+        f"/* Momentum observer of the external torques: {spec.name}_observer_init/_step. */",
+        f'#include "{spec.name}_observer.h"', f"#endif /* {N}_H */", "",
     ]
     return "\n".join(lines)
 
@@ -227,9 +230,65 @@ EXAMPLE = "examples/closed_loop.c"
 
 
 def _example(spec: RobotSpec) -> str:
-    text = (TEMPLATES / "closed_loop.c.in").read_text()
-    q0 = "{" + ", ".join(repr(float(v)) for v in spec.q0) + "}"
-    return text.replace("@robot@", spec.name).replace("@ROBOT@", spec.name.upper()).replace("@Q0@", q0)
+    return _render("closed_loop.c.in", spec, Q0="{" + ", ".join(repr(float(v)) for v in spec.q0) + "}")
+
+
+OBSERVER_STATE_FIELDS = ("p", "beta", "tau_ext", "F_ext")
+#: The observer's status code beyond STATUS_CODES (its other codes are those of the laws).
+OBSERVER_STATUS_CODES = {"BAD_ARGUMENT": (4, "dt not positive or a gain K_O negative; output: the last estimate")}
+
+
+def observer_state_bytes(n: int) -> int:
+    """sizeof(<ROBOT>_observer_state): n doubles per field and the time (checked at C compile time)."""
+    return 8 * (len(OBSERVER_STATE_FIELDS) * n + 1)
+
+
+def _observer_functions(spec: RobotSpec, obs: ObserverKernels) -> list[ca.Function]:
+    return [ca.Function(f"{spec.name}_observer_{kind}_kernel", [e for _, e in ins], [ca.densify(e) for _, e in outs],
+                        [k for k, _ in ins], [k for k, _ in outs], FUNCTION_OPTIONS)
+            for kind, ins, outs in (("init", obs.init_inputs, obs.init_outputs),
+                                    ("step", obs.step_inputs, obs.step_outputs))]
+
+
+def _render(template: str, spec: RobotSpec, **values) -> str:
+    text = (TEMPLATES / template).read_text()
+    for key, value in {"robot": spec.name, "ROBOT": spec.name.upper(), **values}.items():
+        text = text.replace(f"@{key}@", str(value))
+    return text
+
+
+def _observer_sources(spec: RobotSpec, functions: list[ca.Function], outdir: Path) -> list[str]:
+    """<robot>_observer_kernels.c/.h (CasADi) and <robot>_observer.c/.h (templates/observer.*.in)."""
+    base = f"{spec.name}_observer_kernels"
+    cg = ca.CodeGenerator(base + ".c", CODEGEN_OPTIONS)
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(outdir) + os.sep)
+    path = outdir / (base + ".c")
+    path.write_text(_mark_parameters_used(path.read_text()))
+    sizes = {f"{kind}_{k.upper()}": max(1, v) for kind, f in zip(("INIT", "STEP"), functions)
+             for k, v in (("arg", f.sz_arg()), ("res", f.sz_res()), ("iw", f.sz_iw()), ("w", f.sz_w()))}
+    code, meaning = OBSERVER_STATUS_CODES["BAD_ARGUMENT"]
+    values = {"N": spec.dof, "STATE_BYTES": observer_state_bytes(spec.dof), "BAD_ARGUMENT": code,
+              "BAD_ARGUMENT_MEANING": meaning, **sizes}
+    (outdir / f"{spec.name}_observer.h").write_text(_render("observer.h.in", spec, **values))
+    (outdir / f"{spec.name}_observer.c").write_text(_render("observer.c.in", spec, **values))
+    return [base + ".c", f"{spec.name}_observer.c"]
+
+
+def _observer_manifest(spec: RobotSpec, functions: list[ca.Function]) -> dict:
+    vec = lambda *names: [{"name": k, "shape": [1, 1] if k == "dt" else [spec.dof, 1]} for k in names]  # noqa: E731
+    return {
+        "init": f"{spec.name}_observer_init", "step": f"{spec.name}_observer_step",
+        "state_type": f"{spec.name.upper()}_observer_state", "state_bytes": observer_state_bytes(spec.dof),
+        "state_fields": [*OBSERVER_STATE_FIELDS, "t"],
+        "init_inputs": vec("q", "dq"),
+        "step_inputs": vec("q", "dq", "tau", "dt", "K_O"),
+        "step_outputs": vec("tau_ext_hat", "F_ext_hat"),
+        "work": {kind: {"arg": f.sz_arg(), "res": f.sz_res(), "iw": f.sz_iw(), "w": f.sz_w()}
+                 for kind, f in zip(("init", "step"), functions)},
+        "status_codes": {code: {"value": v, "meaning": m} for code, (v, m) in OBSERVER_STATUS_CODES.items()},
+    }
 
 
 def _cmake(spec: RobotSpec, sources: list[str]) -> str:
@@ -282,7 +341,7 @@ install(FILES ${{CMAKE_CURRENT_BINARY_DIR}}/{name}Config.cmake DESTINATION ${{CM
 
 
 def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Function],
-              sources: list[str]) -> dict:
+              sources: list[str], observer: dict) -> dict:
     K, D = spec.default_gains()
     joint_units = ["m" if t == "prismatic" else "rad" for t in spec.joint_types]
     tasks = []
@@ -319,6 +378,7 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
              "batch": e.batch, "guarded": e.guard is not None}
             for e, f in zip(entries, kernels)
         ],
+        "observer": observer,
         "sources": sources,
         "examples": [EXAMPLE],
         "library": library_name(spec.name),
@@ -331,7 +391,7 @@ def library_name(name: str) -> str:
     return f"lib{name}.so"
 
 
-def generate(spec: RobotSpec, entries: list[EntryPoint], outdir: Path) -> dict:
+def generate(spec: RobotSpec, entries: list[EntryPoint], observer: ObserverKernels, outdir: Path) -> dict:
     """Write C sources, headers, CMakeLists.txt and manifest.json into `outdir`; return the manifest."""
     outdir.mkdir(parents=True, exist_ok=True)
     kernels = [_kernel(spec, e) for e in entries]
@@ -347,10 +407,12 @@ def generate(spec: RobotSpec, entries: list[EntryPoint], outdir: Path) -> dict:
     (outdir / f"{spec.name}.h").write_text(_header(spec, entries))
     (outdir / f"{spec.name}.c").write_text(_wrapper(spec, entries, kernels))
     sources.append(f"{spec.name}.c")
+    observer_functions = _observer_functions(spec, observer)
+    sources += _observer_sources(spec, observer_functions, outdir)
     (outdir / "CMakeLists.txt").write_text(_cmake(spec, sources))
     (outdir / "examples").mkdir(exist_ok=True)
     (outdir / EXAMPLE).write_text(_example(spec))
-    manifest = _manifest(spec, entries, kernels, sources)
+    manifest = _manifest(spec, entries, kernels, sources, _observer_manifest(spec, observer_functions))
     (outdir / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
     return manifest
 

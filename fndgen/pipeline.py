@@ -15,7 +15,7 @@ import numpy as np
 
 from . import codegen, dynamics, spec as spec_mod, tasks as tasks_mod
 from .errors import FndgenError
-from .laws import LawInputs, TaskSpaceDynamics, entry_points
+from .laws import LawInputs, TaskSpaceDynamics, entry_points, observer
 
 #: σ_min(J(q0)) below this is reported as a singular reference configuration.
 SINGULAR_THRESHOLD = 1e-6
@@ -88,7 +88,7 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
         check_reference_configuration(spec, ts)
         entries = entry_points(ts, LawInputs.symbols(spec.dof))
         _say(f"generating C ({time.monotonic() - start:.1f} s)", quiet)
-        manifest = codegen.generate(spec, entries, tmp)
+        manifest = codegen.generate(spec, entries, observer.kernels(ts), tmp)
         if compile:
             _say(f"compiling {len(manifest['sources'])} C files ({time.monotonic() - start:.1f} s)", quiet)
             codegen.compile_library(tmp, manifest)

@@ -112,6 +112,74 @@ class EntryPoint:
         return outs[0] if len(outs) == 1 else tuple(outs)
 
 
+class Observer:
+    """The generated momentum observer (docs/observer.md): `<robot>_observer_init/_step` on a state
+    buffer owned by this object, K_O (per joint, a scalar is broadcast) and dt fixed at construction."""
+
+    def __init__(self, lib: ctypes.CDLL, manifest: dict, K_O, dt: float, status_names: dict):
+        info, n = manifest["observer"], manifest["dof"]
+        self.n, self.status_names = n, status_names
+        self.K_O = np.ascontiguousarray(np.broadcast_to(np.asarray(K_O, dtype=float), (n,)))
+        self.dt = float(dt)
+        if not (np.all(np.isfinite(self.K_O)) and np.all(self.K_O >= 0)):
+            raise ValueError(f"K_O must be finite and non-negative, got {K_O!r}")
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"dt must be positive, got {dt!r}")
+        self._init, self._step = getattr(lib, info["init"]), getattr(lib, info["step"])
+        size = getattr(lib, info["init"].replace("_init", "_state_bytes"))
+        size.restype = ctypes.c_int
+        if size() != info["state_bytes"]:
+            raise FndgenError(f"{info['state_type']} has {size()} bytes, the manifest says {info['state_bytes']}")
+        self._state = ctypes.create_string_buffer(info["state_bytes"])
+        self._init.restype = self._step.restype = ctypes.c_int
+        self._init.argtypes = [ctypes.c_char_p, _DOUBLE_P, _DOUBLE_P]
+        self._step.argtypes = [ctypes.c_char_p, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_double, _DOUBLE_P,
+                               _DOUBLE_P, _DOUBLE_P]
+        self.ready = False
+
+    def _vector(self, name, value):
+        arr = np.ascontiguousarray(value, dtype=float)
+        if arr.shape != (self.n,):
+            raise ValueError(f"observer: '{name}' must have shape ({self.n},), got {arr.shape}")
+        return arr
+
+    def _check(self, status, what, outs=None):
+        if status != 0:
+            meaning = self.status_names.get(status, "error")
+            raise ControllerStatusError(f"{what} returned status {status} ({meaning})", status, outs)
+
+    def reset(self, q, dq):
+        """Start at the sample (q, q̇) with r = 0."""
+        q, dq = self._vector("q", q), self._vector("dq", dq)
+        self._check(self._init(self._state, q.ctypes.data_as(_DOUBLE_P), dq.ctypes.data_as(_DOUBLE_P)),
+                    "observer_init")
+        self.ready = True
+
+    def step_with_status(self, q, dq, tau):
+        """((τ̂_ext, F̂_ext), status) for the new sample (q, q̇), τ applied since the previous one."""
+        if not self.ready:
+            raise FndgenError("observer: call reset(q, dq) before step")
+        args = [self._vector(k, v) for k, v in (("q", q), ("dq", dq), ("tau", tau))]
+        tau_ext, F_ext = np.zeros(self.n), np.zeros(self.n)
+        p = [a.ctypes.data_as(_DOUBLE_P) for a in args]
+        status = self._step(self._state, *p, self.dt, self.K_O.ctypes.data_as(_DOUBLE_P),
+                            tau_ext.ctypes.data_as(_DOUBLE_P), F_ext.ctypes.data_as(_DOUBLE_P))
+        return (tau_ext, F_ext), status
+
+    def step(self, q, dq, tau):
+        """(τ̂_ext, F̂_ext); a non-zero status raises ControllerStatusError holding the last estimate."""
+        outs, status = self.step_with_status(q, dq, tau)
+        self._check(status, "observer_step", outs)
+        return outs
+
+    @property
+    def state(self) -> dict:
+        """A copy of the C state: p, beta, tau_ext, F_ext (n each) and t."""
+        flat = np.frombuffer(self._state.raw, dtype=np.float64)
+        return {k: flat[i * self.n:(i + 1) * self.n].copy() for i, k in enumerate(codegen.OBSERVER_STATE_FIELDS)} | {
+            "t": float(flat[-1])}
+
+
 class Controller:
     """The generated controllers of one build folder, run through the compiled C."""
 
@@ -126,6 +194,7 @@ class Controller:
         self.library_path = _library_path(self.path, self.manifest)
         self._lib = ctypes.CDLL(os.fspath(self.library_path))
         names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.get("status_codes", {}).items()}
+        self._status_names = names
         self.functions = {e["name"]: EntryPoint(self._lib, e, names) for e in self.manifest["entry_points"]}
         self.n = self.manifest["dof"]
         self.K0 = np.array(self.manifest["default_gains"]["K"])
@@ -202,6 +271,14 @@ class Controller:
         from .qp import EmbeddedQP
 
         return EmbeddedQP(self.path, self.manifest)
+
+    def observer(self, K_O, dt):
+        """A momentum observer of τ_ext and F_ext (docs/observer.md) running the generated C."""
+        if "observer" not in self.manifest:
+            raise FndgenError(f"{self.path}: this build has no observer; rebuild it with this fndgen")
+        names = dict(self._status_names)
+        names.update({c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest["observer"]["status_codes"].items()})
+        return Observer(self._lib, self.manifest, K_O, dt, names)
 
     def dynamics(self, q, dq):
         """(M, C, g) of (1)."""

@@ -25,7 +25,7 @@ KEEP = ("dynamics", "tasks", "gravity", "fnd", "id1")
 
 def _build_with_qp(name, out):
     from fndgen import dynamics, spec as spec_mod, tasks as tasks_mod
-    from fndgen.laws import LawInputs, TaskSpaceDynamics, entry_points
+    from fndgen.laws import LawInputs, TaskSpaceDynamics, entry_points, observer
 
     spec = spec_mod.load(*robot_files(name))
     dyn = dynamics.build(spec)
@@ -33,7 +33,7 @@ def _build_with_qp(name, out):
     u = LawInputs.symbols(spec.dof)
     # only what these tests call (and `gravity`, the safe output of the guarded laws): faster builds
     entries = [e for e in entry_points(ts, u) if e.name in KEEP or e.name.startswith("qp_")]
-    manifest = codegen.generate(spec, entries, out)
+    manifest = codegen.generate(spec, entries, observer.kernels(ts), out)
     codegen.compile_library(out, manifest)
     qp.add_to_build(out, spec, manifest)
     return out
