@@ -234,8 +234,14 @@ def _example(spec: RobotSpec) -> str:
 
 
 OBSERVER_STATE_FIELDS = ("p", "beta", "tau_ext", "F_ext")
-#: The observer's status code beyond STATUS_CODES (its other codes are those of the laws).
-OBSERVER_STATUS_CODES = {"BAD_ARGUMENT": (4, "dt not positive or a gain K_O negative; output: the last estimate")}
+#: Status codes of `<robot>_observer_step`: the values of STATUS_CODES, and BAD_ARGUMENT.
+OBSERVER_STATUS_CODES = {
+    "OK": (0, "estimate updated"),
+    "NONFINITE_INPUT": (1, "an input is NaN or Inf; output: the last estimate, the state is unchanged"),
+    "SINGULAR": (2, "J numerically singular; tau_ext_hat updated, F_ext_hat holds its last value"),
+    "NUMERICAL": (3, "the update produced NaN/Inf; output: the last estimate, the state is unchanged"),
+    "BAD_ARGUMENT": (4, "dt not positive or a gain K_O negative; output: the last estimate, the state is unchanged"),
+}
 
 
 def observer_state_bytes(n: int) -> int:

@@ -194,7 +194,6 @@ class Controller:
         self.library_path = _library_path(self.path, self.manifest)
         self._lib = ctypes.CDLL(os.fspath(self.library_path))
         names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.get("status_codes", {}).items()}
-        self._status_names = names
         self.functions = {e["name"]: EntryPoint(self._lib, e, names) for e in self.manifest["entry_points"]}
         self.n = self.manifest["dof"]
         self.K0 = np.array(self.manifest["default_gains"]["K"])
@@ -276,8 +275,7 @@ class Controller:
         """A momentum observer of τ_ext and F_ext (docs/observer.md) running the generated C."""
         if "observer" not in self.manifest:
             raise FndgenError(f"{self.path}: this build has no observer; rebuild it with this fndgen")
-        names = dict(self._status_names)
-        names.update({c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest["observer"]["status_codes"].items()})
+        names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest["observer"]["status_codes"].items()}
         return Observer(self._lib, self.manifest, K_O, dt, names)
 
     def dynamics(self, q, dq):

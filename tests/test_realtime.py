@@ -58,7 +58,7 @@ def build_program(tmp, name, main_c, folders, flags=(), defines=()):
 
 
 def robot_macros(name, n):
-    return [f'-DROBOT_HEADER="{name}.h"', f"-DROBOT={name}", f"-DNDOF={n}"]
+    return [f'-DROBOT_HEADER="{name}.h"', f"-DROBOT={name}", f"-DROBOT_UPPER={name.upper()}", f"-DNDOF={n}"]
 
 
 def scenario_file(path, ctrl, duration=3.0, substeps=4):
@@ -132,10 +132,10 @@ def test_find_package_and_add_subdirectory_consumers(cmake_build, tmp_path):
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
-def test_strict_warnings_no_heap_no_printf_no_writable_statics(cc, tmp_path):
+def test_strict_warnings_no_heap_no_printf_no_writable_statics(cc, built, tmp_path):
     if shutil.which(cc) is None:
         pytest.skip(f"{cc} not installed")
-    folder = GENERATED / "planar6"
+    folder = built("planar6")
     objects = []
     for src in sources(folder):
         obj = tmp_path / (src.stem + ".o")
@@ -148,6 +148,8 @@ def test_strict_warnings_no_heap_no_printf_no_writable_statics(cc, tmp_path):
     defined = [ln.split() for ln in run(["nm", "--defined-only", combined]).stdout.splitlines() if ln.strip()]
     writable = [d for d in defined if len(d) == 3 and d[1] in "dDbBgGsS"]
     assert not writable, writable                        # no mutable global state
+    functions = {d[2] for d in defined if len(d) == 3 and d[1] == "T"}
+    assert {"planar6_fnd", "planar6_observer_init", "planar6_observer_step"} <= functions
 
 
 def test_two_robots_in_one_program(built, tmp_path):
