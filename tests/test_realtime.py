@@ -16,7 +16,7 @@ from fndgen.errors import ControllerStatusError
 C_TESTS = Path(__file__).parent / "c"
 GENERATED = ROOT / "generated"
 #: Symbols the generated objects may need: libm only (gcc may fuse sin+cos into sincos).
-LIBM = {"sqrt", "sin", "cos", "sincos", "tan", "asin", "acos", "atan", "atan2", "fabs", "exp", "log", "pow",
+LIBM = {"sqrt", "sin", "cos", "sincos", "tan", "asin", "acos", "atan", "atan2", "fabs", "exp", "expm1", "log", "pow",
         "floor", "ceil", "fmax", "fmin"}
 SIM2_ERR0 = [-0.17, -0.24, np.deg2rad(34), np.deg2rad(-12), -0.28, np.deg2rad(-25)]
 SIM2_GAINS = {"K": [150, 150, 40, 80, 100, 25], "D": [30, 30, 4, 8, 10, 2.5]}
