@@ -90,19 +90,21 @@ def build_dir(robot: str, build_root: Path | None, scratch: Path, qp: bool = Fal
     return out
 
 
-def compile_harness(folder: Path, exe: Path, cflags=CFLAGS) -> None:
-    """Harness + `<robot>.c` + `<robot>_fnd.c` (the timed path) with `cflags`; the other kernels, which
-    the wrapper file only needs for linking, at -O0 to keep the compile short. Parallel per file."""
+def compile_harness(folder: Path, exe: Path, cflags=CFLAGS, harness: Path = HARNESS, timed_extra=(),
+                    defines=()) -> None:
+    """Harness + `<robot>.c` + `<robot>_fnd.c` (+ `timed_extra`: the timed path) with `cflags`; the other
+    kernels, which the wrapper file only needs for linking, at -O0 to keep the compile short. Parallel per file.
+    `timed_extra` and `defines` may name {robot} / {ROBOT}."""
     m = json.loads((folder / codegen.MANIFEST).read_text())
     name, n = m["name"], m["dof"]
     q0 = "{" + ", ".join(repr(float(v)) for v in m["q0"]) + "}"
     cc = os.environ.get("CC", "gcc")
     defs = [f'-DROBOT_HEADER="{name}.h"', f"-DFND={name}_fnd", f"-DNDOF={n}", f"-DQ0={q0}",
-            f"-DDEFAULT_GAINS={name}_default_gains"]
-    timed = {f"{name}.c", f"{name}_fnd.c"}
+            f"-DDEFAULT_GAINS={name}_default_gains", *(d.format(robot=name, ROBOT=name.upper()) for d in defines)]
+    timed = {f"{name}.c", f"{name}_fnd.c", *(t.format(robot=name) for t in timed_extra)}
     objdir = exe.with_name(exe.name + ".obj")
     objdir.mkdir(exist_ok=True)
-    jobs = [[cc, *cflags, *defs, "-I", str(folder), "-c", str(HARNESS), "-o", str(objdir / "harness.o")]]
+    jobs = [[cc, *cflags, *defs, "-I", str(folder), "-c", str(harness), "-o", str(objdir / "harness.o")]]
     for s in m["sources"]:
         opt = cflags if s in timed else ["-std=c99", "-O0"]
         jobs.append([cc, *opt, "-I", str(folder), "-c", str(folder / s), "-o", str(objdir / (s[:-2] + ".o"))])

@@ -120,6 +120,19 @@ def test_pinocchio_coriolis_satisfies_mdot_equals_c_plus_ct(controller, referenc
         assert np.abs(Mdot - (C + C.T)).max() <= 1e-8 * max(1.0, np.abs(Mdot).max())
 
 
+def test_momentum_terms_are_pinocchios_m_dq_and_ct_dq_minus_g(controller, reference):
+    """The state after init holds p = Mq̇ and β = Cᵀq̇ − g of the numeric Pinocchio reference."""
+    ctrl, ref = controller("lwr7"), reference("lwr7")
+    obs = ctrl.observer(K_O=K_O, dt=DT)
+    rng = np.random.default_rng(9)
+    for _ in range(10):
+        q, dq = ref.random_state(rng)
+        M, C, g = ref.dynamics(q, dq)
+        obs.reset(q, dq)
+        for key, want in (("p", M @ dq), ("beta", C.T @ dq - g)):
+            assert np.abs(obs.state[key] - want).max() <= 1e-10 * max(1.0, np.abs(want).max()), key
+
+
 def test_nonfinite_input_holds_the_estimate_and_keeps_the_state(controller, planar6_constant):
     ctrl, res = controller("planar6"), planar6_constant
     codes = {k: v["value"] for k, v in ctrl.manifest["observer"]["status_codes"].items()}
