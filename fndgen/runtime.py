@@ -252,10 +252,10 @@ class Controller:
         K, D = self._gains(K, D)
         return self.functions["pdplus"](q, dq, x_d, dx_d, ddx_d, K, D)
 
-    def nullspace(self, q, dq, x_d, dx_d, ddx_d, K=None, D=None):
-        """Hierarchical nullspace control after [18], T1 highest priority (Table I)."""
-        K, D = self._gains(K, D)
-        return self.functions["nullspace"](q, dq, x_d, dx_d, ddx_d, K, D)
+    def nullspace(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None):
+        """Hierarchical nullspace control after [18], T1 highest priority (Table I); α = 1 feeds back
+        α(ĴᵀF_ext − τ_ext), so each level feels only its own F_ext,i (docs/nullspace.md)."""
+        return self._law("nullspace", q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
 
     def fnd_qp(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, metric="fnd", F_ext=None,
                tau_ext=None, alpha=0, K=None, D=None, warm_start=True, **kw):

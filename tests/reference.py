@@ -232,20 +232,26 @@ class Baselines:
         Ns, J, _ = self.projectors(q)
         return np.hstack([N @ J[s].T for s, N in zip(self.ref.slices, Ns)])
 
-    def nullspace(self, q, dq, x_d, dx_d, ddx_d, K, D):
-        """Σ N_iJ_iᵀF_i + τ_μ + g of docs/nullspace.md."""
+    def hierarchical(self, q, dq, dx_d, ddx_d):
+        """Ĵ, dĴ/dt, Λ = (ĴM⁻¹Ĵᵀ)⁻¹, μ̂ = Λ(ĴM⁻¹C − dĴ/dt)Ĵ⁻¹, v = Ĵq̇, v_r = ĴJ⁻¹ẋ_d and v̇_r."""
+        Q = self.ref.quantities(q, dq)
+        Jh, Jh_dot = self.hierarchical_jacobian(q), self.hierarchical_jacobian_rate(q, dq)
+        Minv, Jinv = np.linalg.inv(Q["M"]), np.linalg.inv(Q["J"])
+        Lam = np.linalg.inv(Jh @ Minv @ Jh.T)
+        return dict(Jh=Jh, Jh_dot=Jh_dot, Lam=Lam, mu_h=Lam @ (Jh @ Minv @ Q["C"] - Jh_dot) @ np.linalg.inv(Jh),
+                    v=Jh @ dq, v_r=Jh @ Jinv @ dx_d,
+                    vdot_r=Jh @ Jinv @ (ddx_d - Q["Jdot"] @ Jinv @ dx_d) + Jh_dot @ Jinv @ dx_d)
+
+    def nullspace(self, q, dq, x_d, dx_d, ddx_d, K, D, F_ext=None, tau_ext=None, alpha=0):
+        """Σ N_iJ_iᵀF_i + τ_μ + g + α(Σ N_iJ_iᵀF_ext,i − τ_ext) of docs/nullspace.md."""
         ref = self.ref
         Q = self._common(q, dq, x_d, dx_d)
         Ns, J, M = self.projectors(q)
-        Jh = self.hierarchical_jacobian(q)
-        Jh_dot = self.hierarchical_jacobian_rate(q, dq)
-        Minv, Jinv, Jhinv = Q["Minv"], Q["Jinv"], np.linalg.inv(Jh)
-        Lam = np.linalg.inv(Jh @ Minv @ Jh.T)
-        mu_h = Lam @ (Jh @ Minv @ Q["C"] - Jh_dot) @ Jhinv
-        mu_h_d = ref.blockdiag(mu_h)
-        v = Jh @ dq
-        v_r = Jh @ Jinv @ dx_d
-        vdot_r = Jh @ Jinv @ (ddx_d - Q["Jdot"] @ Jinv @ dx_d) + Jh_dot @ Jinv @ dx_d
-        F = Lam @ vdot_r + mu_h_d @ v_r - D @ Q["xdot_err"] - K @ Q["x_err"]
-        tau_mu = Jh.T @ (mu_h - mu_h_d) @ v
-        return sum(N @ J[s].T @ F[s] for s, N in zip(ref.slices, Ns)) + tau_mu + Q["g"]
+        H = self.hierarchical(q, dq, dx_d, ddx_d)
+        mu_h_d = ref.blockdiag(H["mu_h"])
+        F = H["Lam"] @ H["vdot_r"] + mu_h_d @ H["v_r"] - D @ Q["xdot_err"] - K @ Q["x_err"]
+        if alpha:
+            F = F + F_ext
+        tau_mu = H["Jh"].T @ (H["mu_h"] - mu_h_d) @ H["v"]
+        tau = sum(N @ J[s].T @ F[s] for s, N in zip(ref.slices, Ns)) + tau_mu + Q["g"]
+        return tau - tau_ext if alpha else tau

@@ -55,11 +55,39 @@ def test_nullspace_matches_reference(robot, controller, reference):
     base = Baselines(ref)
     rng = np.random.default_rng(18)
     worst_tau = worst_S = 0.0
-    for q, dq, x_d, dx_d, ddx_d, *_ in _states(ref, rng, 50):
-        worst_tau = max(worst_tau, rel_err(ctrl.nullspace(q, dq, x_d, dx_d, ddx_d),
-                                           base.nullspace(q, dq, x_d, dx_d, ddx_d, ref.K, ref.D)))
+    for q, dq, x_d, dx_d, ddx_d, F, tau_ext, _ in _states(ref, rng, 50):
+        for alpha in (0, 1):
+            worst_tau = max(worst_tau, rel_err(ctrl.nullspace(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha),
+                                               base.nullspace(q, dq, x_d, dx_d, ddx_d, ref.K, ref.D, F, tau_ext,
+                                                              alpha)))
         worst_S = max(worst_S, rel_err(ctrl.scaling("nullspace", q), base.scaling_nullspace(q)))
     assert worst_S <= TOL and worst_tau <= TOL, (worst_S, worst_tau)
+
+
+@pytest.mark.parametrize("robot", ["planar6", "lwr7"])
+def test_nullspace_levels_feel_their_own_external_force_with_feedback(robot, controller, reference):
+    """Robot Mq̈ + Cq̇ + g = τ + JᵀF_ext under the generated nullspace torque, q̈ by numpy: each level's
+    closed loop Λ_iė_i + μ̂_iie_i + D_iẋ̃_i + K_ix̃_i (e = v − v_r, reference quantities) is F_ext,i with
+    α = 1 and (Ĵ⁻ᵀJᵀF_ext)_i without feedback, where forces on lower levels reach the higher ones."""
+    ctrl, ref = controller(robot), reference(robot)
+    base = Baselines(ref)
+    rng = np.random.default_rng(29)
+    leak = 0.0
+    for q, dq, x_d, dx_d, ddx_d, F, *_ in _states(ref, rng, 20):
+        Q = ref.quantities(q, dq)
+        H = base.hierarchical(q, dq, dx_d, ddx_d)
+        tau_ext = Q["J"].T @ F
+        x_err, xdot_err = ref.task_error(Q["x"], x_d), Q["J"] @ dq - dx_d
+        feels = {1: F, 0: np.linalg.solve(H["Jh"].T, tau_ext)}
+        for alpha, want in feels.items():
+            tau = ctrl.nullspace(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha)
+            ddq = np.linalg.solve(Q["M"], tau + tau_ext - Q["C"] @ dq - Q["g"])
+            e, edot = H["v"] - H["v_r"], H["Jh"] @ ddq + H["Jh_dot"] @ dq - H["vdot_r"]
+            loop = H["Lam"] @ edot + ref.blockdiag(H["mu_h"]) @ e + ref.D @ xdot_err + ref.K @ x_err
+            assert rel_err(loop, want) <= 1e-8, (alpha, rel_err(loop, want))
+        first = ref.slices[0]
+        leak = max(leak, np.abs(feels[0][first] - F[first]).max() / np.abs(F).max())
+    assert leak > 0.1  # without feedback T1 also carries the lower tasks' forces
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

@@ -170,8 +170,10 @@ def test_fuzz_and_example_clean_under_asan_ubsan(built, tmp_path):
     fuzz = build_program(tmp_path, "fuzz", C_TESTS / "fuzz.c", [folder], flags=flags,
                          defines=robot_macros("planar6", 6))
     out = run([fuzz, "3000"]).stdout
-    counts = dict(part.strip().rsplit(" ", 1) for part in out.split(":", 1)[1].split(","))
-    assert all(int(counts[k]) > 0 for k in ("ok", "nonfinite", "singular")), out
+    laws, observer = (dict(part.strip().rsplit(" ", 1) for part in line.split(":", 1)[1].split(","))
+                      for line in sorted(out.splitlines(), key=lambda ln: ln.startswith("observer")))
+    assert all(int(laws[k]) > 0 for k in ("ok", "nonfinite", "singular")), out
+    assert all(int(observer[k]) > 0 for k in ("ok", "nonfinite", "singular", "bad argument")), out
     example = build_program(tmp_path, "example", folder / "examples" / "closed_loop.c", [folder], flags=flags)
     scenario_file(tmp_path / "s.txt", None, duration=0.5)
     run([example, tmp_path / "s.txt"])

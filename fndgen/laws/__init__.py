@@ -83,7 +83,7 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
                    "Inverse dynamics #2, Omega_d = Omega_d(q_ref) frozen (Table I, row 3).", guard=guard),
         EntryPoint("pdplus", free_inputs, [Port("tau", pd_plus.torque(ts, u), "joint torques")],
                    "Task-space PD+ control (Table I, row 4).", guard=guard),
-        EntryPoint("nullspace", free_inputs, [Port("tau", nullspace.torque(ts, u, h), "joint torques")],
+        EntryPoint("nullspace", law_inputs, [Port("tau", nullspace.torque(ts, u, h), "joint torques")],
                    "Hierarchical nullspace control after [18], T1 highest priority (Table I, row 5).", guard=guard),
         EntryPoint("scaling_id1", [q], [Port("S", inverse_dynamics.scaling_id1(ts), "J^T Omega")],
                    "Inverse dynamics #1 feedback scaling matrix (Table I).", batch=True),

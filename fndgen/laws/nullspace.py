@@ -5,12 +5,14 @@ N_1 = I, N_i = I − J̄_iᵀ(J̄_iM⁻¹J̄_iᵀ)⁻¹J̄_iM⁻¹ with J̄_i th
 hierarchical Jacobian Ĵ = (N_1J_1ᵀ, …, N_rJ_rᵀ)ᵀ, whose inertia Λ = Ĵ⁻ᵀMĴ⁻¹ is block diagonal.
 In the hierarchical velocities v = Ĵq̇ the law
 
-    τ = Σ N_iJ_iᵀF_i + τ_μ + g,
+    τ = Σ N_iJ_iᵀF_i + τ_μ + g + α(ĴᵀF_ext − τ_ext),
     F_i = Λ_i v̇_{r,i} + μ̂_{ii} v_{r,i} − D_i ẋ̃_i − K_i x̃_i,     v_r = ĴJ⁻¹ẋ_d,
     τ_μ = Ĵᵀ(μ̂ − blockdiag μ̂)v,                                   μ̂ = Ĵ⁻ᵀ(C − MĴ⁻¹dĴ/dt)Ĵ⁻¹,
 
-gives Λ_i ė_i + μ̂_ii e_i + D_iẋ̃_i + K_ix̃_i = 0 with e = ĴJ⁻¹ẋ̃ = v − v_r, and ĴJ⁻¹ is unit
-lower block-triangular: level i sees only the errors of levels 1..i (docs/nullspace.md).
+gives Λ_i ė_i + μ̂_ii e_i + D_iẋ̃_i + K_ix̃_i = (Ĵ⁻ᵀτ_ext)_i (α = 0) or F_ext,i (α = 1, τ_ext = JᵀF_ext)
+with e = ĴJ⁻¹ẋ̃ = v − v_r, and ĴJ⁻¹ is unit lower block-triangular: level i sees only the errors of
+levels 1..i (docs/nullspace.md). Ĵ⁻ᵀJᵀF_ext = (JĴ⁻¹)ᵀF_ext is unit upper block-triangular in F_ext:
+without feedback, forces on lower-priority tasks also load the higher levels.
 """
 
 from __future__ import annotations
@@ -55,7 +57,7 @@ def torque(ts: TaskSpaceDynamics, u: LawInputs, h: TaskSpaceDynamics | None = No
               + ca.mtimes(h.Jdot, qdot_d))                    # d/dt(ĴJ⁻¹)ẋ_d + ĴJ⁻¹ẍ_d
     F = ca.mtimes(h.Omega_d, vdot_r) + h.mu_d_times(v_r) - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
     tau_mu = h.JT_Omega_mu_hat_xdot() - ca.mtimes(h.J.T, h.mu_d_times(h.xdot))  # Ĵᵀ(μ̂ − blockdiag μ̂)v
-    return ca.mtimes(h.J.T, F) + tau_mu + ts.g
+    return ca.mtimes(h.J.T, F + u.alpha * u.F_ext) + tau_mu + ts.g - u.alpha * u.tau_ext
 
 
 def scaling(ts: TaskSpaceDynamics, h: TaskSpaceDynamics | None = None) -> ca.SX:
