@@ -71,6 +71,12 @@ def _mark_parameters_used(c_source: str) -> str:
     return _PARAMS.sub(add, c_source)
 
 
+#: Manifest note on a task with `damping_ratio` (laws/damping.py, docs/damping.md).
+DAMPING_BY_RATIO = ("D_ii = zeta (L^1/2 K_ii^1/2 + K_ii^1/2 L^1/2) inside the laws, L the desired inertia of each law's "
+                    "closed loop (fnd, pdplus, qp_fnd_data: Omega_ii(q); id1, qp_identity_data: I; id2: Omega_d_ref_ii; "
+                    "nullspace: Lambda_i(q)); the D input block of this task is not read")
+
+
 def _shape(expr: ca.SX) -> list[int]:
     return [int(expr.size1()), int(expr.size2())]
 
@@ -105,7 +111,8 @@ def _header(spec: RobotSpec, entries: list[EntryPoint]) -> str:
         f"#define {N}_NDOF {spec.dof}", f"#define {N}_NTASKS {len(spec.tasks)}", "",
     ]
     for i, (t, s) in enumerate(zip(spec.tasks, spec.task_slices())):
-        lines.append(f"/* task {i} '{t.name}' ({t.kind}): x[{s.start}..{s.stop - 1}] */")
+        ratio = f", damping_ratio {t.damping_ratio!r}: D block not read" if t.damping_ratio is not None else ""
+        lines.append(f"/* task {i} '{t.name}' ({t.kind}{ratio}): x[{s.start}..{s.stop - 1}] */")
     lines.append("")
     lines.append("/* Status codes of the control laws (fnd, id1, ...); the output is always finite. */")
     for code, (value, meaning) in STATUS_CODES.items():
@@ -359,6 +366,7 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
             **({"axes": list(t.axes)} if t.axes else {}),
             **({"coordinates": t.coordinates} if t.coordinates else {}),
             **({"joints": list(t.joints)} if t.joints else {}),
+            **({"damping_ratio": t.damping_ratio, "damping": DAMPING_BY_RATIO} if t.damping_ratio else {}),
         })
     return {
         "generator": GENERATOR,

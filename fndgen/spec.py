@@ -40,6 +40,7 @@ class Task:
     description: str = ""
     line: int = 0
     joint_units: tuple[str, ...] = ()
+    damping_ratio: float | None = None  # D_ii from ζ and the law's desired inertia (laws/damping.py); D unused
 
     def units(self) -> list[str]:
         if self.kind == "position":
@@ -200,6 +201,21 @@ def _gain(where: _Where, task: _Map, key: str, dim: int) -> np.ndarray:
     return m
 
 
+def _damping_ratio(where: _Where, task: _Map, dim: int) -> float | None:
+    """ζ of `damping_ratio: ζ` (instead of D): finite, positive, for tasks of dimension ≤ 3."""
+    if "damping_ratio" not in task:
+        return None
+    name, z = task.get("name"), task["damping_ratio"]
+    if "D" in task:
+        where.fail("damping_ratio", f"task '{name}' gives both D and damping_ratio; give one")
+    if isinstance(z, bool) or not isinstance(z, (int, float)) or not np.isfinite(z) or z <= 0:
+        where.fail("damping_ratio", f"damping_ratio of task '{name}' must be a positive number, got {z!r}")
+    if dim > 3:
+        where.fail("damping_ratio", f"task '{name}' has dimension {dim}; damping_ratio needs a task of dimension "
+                                    "1 to 3 (closed-form matrix square roots)")
+    return float(z)
+
+
 def _vector(where: _Where, node: _Map, key: str, length: int) -> np.ndarray:
     try:
         a = np.asarray(node[key], dtype=float)
@@ -278,7 +294,7 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
         if kind not in TASK_TYPES:
             w.fail("type", f"task '{tname}': unknown type {kind!r} (known: {', '.join(TASK_TYPES)})")
         allowed = {"position": {"frame", "axes"}, "orientation": {"frame", "coordinates"}, "joint": {"joints"}}
-        keys_ok = {"name", "type", "K", "D", "description"} | allowed[kind]
+        keys_ok = {"name", "type", "K", "D", "damping_ratio", "description"} | allowed[kind]
         for key in raw:
             if key not in keys_ok:
                 w.fail(key, f"task '{tname}': unknown key '{key}' for a {kind} task")
@@ -316,9 +332,11 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
                     w.fail("joints", f"task '{tname}': unknown joint {j!r} (joints: {', '.join(joint_names)})")
             fields["joints"], dim = tuple(joints), len(joints)
             fields["joint_units"] = tuple(joint_units[j] for j in joints)
-        K, D = _gain(w, raw, "K", dim), _gain(w, raw, "D", dim)
+        zeta = _damping_ratio(w, raw, dim)
+        K = _gain(w, raw, "K", dim)
+        D = np.zeros((dim, dim)) if zeta is not None else _gain(w, raw, "D", dim)
         tasks.append(Task(name=tname, kind=kind, dim=dim, K=K, D=D, description=str(raw.get("description", "")),
-                          line=raw.line, **fields))
+                          line=raw.line, damping_ratio=zeta, **fields))
 
     total = sum(t.dim for t in tasks)
     if total != n:

@@ -28,7 +28,7 @@ def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
         + MJ⁻¹ẍ_d + MJ⁻¹Ω_d⁻¹(μ_dẋ_d − Dẋ̃ − Kx̃)                   (line 3)
       = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − (μ_d + D)ẋ̃ − Kx̃)).
     """
-    feedback, xdot_err = ts.pd_feedback(u)
+    feedback, xdot_err = ts.pd_feedback(u, lambda s: ts.Omega[s, s])  # closed loop (28): inertia Ω_ii(q)
     return ts.decoupled_torque(u, ts.Omega_d_solve, feedback - ts.mu_d_times(xdot_err))
 
 

@@ -14,20 +14,21 @@ from .inputs import LawInputs
 from .task_space import TaskSpaceDynamics, block_diagonal, solve_block_diagonal
 
 
-def _torque(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_inv) -> ca.SX:
-    """τ = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − Dẋ̃ − Kx̃))."""
-    feedback, _ = ts.pd_feedback(u)
+def _torque(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_inv, inertia) -> ca.SX:
+    """τ = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹(αF_ext − Dẋ̃ − Kx̃)); `inertia`: the blocks of the
+    constant Ω_d, for damping by ratio."""
+    feedback, _ = ts.pd_feedback(u, inertia)
     return ts.decoupled_torque(u, Omega_d_inv, feedback)
 
 
 def torque_id1(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
     """Inverse dynamics #1, Ω_d = I."""
-    return _torque(ts, u, lambda v: v)
+    return _torque(ts, u, lambda v: v, lambda s: None)
 
 
 def torque_id2(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_ref: ca.SX) -> ca.SX:
     """Inverse dynamics #2, Ω_d = Ω_d(q_ref) given as the runtime input `Omega_d_ref`."""
-    return _torque(ts, u, lambda v: solve_block_diagonal(Omega_d_ref, ts.slices, v))
+    return _torque(ts, u, lambda v: solve_block_diagonal(Omega_d_ref, ts.slices, v), lambda s: Omega_d_ref[s, s])
 
 
 def scaling_id1(ts: TaskSpaceDynamics) -> ca.SX:

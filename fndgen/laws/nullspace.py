@@ -49,7 +49,7 @@ def hierarchical_dynamics(ts: TaskSpaceDynamics) -> TaskSpaceDynamics:
 
 def torque(ts: TaskSpaceDynamics, u: LawInputs, h: TaskSpaceDynamics | None = None) -> ca.SX:
     h = h or hierarchical_dynamics(ts)
-    K, D = ts.block(u.K), ts.block(u.D)
+    K, D = ts.block(u.K), ts.damping(u, lambda s: h.Omega[s, s])  # damping by ratio: Λ_i of the level
     x_err, xdot_err = ts.errors(u)
     qdot_d = ca.mtimes(ts.Jinv, u.dx_d)                       # J⁻¹ẋ_d
     v_r = ca.mtimes(h.J, qdot_d)

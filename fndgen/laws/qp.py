@@ -67,7 +67,7 @@ def qp_patterns(spec) -> dict:
 
 def _target_force(ts: TaskSpaceDynamics, u: LawInputs, metric: str) -> ca.SX:
     """W a* for the metric (see module docstring)."""
-    feedback, xdot_err = ts.pd_feedback(u)
+    feedback, xdot_err = ts.pd_feedback(u, lambda s: ts.Omega[s, s] if metric == "fnd" else None)
     if metric == "fnd":
         return ca.mtimes(ts.Omega_d, u.ddx_d) + feedback - ts.mu_d_times(xdot_err)
     if metric == "identity":

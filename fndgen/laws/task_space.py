@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 
 from ..dynamics import SymbolicDynamics
+from . import damping
 from ..spec import RobotSpec
 from ..tasks import SymbolicTasks
 
@@ -90,9 +91,18 @@ class TaskSpaceDynamics:
             x_err = ca.vertcat(*wrapped)
         return x_err, self.xdot - u.dx_d
 
-    def pd_feedback(self, u) -> tuple[ca.SX, ca.SX]:
-        """(αF_ext − Dẋ̃ − Kx̃, ẋ̃) with the block-diagonal gains (26), (27) and the errors (5)."""
-        K, D = self.block(u.K), self.block(u.D)
+    def damping(self, u, inertia) -> ca.SX:
+        """Block-diagonal D of (27): the D input's blocks, and for a task with a damping ratio ζ
+        D_ii = ζ(Λ_i^{1/2}K_ii^{1/2} + K_ii^{1/2}Λ_i^{1/2}) (damping.py) with the desired inertia
+        Λ_i = inertia(slice) of the law's closed loop (None: Λ_i = I); that task's D input block is not read."""
+        return ca.diagcat(*[u.D[s, s] if t.damping_ratio is None
+                            else damping.damping_block(t.damping_ratio, inertia(s), u.K[s, s])
+                            for t, s in zip(self.spec.tasks, self.slices)])
+
+    def pd_feedback(self, u, inertia) -> tuple[ca.SX, ca.SX]:
+        """(αF_ext − Dẋ̃ − Kx̃, ẋ̃) with the block-diagonal gains (26), (27) and the errors (5);
+        `inertia` as in `damping`."""
+        K, D = self.block(u.K), self.damping(u, inertia)
         x_err, xdot_err = self.errors(u)
         return u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err), xdot_err
 
