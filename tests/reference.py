@@ -36,11 +36,13 @@ class Reference:
             self.slices.append(slice(start, start + m))
             start += m
         self.K, self.D = np.zeros((self.n, self.n)), np.zeros((self.n, self.n))
+        self.damping_ratios = [t.get("damping_ratio") for t in self.tasks]   # None: D given
         for t, s in zip(self.tasks, self.slices):
             m = s.stop - s.start
             for G, key in ((self.K, "K"), (self.D, "D")):
-                a = np.asarray(t[key], float)
-                G[s, s] = a * np.eye(m) if a.ndim == 0 else (np.diag(a) if a.ndim == 1 else a)
+                if key in t:
+                    a = np.asarray(t[key], float)
+                    G[s, s] = a * np.eye(m) if a.ndim == 0 else (np.diag(a) if a.ndim == 1 else a)
 
     @staticmethod
     def _dim(t):
@@ -110,6 +112,20 @@ class Reference:
             if t["type"] == "orientation":
                 e[s] = (e[s] + np.pi) % (2 * np.pi) - np.pi
         return e
+
+    def ratio_damping(self, K, inertia, D=None):
+        """D with the blocks of ratio-damped tasks replaced by ζ(L^½K^½ + K^½L^½), L = inertia[s, s]
+        (None: I), square roots by eigendecomposition."""
+        def sqrtm(A):
+            w, V = np.linalg.eigh(0.5 * (A + A.T))
+            return V @ np.diag(np.sqrt(w)) @ V.T
+        D = (self.D if D is None else D).copy()
+        for z, s in zip(self.damping_ratios, self.slices):
+            if z is not None:
+                Kh = sqrtm(K[s, s])
+                Lh = np.eye(s.stop - s.start) if inertia is None else sqrtm(inertia[s, s])
+                D[s, s] = z * (Lh @ Kh + Kh @ Lh)
+        return D
 
     def blockdiag(self, A):
         out = np.zeros_like(A)

@@ -72,6 +72,10 @@ CASES = {
                   ["K of task 'T2'", "not symmetric positive definite"]),
     "D not symmetric": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"D: 40.0": "D: [[40, 1], [0, 40]]"}))),
                         ["D of task 'T1'", "not symmetric"]),
+    "D and damping_ratio": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"D: 40.0": "D: 40.0\n    damping_ratio: 0.7"}))), ["t.yaml:12", "both D and damping_ratio"]),
+    "damping_ratio negative": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"D: 40.0": "damping_ratio: -0.5"}))),
+                               ["t.yaml:11", "damping_ratio of task 'T1' must be a positive number"]),
     "singular q0": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
         **{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
            "-0.7853981633974483]": "q0: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"}))),
