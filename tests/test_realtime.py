@@ -16,7 +16,7 @@ from fndgen.errors import ControllerStatusError
 C_TESTS = Path(__file__).parent / "c"
 GENERATED = ROOT / "generated"
 #: Symbols the generated objects may need: libm only (gcc may fuse sin+cos into sincos).
-LIBM = {"sqrt", "sin", "cos", "sincos", "tan", "asin", "acos", "atan", "atan2", "fabs", "exp", "log", "pow",
+LIBM = {"sqrt", "sin", "cos", "sincos", "tan", "asin", "acos", "atan", "atan2", "fabs", "exp", "expm1", "log", "pow",
         "floor", "ceil", "fmax", "fmin"}
 SIM2_ERR0 = [-0.17, -0.24, np.deg2rad(34), np.deg2rad(-12), -0.28, np.deg2rad(-25)]
 SIM2_GAINS = {"K": [150, 150, 40, 80, 100, 25], "D": [30, 30, 4, 8, 10, 2.5]}
@@ -58,7 +58,7 @@ def build_program(tmp, name, main_c, folders, flags=(), defines=()):
 
 
 def robot_macros(name, n):
-    return [f'-DROBOT_HEADER="{name}.h"', f"-DROBOT={name}", f"-DNDOF={n}"]
+    return [f'-DROBOT_HEADER="{name}.h"', f"-DROBOT={name}", f"-DROBOT_UPPER={name.upper()}", f"-DNDOF={n}"]
 
 
 def scenario_file(path, ctrl, duration=3.0, substeps=4):
@@ -132,10 +132,10 @@ def test_find_package_and_add_subdirectory_consumers(cmake_build, tmp_path):
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
-def test_strict_warnings_no_heap_no_printf_no_writable_statics(cc, tmp_path):
+def test_strict_warnings_no_heap_no_printf_no_writable_statics(cc, built, tmp_path):
     if shutil.which(cc) is None:
         pytest.skip(f"{cc} not installed")
-    folder = GENERATED / "planar6"
+    folder = built("planar6")
     objects = []
     for src in sources(folder):
         obj = tmp_path / (src.stem + ".o")
@@ -148,6 +148,8 @@ def test_strict_warnings_no_heap_no_printf_no_writable_statics(cc, tmp_path):
     defined = [ln.split() for ln in run(["nm", "--defined-only", combined]).stdout.splitlines() if ln.strip()]
     writable = [d for d in defined if len(d) == 3 and d[1] in "dDbBgGsS"]
     assert not writable, writable                        # no mutable global state
+    functions = {d[2] for d in defined if len(d) == 3 and d[1] == "T"}
+    assert {"planar6_fnd", "planar6_observer_init", "planar6_observer_step"} <= functions
 
 
 def test_two_robots_in_one_program(built, tmp_path):
@@ -168,8 +170,10 @@ def test_fuzz_and_example_clean_under_asan_ubsan(built, tmp_path):
     fuzz = build_program(tmp_path, "fuzz", C_TESTS / "fuzz.c", [folder], flags=flags,
                          defines=robot_macros("planar6", 6))
     out = run([fuzz, "3000"]).stdout
-    counts = dict(part.strip().rsplit(" ", 1) for part in out.split(":", 1)[1].split(","))
-    assert all(int(counts[k]) > 0 for k in ("ok", "nonfinite", "singular")), out
+    laws, observer = (dict(part.strip().rsplit(" ", 1) for part in line.split(":", 1)[1].split(","))
+                      for line in sorted(out.splitlines(), key=lambda ln: ln.startswith("observer")))
+    assert all(int(laws[k]) > 0 for k in ("ok", "nonfinite", "singular")), out
+    assert all(int(observer[k]) > 0 for k in ("ok", "nonfinite", "singular", "bad argument")), out
     example = build_program(tmp_path, "example", folder / "examples" / "closed_loop.c", [folder], flags=flags)
     scenario_file(tmp_path / "s.txt", None, duration=0.5)
     run([example, tmp_path / "s.txt"])
