@@ -26,6 +26,8 @@ add_library(lwr7 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_fnd_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_identity_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_observer_kernels.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_observer.c
 )
 add_library(fndgen::lwr7 ALIAS lwr7)
 set_target_properties(lwr7 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
@@ -73,6 +75,8 @@ install(FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_fnd_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_qp_identity_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/lwr7.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_observer_kernels.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/lwr7_observer.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/lwr7)
 install(EXPORT lwr7Targets NAMESPACE fndgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lwr7)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/lwr7Config.cmake

@@ -287,8 +287,8 @@ int lwr7_pdplus(const double q[7], const double dq[7], const double x_d[7], cons
   return LWR7_OK;
 }
 
-int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double K[49], const double D[49], double tau[7]) {
-  const casadi_real* arg[7];
+int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], double tau[7]) {
+  const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[1529];
@@ -297,8 +297,11 @@ int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], c
   arg[2] = x_d;
   arg[3] = dx_d;
   arg[4] = ddx_d;
-  arg[5] = K;
-  arg[6] = D;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
   res[0] = tau;
   double sigma_est;
   res[1] = &sigma_est;
@@ -307,6 +310,9 @@ int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], c
       all_finite(x_d, 7) &&
       all_finite(dx_d, 7) &&
       all_finite(ddx_d, 7) &&
+      all_finite(F_ext, 7) &&
+      all_finite(tau_ext, 7) &&
+      all_finite(&alpha, 1) &&
       all_finite(K, 49) &&
       all_finite(D, 49))) {
     safe_output(q, tau);

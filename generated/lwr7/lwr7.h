@@ -128,10 +128,13 @@ int lwr7_pdplus(const double q[7], const double dq[7], const double x_d[7], cons
 /*   x_d: desired task coordinates (8) */
 /*   dx_d: desired task velocities */
 /*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
 /*   K: stiffness (26), n x n, only diagonal blocks read */
 /*   D: damping (27), n x n, only diagonal blocks read */
 /*   tau: joint torques */
-int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double K[49], const double D[49], double tau[7]);
+int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], double tau[7]);
 
 /* Inverse dynamics #1 feedback scaling matrix (Table I). */
 /*   q: joint positions [rad | m] */
@@ -226,4 +229,7 @@ void lwr7_default_gains(double K[49], double D[49]);
 #ifdef __cplusplus
 }
 #endif
+
+/* Momentum observer of the external torques: lwr7_observer_init/_step. */
+#include "lwr7_observer.h"
 #endif /* LWR7_H */

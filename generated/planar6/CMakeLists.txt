@@ -26,6 +26,8 @@ add_library(planar6 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_fnd_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_identity_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_observer_kernels.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_observer.c
 )
 add_library(fndgen::planar6 ALIAS planar6)
 set_target_properties(planar6 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
@@ -73,6 +75,8 @@ install(FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_fnd_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_identity_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_observer_kernels.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_observer.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/planar6)
 install(EXPORT planar6Targets NAMESPACE fndgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/planar6)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/planar6Config.cmake

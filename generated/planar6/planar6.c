@@ -287,8 +287,8 @@ int planar6_pdplus(const double q[6], const double dq[6], const double x_d[6], c
   return PLANAR6_OK;
 }
 
-int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double K[36], const double D[36], double tau[6]) {
-  const casadi_real* arg[7];
+int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], double tau[6]) {
+  const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[740];
@@ -297,8 +297,11 @@ int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6]
   arg[2] = x_d;
   arg[3] = dx_d;
   arg[4] = ddx_d;
-  arg[5] = K;
-  arg[6] = D;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
   res[0] = tau;
   double sigma_est;
   res[1] = &sigma_est;
@@ -307,6 +310,9 @@ int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6]
       all_finite(x_d, 6) &&
       all_finite(dx_d, 6) &&
       all_finite(ddx_d, 6) &&
+      all_finite(F_ext, 6) &&
+      all_finite(tau_ext, 6) &&
+      all_finite(&alpha, 1) &&
       all_finite(K, 36) &&
       all_finite(D, 36))) {
     safe_output(q, tau);

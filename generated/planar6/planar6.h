@@ -130,10 +130,13 @@ int planar6_pdplus(const double q[6], const double dq[6], const double x_d[6], c
 /*   x_d: desired task coordinates (8) */
 /*   dx_d: desired task velocities */
 /*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
 /*   K: stiffness (26), n x n, only diagonal blocks read */
 /*   D: damping (27), n x n, only diagonal blocks read */
 /*   tau: joint torques */
-int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double K[36], const double D[36], double tau[6]);
+int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], double tau[6]);
 
 /* Inverse dynamics #1 feedback scaling matrix (Table I). */
 /*   q: joint positions [rad | m] */
@@ -228,4 +231,7 @@ void planar6_default_gains(double K[36], double D[36]);
 #ifdef __cplusplus
 }
 #endif
+
+/* Momentum observer of the external torques: planar6_observer_init/_step. */
+#include "planar6_observer.h"
 #endif /* PLANAR6_H */

@@ -26,6 +26,8 @@ add_library(upper17 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_fnd_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_identity_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_observer_kernels.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_observer.c
 )
 add_library(fndgen::upper17 ALIAS upper17)
 set_target_properties(upper17 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
@@ -73,6 +75,8 @@ install(FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_fnd_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_identity_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_observer_kernels.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_observer.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/upper17)
 install(EXPORT upper17Targets NAMESPACE fndgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/upper17)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/upper17Config.cmake

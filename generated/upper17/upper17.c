@@ -287,8 +287,8 @@ int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17]
   return UPPER17_OK;
 }
 
-int upper17_nullspace(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double K[289], const double D[289], double tau[17]) {
-  const casadi_real* arg[7];
+int upper17_nullspace(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], double tau[17]) {
+  const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
   casadi_real w[12574];
@@ -297,8 +297,11 @@ int upper17_nullspace(const double q[17], const double dq[17], const double x_d[
   arg[2] = x_d;
   arg[3] = dx_d;
   arg[4] = ddx_d;
-  arg[5] = K;
-  arg[6] = D;
+  arg[5] = F_ext;
+  arg[6] = tau_ext;
+  arg[7] = &alpha;
+  arg[8] = K;
+  arg[9] = D;
   res[0] = tau;
   double sigma_est;
   res[1] = &sigma_est;
@@ -307,6 +310,9 @@ int upper17_nullspace(const double q[17], const double dq[17], const double x_d[
       all_finite(x_d, 17) &&
       all_finite(dx_d, 17) &&
       all_finite(ddx_d, 17) &&
+      all_finite(F_ext, 17) &&
+      all_finite(tau_ext, 17) &&
+      all_finite(&alpha, 1) &&
       all_finite(K, 289) &&
       all_finite(D, 289))) {
     safe_output(q, tau);

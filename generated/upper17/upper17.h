@@ -132,10 +132,13 @@ int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17]
 /*   x_d: desired task coordinates (8) */
 /*   dx_d: desired task velocities */
 /*   ddx_d: desired task accelerations */
+/*   F_ext: external task-space forces (12) */
+/*   tau_ext: external joint torques (1) */
+/*   alpha: 1: feed back external forces, 0: do not (25) */
 /*   K: stiffness (26), n x n, only diagonal blocks read */
 /*   D: damping (27), n x n, only diagonal blocks read */
 /*   tau: joint torques */
-int upper17_nullspace(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double K[289], const double D[289], double tau[17]);
+int upper17_nullspace(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], double tau[17]);
 
 /* Inverse dynamics #1 feedback scaling matrix (Table I). */
 /*   q: joint positions [rad | m] */
@@ -230,4 +233,7 @@ void upper17_default_gains(double K[289], double D[289]);
 #ifdef __cplusplus
 }
 #endif
+
+/* Momentum observer of the external torques: upper17_observer_init/_step. */
+#include "upper17_observer.h"
 #endif /* UPPER17_H */
