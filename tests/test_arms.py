@@ -283,7 +283,7 @@ def test_closed_loop_decouples_and_turns_the_short_way(build_root):
     """FND (25) on the numeric plant (reference aba, continuous time, RK4 1 ms): a yaw step across ±π on
     the continuous joint j1 (3.0 → −3.0 rad, 0.283 rad ahead on the circle) turns the short way, and the
     other tasks stay at zero error (28)."""
-    from fndgen import sim
+    from fndgen.plant import rk4
     from reference import Reference
 
     tasks = CONT6 / "relative.yaml"
@@ -296,7 +296,7 @@ def test_closed_loop_decouples_and_turns_the_short_way(build_root):
     z = np.zeros(ref.n)
     worst_other = 0.0
     for _ in range(300):
-        q, dq = sim.rk4(ref.aba, q, dq, lambda q, dq: ctrl.fnd(q, dq, x_d, z, z), 1e-3, 10)
+        q, dq = rk4(ref.aba, q, dq, lambda q, dq: ctrl.fnd(q, dq, x_d, z, z), 1e-3, 10)
         e = ref.task_error(ctrl.tasks(q, dq)[0], x_d)
         worst_other = max(worst_other, np.abs(np.delete(e, 3)).max())
     assert worst_other < 1e-8, worst_other
