@@ -173,6 +173,14 @@ class EStop:
 
 
 @dataclass(frozen=True)
+class ObserverSpec:
+    """The build's generated momentum observer (docs/observer.md) as the F_ext source of the controllers
+    with external-force feedback: gains K_O (1 or n values, 1/s)."""
+
+    K_O: np.ndarray
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A simulation set-up; see docs/scenarios.md for the YAML format."""
 
@@ -200,6 +208,7 @@ class Scenario:
     model_error: ModelError | None = None
     disturbance: Disturbance | None = None
     emergency_stop: EStop | None = None
+    observer: ObserverSpec | None = None
     description: str = ""
     path: Path | None = None
 
@@ -247,7 +256,7 @@ def step_variant(sc: Scenario, task: str, offset) -> Scenario:
 class _Parser:
     TOP = {"name", "description", "robot", "duration", "control_period", "substeps", "initial", "reference",
            "gains", "controllers", "wrap_angles", "hold", "torque_limits", "actuation", "friction", "noise",
-           "model_error", "disturbance", "emergency_stop"}
+           "model_error", "disturbance", "emergency_stop", "observer"}
 
     def __init__(self, path):
         self.path = Path(path) if path is not None else None
@@ -352,7 +361,7 @@ class _Parser:
             **init, **ref, gains=self.gains(doc), controllers=self.controllers(doc), wrap_angles=wrap_angles,
             hold=hold, tau_min=tau_min, tau_max=tau_max, actuation=self.actuation(doc), friction=self.friction(doc),
             noise=self.noise(doc), model_error=self.model_error(doc), disturbance=self.disturbance(doc),
-            emergency_stop=self.emergency_stop(doc), description=str(doc.get("description") or ""),
+            emergency_stop=self.emergency_stop(doc), observer=self.observer(doc), description=str(doc.get("description") or ""),
             path=self.path)
         if hold == "continuous" and (sc.noise is not None or (sc.actuation is not None and sc.actuation != Actuation())):
             self.fail(doc, "hold", "hold: continuous evaluates the law at every RK4 stage and cannot be combined "
@@ -545,6 +554,17 @@ class _Parser:
                                       self.profile(j, "profile", f"{what}.profile")))
         return Disturbance(tuple(wrenches), tuple(joints))
 
+    def observer(self, doc):
+        o = self.mapping(doc, "observer", {"K_O"}, "observer")
+        if o is None:
+            return None
+        if "K_O" not in o:
+            self.fail(doc, "observer", "observer needs K_O (1/s, one number or one per joint)")
+        K_O = self.scalar_or_vec(o, "K_O", "observer.K_O")
+        if not np.all(K_O > 0):
+            self.fail(o, "K_O", "observer.K_O must be positive")
+        return ObserverSpec(K_O)
+
     def emergency_stop(self, doc):
         e = doc.get("emergency_stop")
         if e is None or e is False:
@@ -582,6 +602,7 @@ class Setup:
     tau_stop: np.ndarray | None = None
     friction_viscous: np.ndarray | None = None
     friction_coulomb: np.ndarray | None = None
+    observer_gain: np.ndarray | None = None   # K_O per joint (None: F_ext feedback gets the true forces)
 
     def reference(self, t: float):
         """x_d, dx_d, ddx_d at time t, analytic."""
@@ -680,6 +701,8 @@ def resolve(ctrl, sc: Scenario) -> Setup:
     if sc.friction is not None:
         st.friction_viscous = per_joint(sc.friction.viscous, "friction.viscous")
         st.friction_coulomb = per_joint(sc.friction.coulomb, "friction.coulomb")
+    if sc.observer is not None:
+        st.observer_gain = per_joint(sc.observer.K_O, "observer.K_O")
     if sc.emergency_stop is not None:
         e = sc.emergency_stop
         st.dq_stop = (per_joint(e.velocity, "emergency_stop.velocity") if e.velocity is not None

@@ -197,6 +197,20 @@ def _coord_names(ctrl) -> list[str]:
 
 
 # ============================================================================ run
+class HeldObserver:
+    """The generated observer as a per-step estimator: on a non-zero status (NaN sample, singular J) the C
+    keeps its last estimate, which is fed on, as a loop on the robot would."""
+
+    def __init__(self, observer):
+        self.observer = observer
+
+    def reset(self, q, dq):
+        self.observer.reset(q, dq)
+
+    def step(self, q, dq, tau):
+        return self.observer.step_with_status(q, dq, tau)[0]
+
+
 def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plants.Plant | None = None,
              substeps: int | None = None, control_period: float | None = None, progress: bool | None = None,
              setup: Setup | None = None, hold: str | None = None, estimator=None, record: str = "full") -> SimResult:
@@ -208,7 +222,8 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
     (the law is evaluated at every RK4 stage: the ideal continuous-time closed loop, used to check
     properties of the law itself, e.g. decoupling, free of sampling effects).
     estimator: for ext_feedback controllers, an object with reset(q, dq) and step(q, dq, tau_applied)
-    -> (tau_ext_hat, F_ext_hat); None feeds the true external forces.
+    -> (tau_ext_hat, F_ext_hat); None: the build's momentum observer if the scenario has an `observer`
+    section, else the true external forces.
     record: "full" (default) or "lean" (V, S_max and the dissipation are not computed; NaN).
     """
     hold = hold or sc.hold
@@ -232,6 +247,8 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
     storage = ctrl.functions["storage"].bind({"K": K})
     scaling = ctrl.functions[f"scaling_{info.scaling}"].bind({} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
     body, actuator = _actuation_chain(rigid, sc, st)
+    if estimator is None and info.ext_feedback and st.observer_gain is not None:
+        estimator = HeldObserver(ctrl.observer(K_O=st.observer_gain, dt=dt))
     rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
     estop = st.dq_stop is not None
     lean = record == "lean"

@@ -39,7 +39,7 @@ int upper17_dynamics(const double q[17], const double dq[17], double M[289], dou
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[1304];
+  casadi_real w[1303];
   arg[0] = q;
   arg[1] = dq;
   res[0] = M;
@@ -95,7 +95,7 @@ int upper17_coriolis(const double q[17], const double dq[17], double mu[289], do
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[1699];
+  casadi_real w[1700];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -108,7 +108,7 @@ int upper17_fnd(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1981];
+  casadi_real w[1982];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -169,7 +169,7 @@ int upper17_id1(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1922];
+  casadi_real w[1923];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -211,7 +211,7 @@ int upper17_id2(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1928];
+  casadi_real w[1929];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -255,7 +255,7 @@ int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17]
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2393];
+  casadi_real w[2394];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -291,7 +291,7 @@ int upper17_nullspace(const double q[17], const double dq[17], const double x_d[
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[12574];
+  casadi_real w[12576];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -333,7 +333,7 @@ int upper17_scaling_id1(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[458];
+  casadi_real w[459];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -352,7 +352,7 @@ int upper17_scaling_id2(const double q[17], const double Omega_d_ref[289], doubl
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[476];
+  casadi_real w[477];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -410,7 +410,7 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[521];
+  casadi_real w[522];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -436,7 +436,7 @@ int upper17_qp_fnd_data(const double q[17], const double dq[17], const double x_
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[2070];
+  casadi_real w[2069];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -462,7 +462,7 @@ int upper17_qp_identity_data(const double q[17], const double dq[17], const doub
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[1440];
+  casadi_real w[1441];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

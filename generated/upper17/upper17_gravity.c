@@ -178,7 +178,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a54=(a54+a55);
   a55=arg[0]? arg[0][16] : 0;
   a56=cos(a55);
-  a57=2.0000000000000000e-02;
+  a57=3.2240000000000002e-01;
   a55=sin(a55);
   a58=(a50*a52);
   a59=(a49*a39);
@@ -200,7 +200,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a65=(a49*a64);
   a61=(a61-a65);
   a65=1.9000000000000000e-01;
-  a66=5.0000000000000000e-01;
+  a66=2.2999999999999998e+00;
   a62=(a66*a62);
   a67=(a55*a62);
   a59=(a66*a59);

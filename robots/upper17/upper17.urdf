@@ -148,6 +148,18 @@
     <origin xyz="0 0 0.078" rpy="0 0 0"/>
   </joint>
   <link name="l_tcp"/>
+  <joint name="l_hand_joint" type="fixed">
+    <parent link="l_link7"/>
+    <child link="l_hand"/>
+    <origin xyz="0 0 0.078" rpy="0 0 0"/>
+  </joint>
+  <link name="l_hand">
+    <inertial>
+      <origin xyz="0 0 0.09" rpy="0 0 0"/>
+      <mass value="1.8"/>
+      <inertia ixx="0.0054" ixy="0" ixz="0" iyy="0.00702" iyz="0" izz="0.0027"/>
+    </inertial>
+  </link>
   <joint name="r1" type="revolute">
     <parent link="chest"/>
     <child link="r_link1"/>
@@ -252,4 +264,16 @@
     <origin xyz="0 0 0.078" rpy="0 0 0"/>
   </joint>
   <link name="r_tcp"/>
+  <joint name="r_hand_joint" type="fixed">
+    <parent link="r_link7"/>
+    <child link="r_hand"/>
+    <origin xyz="0 0 0.078" rpy="0 0 0"/>
+  </joint>
+  <link name="r_hand">
+    <inertial>
+      <origin xyz="0 0 0.09" rpy="0 0 0"/>
+      <mass value="1.8"/>
+      <inertia ixx="0.0054" ixy="0" ixz="0" iyy="0.00702" iyz="0" izz="0.0027"/>
+    </inertial>
+  </link>
 </robot>

@@ -1,0 +1,51 @@
+name: upper17
+gravity: [0.0, 0.0, -9.81]
+# joint order: torso1, torso2, torso3, l1..l7, r1..r7
+q0: [0.0, 0.3, -0.3, 0.77, 1.11, 0.47, -1.25, -0.26, 0.56, -0.81, -0.77, 1.11, -0.47, -1.25, 0.26, 0.56, 0.81]
+tasks:
+  - name: T1
+    description: right TCP translation
+    type: position
+    frame: r_tcp
+    axes: [x, y, z]
+    K: 400.0
+    D: 80.0
+  - name: T2
+    description: right TCP rotation (roll/pitch/yaw, R = Rz*Ry*Rx)
+    type: orientation
+    frame: r_tcp
+    coordinates: euler_xyz
+    K: 40.0
+    damping_ratio: 0.7
+  - name: T3
+    description: left TCP translation
+    type: position
+    frame: l_tcp
+    axes: [x, y, z]
+    K: 400.0
+    D: 80.0
+  - name: T4
+    description: left TCP rotation (roll/pitch/yaw, R = Rz*Ry*Rx)
+    type: orientation
+    frame: l_tcp
+    coordinates: euler_xyz
+    K: 40.0
+    damping_ratio: 0.7
+  - name: T5
+    description: torso joints
+    type: joint
+    joints: [torso1, torso2, torso3]
+    K: 50.0
+    D: 20.0
+  - name: T6
+    description: right shoulder joint (upper-arm rotation r3)
+    type: joint
+    joints: [r3]
+    K: 100.0
+    D: 20.0
+  - name: T7
+    description: left shoulder joint (upper-arm rotation l3)
+    type: joint
+    joints: [l3]
+    K: 100.0
+    D: 20.0
