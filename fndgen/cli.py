@@ -53,7 +53,7 @@ def _paper(args) -> int:
     from .report import paper
 
     paper(args.output, samples=args.samples, seed=args.seed, progress=False if args.quiet else None,
-          quiet=args.quiet)
+          quiet=args.quiet, experiments=not args.no_experiments)
     return 0
 
 
@@ -87,10 +87,13 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("--urdf", type=Path, help="plant URDF (default: robot.urdf of the scenario)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     m.set_defaults(run=_simulate)
-    r = sub.add_parser("paper", help="build planar6 and reproduce the paper's Sims #1-#3 into a report folder")
+    r = sub.add_parser("paper", help="reproduce the paper's Sims #1-#3 (planar6) and the Section VI experiments "
+                                     "(upper17) into a report folder")
     r.add_argument("-o", "--output", type=Path, default=Path("report"), help="report folder (default: report)")
     r.add_argument("--samples", type=int, default=100_000, help="random configurations for Sim #3")
     r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--no-experiments", action="store_true",
+                   help="skip the Section VI experiments on upper17 (two extra builds, about 4 min)")
     r.add_argument("-q", "--quiet", action="store_true")
     r.set_defaults(run=_paper)
     return p

@@ -265,8 +265,9 @@ def _blocks(ctrl, Omega_d) -> list[str]:
 
 
 def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = None, scenarios=None,
-          robot_dir=None, quiet: bool = False) -> str:
-    """`fndgen paper`: build planar6, run Sims #1-#3, write README.md with figures and tables."""
+          robot_dir=None, quiet: bool = False, experiments: bool = True) -> str:
+    """`fndgen paper`: build planar6, run Sims #1-#3 (and, with `experiments`, the Section VI experiments on
+    upper17: fndgen.experiments), write README.md with figures and tables."""
     from .analysis import plot_scaling, scaling_sweep
     from .pipeline import build
     from .runtime import Controller
@@ -314,8 +315,14 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     plot_scaling(sweep, out / "sim3_scaling.png")
 
     Omega, Omega_d = ctrl.inertia(np.array(ctrl.manifest["q0"]))
+    section6 = ""
+    if experiments:
+        from . import experiments as exps
+
+        section6 = exps.section(out, robot_dir.parent / "upper17", build,
+                                lambda m: say(f"{m} ({time.monotonic() - start:.0f} s)"), progress)
     text = _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samples, seed,
-                   time.monotonic() - start)
+                   time.monotonic() - start) + ("\n" + section6 if section6 else "")
     (out / "README.md").write_text(text)
     say(f"wrote {out / 'README.md'} ({time.monotonic() - start:.0f} s)")
     return text

@@ -6,7 +6,8 @@
 # at the right shoulder joint (0.15 rad).
 # Actuation: values assumed for a joint-torque-controlled arm like the LWR, not identified (see
 # robots/upper17/README.md): a 40 Hz second-order joint torque loop (zeta 0.7), one sample of delay at
-# 1 kHz, saturation at the URDF efforts, viscous + Coulomb friction, encoder-level noise, +-10 % model error
+# 1 kHz, saturation at the URDF efforts, small viscous + Coulomb friction (the link side of joint torque
+# sensors: gear friction is inside the torque loop), encoder-level noise, +-10 % model error
 # of every link's mass, centre of mass and inertia, and an emergency stop at the URDF velocity and effort
 # limits.
 name: exp1_tracking
@@ -40,8 +41,8 @@ actuation:
   delay: 1
   saturation: true
 friction:
-  viscous: [2.0, 2.0, 2.0, 0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1, 0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
-  coulomb: [3.0, 3.0, 3.0, 1.0, 1.0, 0.6, 0.6, 0.4, 0.2, 0.2, 1.0, 1.0, 0.6, 0.6, 0.4, 0.2, 0.2]
+  viscous: [0.2, 0.2, 0.2, 0.05, 0.05, 0.03, 0.03, 0.02, 0.01, 0.01, 0.05, 0.05, 0.03, 0.03, 0.02, 0.01, 0.01]
+  coulomb: [0.3, 0.3, 0.3, 0.1, 0.1, 0.06, 0.06, 0.04, 0.02, 0.02, 0.1, 0.1, 0.06, 0.06, 0.04, 0.02, 0.02]
   velocity_scale: 0.01
 noise: {q: 1.0e-5, dq: 1.0e-3, seed: 1}
 model_error: {scale: 0.1, seed: 1}

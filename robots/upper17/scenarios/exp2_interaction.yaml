@@ -1,9 +1,11 @@
-# Experiment #2 analog of the paper (Sec. VI-B, Fig. 14): interaction with Table IV's Exp. #2 gains.
-# A slow up-and-down reference for the right TCP translation (z, 0.1 m, 8 s period); every other task
-# holds its initial value. Artificial external forces: a force at the right TCP (world axes) and a torque
-# at the right shoulder joint r3, smooth profiles. The controllers with F_ext feedback (fnd_ext,
-# nullspace_ext) get only the generated momentum observer's estimate (K_O = 50 1/s) from the measured
-# state and the applied joint torques. Same actuation set as exp1_tracking.yaml.
+# Experiment #2 analog of the paper (Sec. VI-B, Fig. 14): interaction with Table IV's Exp. #2 gains, run on
+# the build of tasks_ratio.yaml (the TCP rotation tasks damped by ratio: with D = 2 their roll mode is too
+# fast for the torque loop below, see docs/experiments.md). A slow up-and-down reference for the right TCP
+# translation (z, 0.05 m, 8 s period); every other task holds its initial value. Artificial external forces:
+# a force at the right TCP (world axes, smooth steps up at 1 s and back at 5 s) and a sine torque at the right
+# shoulder joint r3 from 2 s. The controllers with F_ext feedback (fnd_ext, nullspace_ext) get only the
+# generated momentum observer's estimate (K_O = 50 1/s) from the measured state and the applied joint torques.
+# Same actuation set as exp1_tracking.yaml.
 name: exp2_interaction
 description: "Exp. #2 analog: external wrench at the right TCP and torque at the right shoulder, observer-estimated F_ext"
 robot:
@@ -39,8 +41,8 @@ actuation:
   delay: 1
   saturation: true
 friction:
-  viscous: [2.0, 2.0, 2.0, 0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1, 0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
-  coulomb: [3.0, 3.0, 3.0, 1.0, 1.0, 0.6, 0.6, 0.4, 0.2, 0.2, 1.0, 1.0, 0.6, 0.6, 0.4, 0.2, 0.2]
+  viscous: [0.2, 0.2, 0.2, 0.05, 0.05, 0.03, 0.03, 0.02, 0.01, 0.01, 0.05, 0.05, 0.03, 0.03, 0.02, 0.01, 0.01]
+  coulomb: [0.3, 0.3, 0.3, 0.1, 0.1, 0.06, 0.06, 0.04, 0.02, 0.02, 0.1, 0.1, 0.06, 0.06, 0.04, 0.02, 0.02]
   velocity_scale: 0.01
 noise: {q: 1.0e-5, dq: 1.0e-3, seed: 2}
 model_error: {scale: 0.1, seed: 2}
