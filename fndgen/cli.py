@@ -17,6 +17,13 @@ def _build(args) -> int:
     return 0
 
 
+def _check(args) -> int:
+    from .check import run
+
+    run(args.urdf, args.tasks, as_json=args.json, quiet=True)
+    return 0
+
+
 def _scaling(args) -> int:
     from .analysis import run
 
@@ -68,6 +75,12 @@ def parser() -> argparse.ArgumentParser:
                    help="also emit the torque-limited FND QP with an embedded OSQP solver (lib<name>_qp.so)")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     b.set_defaults(run=_build)
+    c = sub.add_parser("check", help="validate a URDF and tasks.yaml and report J(q0), task inertias and "
+                                     "closed-loop modes, without generating C")
+    c.add_argument("urdf", help="robot description (URDF)")
+    c.add_argument("tasks", help="task list (YAML)")
+    c.add_argument("--json", action="store_true", help="print the report as JSON")
+    c.set_defaults(run=_check)
     s = sub.add_parser("scaling", help="Sim #3: feedback scaling matrices over random configurations (Fig. 11)")
     s.add_argument("build_dir", type=Path)
     s.add_argument("--samples", type=int, default=100_000)

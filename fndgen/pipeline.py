@@ -40,15 +40,31 @@ def check_output_folder(out: Path) -> None:
             raise FndgenError(f"{out}: folder is not empty and holds no earlier fndgen build; refusing to replace it")
 
 
-def check_reference_configuration(spec, ts) -> None:
-    """Assumption 4 at q0: J(q0) must be invertible; name the tasks along the weakest direction."""
-    J = np.array(ca.Function("J", [ts.q], [ts.J])(spec.q0))
+def singular_tasks(spec, J: np.ndarray) -> tuple[float, list[str]]:
+    """σ_min(J) and the tasks whose rows carry the weakest left singular direction."""
     U, s, _ = np.linalg.svd(J)
-    if s[-1] < SINGULAR_THRESHOLD * max(1.0, s[0]):
-        weak = U[:, -1]
-        involved = [t.name for t, sl in zip(spec.tasks, spec.task_slices()) if np.linalg.norm(weak[sl]) > 0.1]
-        raise FndgenError(f"{spec.tasks_path}: J is singular at q0 (sigma_min = {s[-1]:.3g}); "
-                          f"tasks involved: {', '.join(involved)}")
+    weak = U[:, -1]
+    return float(s[-1]), [t.name for t, sl in zip(spec.tasks, spec.task_slices()) if np.linalg.norm(weak[sl]) > 0.1]
+
+
+def reference_configuration_problem(spec, J0: np.ndarray) -> str | None:
+    """Assumption 4 at q0: J(q0) must be invertible; the message names the tasks along the weakest direction."""
+    s = np.linalg.svd(J0, compute_uv=False)
+    if s[-1] >= SINGULAR_THRESHOLD * max(1.0, s[0]):
+        return None
+    sigma, involved = singular_tasks(spec, J0)
+    return (f"{spec.tasks_path}: J is singular at q0 (sigma_min = {sigma:.3g}); "
+            f"tasks involved: {', '.join(involved)}")
+
+
+def prepare(spec: spec_mod.RobotSpec, quiet: bool = True) -> tuple[TaskSpaceDynamics, str | None]:
+    """What `build` and `check` share: the task-space model of `spec` (the bridge runs, nothing is
+    compiled) and the reason a build stops at the reference configuration (None when J(q0) is invertible)."""
+    _say(f"{spec.name}: {spec.dof} DOF, {len(spec.tasks)} tasks; symbolic dynamics from Pinocchio", quiet)
+    dyn = dynamics.build(spec)
+    ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
+    J0 = np.array(ca.Function("J", [ts.q], [ts.J])(spec.q0))
+    return ts, reference_configuration_problem(spec, J0)
 
 
 def _swap_in(tmp: Path, out: Path) -> None:
@@ -82,10 +98,9 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
     spec = spec_mod.load(urdf, tasks_file)
     tmp = _make_staging_folder(out)
     try:
-        _say(f"{spec.name}: {spec.dof} DOF, {len(spec.tasks)} tasks; symbolic dynamics from Pinocchio", quiet)
-        dyn = dynamics.build(spec)
-        ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
-        check_reference_configuration(spec, ts)
+        ts, problem = prepare(spec, quiet)
+        if problem:
+            raise FndgenError(problem)
         entries = entry_points(ts, LawInputs.symbols(spec.dof))
         _say(f"generating C ({time.monotonic() - start:.1f} s)", quiet)
         manifest = codegen.generate(spec, entries, tmp)
