@@ -1,0 +1,131 @@
+"""`fndgen check` against the numeric reference: σ_min(J(q0)), Ω_ii(q0), closed-loop modes, warnings, exit codes."""
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import robot_files
+from test_cli_errors import expect_error, run_cli, tasks_text
+
+
+def check_json(urdf, tasks):
+    result = run_cli("check", urdf, tasks, "--json")
+    return result, json.loads(result.stdout)
+
+
+@pytest.mark.parametrize("robot", ["planar6", "lwr7"])
+def test_report_matches_the_reference_at_q0(robot, reference):
+    result, rep = check_json(*robot_files(robot))
+    assert result.returncode == 0, result.stderr
+    ref = reference(robot)
+    Q = ref.quantities(ref.q0, np.zeros(ref.n))
+    s = np.linalg.svd(Q["J"], compute_uv=False)
+    assert rep["ok"] and rep["dof"] == ref.n == rep["task_dims"]
+    assert rep["sigma_min"] == pytest.approx(s[-1], rel=1e-9)
+    assert rep["sigma_max"] == pytest.approx(s[0], rel=1e-9)
+    assert [t["name"] for t in rep["tasks"]] == [t["name"] for t in ref.tasks]
+    assert [(t["start"], t["stop"]) for t in rep["tasks"]] == [(sl.start, sl.stop) for sl in ref.slices]
+    assert [j["name"] for j in rep["joints"]] == list(ref.model.names)[1:]
+    for b, sl in zip(rep["blocks"], ref.slices):
+        Om, K, D = Q["Omega"][sl, sl], ref.K[sl, sl], ref.D[sl, sl]
+        np.testing.assert_allclose(b["Omega"], Om, rtol=1e-8, atol=1e-12)
+        np.testing.assert_allclose(sorted(b["omega_n"]), np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(Om, K)).real)),
+                                   rtol=1e-8)
+        lams = [complex(*v) for v in b["eigenvalues"]]
+        assert len(lams) == 2 * K.shape[0]
+        for lam in lams:  # each is a root of det(Ω λ² + D λ + K)
+            P = Om * lam ** 2 + D * lam + K
+            assert abs(np.linalg.det(P)) <= 1e-9 * np.linalg.norm(P) ** K.shape[0] + 1e-12 * abs(lam) ** (2 * K.shape[0])
+        if K.shape[0] == 1:
+            assert b["zeta"][0] == pytest.approx(D[0, 0] / (2 * np.sqrt(K[0, 0] * Om[0, 0])), rel=1e-9)
+        # the suggested D gives every closed-loop mode the suggested damping ratio
+        Dz = np.array(b["D_for_zeta"])
+        A = np.block([[np.zeros_like(K), np.eye(len(K))], [-np.linalg.solve(Om, K), -np.linalg.solve(Om, Dz)]])
+        ev = np.linalg.eigvals(A)
+        np.testing.assert_allclose(-ev.real / np.abs(ev), 0.7, rtol=1e-6)
+    for e, x in zip(rep["euler"], ref.pitches(Q["x"])):
+        assert e["pitch"] == pytest.approx(x, abs=1e-12)
+
+
+def test_human_readable_report_names_everything():
+    result = run_cli("check", *robot_files("lwr7"))
+    assert result.returncode == 0, result.stderr
+    out = result.stdout
+    for word in ("joints", "a1", "revolute", "T1", "position", "euler_xyz", "0:3", "6:7", "sigma_min(J)",
+                 "omega_n", "zeta", "Euler pitch of T2", "a build would succeed"):
+        assert word in out, word
+
+
+def test_singular_q0_fails_like_the_build_and_suggests_a_regular_configuration(tmp_path, reference):
+    urdf, _ = robot_files("planar6")
+    tasks = tmp_path / "t.yaml"
+    tasks.write_text(tasks_text(**{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
+                                   "-0.7853981633974483, -0.7853981633974483]": "q0: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"}))
+    line = expect_error(run_cli("check", urdf, tasks), "singular at q0", "T1")
+    build_line = expect_error(run_cli("build", urdf, tasks, "-o", tmp_path / "out", "-q"))
+    assert line == build_line
+    assert not (tmp_path / "out").exists()
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 2 and not rep["ok"] and rep["errors"] == [line.removeprefix("fndgen: error: ")]
+    q = np.array(rep["suggested_q0"])
+    ref = reference("planar6")
+    lo, hi = ref.model.lowerPositionLimit, ref.model.upperPositionLimit
+    assert np.all(lo <= q) and np.all(q <= hi)
+    _, J, _, _ = ref.tasks_full(q, np.zeros(ref.n))
+    assert np.linalg.svd(J, compute_uv=False)[-1] >= 0.05
+    assert any("a configuration with sigma_min >= 0.05 near it is q0: [" in w for w in rep["warnings"])
+    # the suggestion is a valid q0: check passes with it
+    tasks.write_text(tasks_text(**{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
+                                   "-0.7853981633974483, -0.7853981633974483]": f"q0: {q.tolist()}"}))
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 0 and rep["ok"] and rep["sigma_min"] >= 0.05
+
+
+def test_warnings_for_pitch_damping_and_limits(tmp_path, reference):
+    urdf, tasks = robot_files("lwr7")
+    ref = reference("lwr7")
+    rng = np.random.default_rng(3)
+    lo, hi = ref.model.lowerPositionLimit, ref.model.upperPositionLimit
+    while True:  # a regular q0 whose Euler pitch is near gimbal lock
+        q = rng.uniform(0.9 * lo, 0.9 * hi)
+        q[6] = hi[6]
+        x, J, _, _ = ref.tasks_full(q, np.zeros(ref.n))
+        if 1.3 < abs(ref.pitches(x)[0]) < 1.5 and np.linalg.svd(J, compute_uv=False)[-1] > 0.01:
+            break
+    text = tasks.read_text()
+    start = text.index("q0:")
+    text = text[:start] + f"q0: {q.tolist()}\n" + text[text.index("\n", start) + 1:]
+    assert "D: 10.0" in text
+    bad = tmp_path / "t.yaml"
+    bad.write_text(text.replace("D: 10.0", "D: 0.1", 1))
+    result, rep = check_json(urdf, bad)
+    assert result.returncode == 0, result.stderr
+    w = " | ".join(rep["warnings"])
+    assert "task 'T2': Euler pitch at q0" in w
+    assert rep["euler"][0]["pitch"] == pytest.approx(ref.pitches(ref.tasks_full(q, np.zeros(ref.n))[0])[0], abs=1e-12)
+    assert "task 'T2': damping ratio" in w and "gives 0.7 in every mode" in w
+    assert "joint 'a7'" in w and "from a limit" in w
+
+
+def test_check_compiles_nothing(monkeypatch, capsys):
+    from fndgen import check, codegen, toolchain
+
+    def fail(*a, **k):
+        raise AssertionError("check compiled C")
+
+    monkeypatch.setattr(toolchain, "build_shared_library", fail)
+    monkeypatch.setattr(codegen, "generate", fail)
+    report = check.run(*robot_files("planar6"), as_json=True)
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(report))
+
+
+def test_input_errors_are_the_builds(tmp_path):
+    urdf, _ = robot_files("planar6")
+    bad = tmp_path / "t.yaml"
+    bad.write_text(tasks_text(**{"joints: [j3]": "joints: [j9]"}))
+    line = expect_error(run_cli("check", urdf, bad), "unknown joint 'j9'")
+    assert line == expect_error(run_cli("build", urdf, bad, "-o", tmp_path / "o", "-q"))
+    result = run_cli("check", urdf, bad, "--json")
+    assert result.returncode == 2 and json.loads(result.stdout) == {"ok": False, "errors": [line[len("fndgen: error: "):]],
+                                                                    "warnings": []}
