@@ -23,6 +23,9 @@ WELL_CONDITIONED = 0.05
 MAX_PITCH = 1.25
 #: Closed-loop damping ratios below this draw a warning with a D that gives SUGGESTED_ZETA.
 LOW_ZETA, SUGGESTED_ZETA = 0.2, 0.7
+#: Control period the closed-loop poles are compared with (the 1 kHz of the simulator), and the largest
+#: |λ|·h accepted before a warning: faster poles are sampled too coarsely (and stiffen the simulation).
+CONTROL_PERIOD, MAX_POLE_PERIOD = 1e-3, 0.5
 #: q0 closer than this fraction of a joint's range to a limit draws a warning.
 LIMIT_MARGIN = 0.02
 
@@ -49,12 +52,15 @@ def closed_loop_block(Omega: np.ndarray, K: np.ndarray, D: np.ndarray, zeta: flo
     root = np.real(scipy.linalg.sqrtm(Omega))
     root_inv = np.linalg.inv(root)
     D_zeta = 2 * zeta * root @ np.real(scipy.linalg.sqrtm(root_inv @ K @ root_inv)) @ root
+    w0 = float(omega.min())
     return {
         "eigenvalues": [[float(v.real), float(v.imag)] for v in sorted(np.linalg.eigvals(A), key=lambda v: (v.real, v.imag))],
         "omega_n": omega.tolist(),
         "zeta": (np.diag(Dm) / (2 * omega)).tolist(),
-        "classical_damping": bool(np.abs(off).max(initial=0.0) <= 1e-6 * np.abs(Dm).max()),
+        "classical_damping": bool(np.abs(off).max(initial=0.0) <= 1e-4 * np.abs(Dm).max()),
         "D_for_zeta": (0.5 * (D_zeta + D_zeta.T)).tolist(),
+        # inertia-shaped gains: every mode at the slowest natural frequency ω_0 with ratio ζ at q0
+        "inertia_shaped": {"omega_n": w0, "K": (w0 ** 2 * Omega).tolist(), "D": (2 * zeta * w0 * Omega).tolist()},
     }
 
 
@@ -103,6 +109,12 @@ def nearby_regular_configuration(spec, ev: _Evaluator, target: float = WELL_COND
                 if np.linalg.svd(J, compute_uv=False)[-1] >= target and _pitch_ok(spec, x.ravel()):
                     return q
     return None
+
+
+def _yaml_matrix(A) -> str:
+    A = np.asarray(A)
+    A = 0.5 * (A + A.T)
+    return "[" + ", ".join("[" + ", ".join(f"{v:.6g}" for v in row) + "]" for row in A) + "]"
 
 
 def _fmt_q(q: np.ndarray) -> str:
@@ -157,6 +169,14 @@ def analyse(spec, ts, problem: str | None) -> dict:
                      "[" + ", ".join("[" + ", ".join(f"{v:.4g}" for v in row) + "]" for row in D_fix) + "]")
             warnings.append(f"task '{t.name}': damping ratio {min(block['zeta']):.3g} at q0 (lightly damped); "
                             f"D: {shown} gives {SUGGESTED_ZETA} in every mode")
+
+        fastest = max(abs(complex(*v)) for v in block["eigenvalues"])
+        if fastest * CONTROL_PERIOD > MAX_POLE_PERIOD:
+            shaped = block["inertia_shaped"]
+            warnings.append(f"task '{t.name}': fastest closed-loop pole |lambda| = {fastest:.3g} 1/s at q0, too fast "
+                            f"for a {1 / CONTROL_PERIOD:.0f} Hz loop (|lambda| h > {MAX_POLE_PERIOD}); gains shaped "
+                            f"by Omega_ii(q0) put every mode at {shaped['omega_n']:.3g} rad/s, zeta {SUGGESTED_ZETA}: "
+                            f"K: {_yaml_matrix(shaped['K'])}, D: {_yaml_matrix(shaped['D'])}")
 
     euler = []
     for name, s in _euler_tasks(spec):

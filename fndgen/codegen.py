@@ -362,10 +362,12 @@ def sources_digest(outdir: Path, sources: list[str]) -> str:
     return h.hexdigest()[:16]
 
 
-def compile_library(outdir: Path, manifest: dict, target: Path | None = None, progress=None) -> Path:
-    """Compile the C sources into the shared library behind the Python callables."""
+def compile_library(outdir: Path, manifest: dict, target: Path | None = None, progress=None,
+                    optimisation: str | None = None) -> Path:
+    """Compile the C sources into the shared library behind the Python callables; `optimisation`
+    (e.g. "-O0" for tests) overrides the per-file choice of `optimisation_flag`."""
     cc = toolchain.compiler("c")
-    commands = [([cc, *C_FLAGS, optimisation_flag(outdir / s), "-I", str(outdir)], outdir / s)
+    commands = [([cc, *C_FLAGS, optimisation or optimisation_flag(outdir / s), "-I", str(outdir)], outdir / s)
                 for s in manifest["sources"]]
     return toolchain.build_shared_library(commands, target or outdir / manifest["library"],
                                           "the controller library", progress)

@@ -90,8 +90,10 @@ def _make_staging_folder(out: Path) -> Path:
     return tmp
 
 
-def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False) -> dict:
-    """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`."""
+def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False,
+          optimisation: str | None = None) -> dict:
+    """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`;
+    `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level."""
     out = Path(out)
     start = time.monotonic()
     check_output_folder(out)
@@ -106,7 +108,7 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
         manifest = codegen.generate(spec, entries, tmp)
         if compile:
             _say(f"compiling {len(manifest['sources'])} C files ({time.monotonic() - start:.1f} s)", quiet)
-            codegen.compile_library(tmp, manifest)
+            codegen.compile_library(tmp, manifest, optimisation=optimisation)
         if qp:
             from . import qp as qp_mod
 

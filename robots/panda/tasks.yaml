@@ -1,0 +1,26 @@
+name: panda
+locked_joints: {panda_finger_joint1: 0.02, panda_finger_joint2: 0.02}
+q0: [-0.82, 0.04, -0.07, -2.43, -0.09, 1.51, 1.37]
+tasks:
+  - name: hand_position
+    description: panda_hand_tcp position in world axes
+    type: position
+    frame: panda_hand_tcp
+    axes: [x, y, z]
+    K: 400.0
+    D: 80.0
+  - name: hand_orientation
+    description: panda_hand_tcp orientation (roll/pitch/yaw, R = Rz*Ry*Rx)
+    type: orientation
+    frame: panda_hand_tcp
+    coordinates: euler_xyz
+    # shaped by the wrist's inertia Omega_ii(q0), as `fndgen check` suggests: a scalar D that damps the
+    # slow modes puts the tool-axis roll (tiny inertia) at a pole far too fast for a 1 kHz loop
+    K: [[74.6498, -28.4831, -29.6547], [-28.4831, 64.8149, -23.7008], [-29.6547, -23.7008, 36.2329]]
+    D: [[6.54882, -2.49874, -2.60152], [-2.49874, 5.68603, -2.0792], [-2.60152, -2.0792, 3.17861]]
+  - name: elbow
+    description: joint 3 (upper-arm rotation, moves the elbow on its self-motion circle)
+    type: joint
+    joints: [panda_joint3]
+    K: 50.0
+    D: 5.0

@@ -1,0 +1,141 @@
+"""Real robots from example-robot-data (robots/suite.yaml): build, agree with the numeric reference, decouple.
+
+The libraries are compiled at -O0 to keep the suite fast; the generated C is the same as for any build.
+"""
+
+import importlib.metadata
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from reference_angles import AngleReference
+
+import fndgen
+from fndgen import robot_data, spec
+from fndgen.errors import FndgenError
+
+TOL = 1e-9
+STATES = 100
+SUITE = list(robot_data.suite())
+
+try:
+    importlib.metadata.distribution(robot_data.ROBOT_DATA)
+except importlib.metadata.PackageNotFoundError:
+    pytest.skip(f"needs the {robot_data.ROBOT_DATA} package (pip install -e '.[test]')", allow_module_level=True)
+
+
+def unsupported(urdf, tasks):
+    """Why fndgen cannot take this robot yet (a joint type the spec refuses), else None."""
+    try:
+        spec.load(urdf, tasks)
+    except FndgenError as e:
+        if "nq=2" in str(e):
+            return f"the spec does not accept continuous joints yet: {str(e).split(': ', 1)[1]}"
+        raise
+    return None
+
+
+_builds = {}
+
+
+@pytest.fixture(scope="module")
+def suite_robot(build_root):
+    """(controller, reference, build seconds) of a suite robot, built once at -O0."""
+
+    def get(name):
+        if name not in _builds:
+            urdf, tasks = robot_data.suite_files(name)
+            reason = unsupported(urdf, tasks)
+            if reason:
+                _builds[name] = reason
+            else:
+                start = time.monotonic()
+                fndgen.build(urdf, tasks, build_root / f"suite-{name}", quiet=True, optimisation="-O0")
+                _builds[name] = (fndgen.load(build_root / f"suite-{name}"), AngleReference(urdf, tasks),
+                                 time.monotonic() - start)
+        if isinstance(_builds[name], str):
+            pytest.skip(_builds[name])
+        return _builds[name]
+
+    return get
+
+
+def rel_err(a, b):
+    return np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max())
+
+
+def test_suite_files_are_complete():
+    for name, entry in robot_data.suite().items():
+        assert entry["tasks"].is_file(), name
+        urdf = robot_data.example_robot_data(entry["urdf"])
+        model = pin.buildModelFromUrdf(str(urdf))
+        assert any(j.nq == 2 for j in model.joints) == entry["continuous"], name
+
+
+@pytest.mark.parametrize("name", SUITE)
+def test_q0_is_well_conditioned(name, suite_robot):
+    ctrl, ref, _ = suite_robot(name)
+    _, J, _, _ = ref.tasks_full(ref.q0, np.zeros(ref.n))
+    assert np.linalg.svd(J, compute_uv=False)[-1] >= 0.05
+    assert ctrl.n == ref.n and ctrl.manifest["name"] == name
+
+
+@pytest.mark.parametrize("name", SUITE)
+def test_generated_matches_numeric_reference(name, suite_robot):
+    ctrl, ref, _ = suite_robot(name)
+    rng = np.random.default_rng(12)
+    n, worst = ref.n, {}
+    for _ in range(STATES):
+        q, dq = ref.random_state(rng)
+        Q = ref.quantities(q, dq)
+        got = dict(zip(("M", "C", "g"), ctrl.dynamics(q, dq)))
+        got.update(zip(("x", "J", "Jdot_dq"), ctrl.tasks(q, dq)))
+        got.update(zip(("Omega", "Omega_d"), ctrl.inertia(q)))
+        x_d = Q["x"] + 0.2 * rng.normal(size=n)
+        dx_d, ddx_d, F, tau_ext = (rng.normal(size=n) for _ in range(4))
+        for alpha in (0, 1):
+            got[f"tau(alpha={alpha})"] = ctrl.fnd(q, dq, x_d, dx_d, ddx_d, F_ext=F, tau_ext=tau_ext, alpha=alpha)
+            Q[f"tau(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, ref.D)
+        for key, value in got.items():
+            worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
+    bad = {k: v for k, v in worst.items() if not v <= TOL}
+    assert not bad, f"{name}: relative errors above {TOL}: {bad}"
+
+
+def _closed_loop(ctrl, ref, x_d, duration=1.0, h=1e-3):
+    """Continuous-time closed loop: the generated fnd at every RK4 stage on numeric Pinocchio aba."""
+    model, data = ref.model, ref.model.createData()
+    z = np.zeros(ref.n)
+
+    def f(q, dq):
+        tau = ctrl.fnd(q, dq, x_d, z, z)
+        return dq, pin.aba(model, data, ref.configuration(q), dq, tau)
+
+    q, dq = ref.q0.copy(), z.copy()
+    errors = [ref.task_error(ref.tasks_full(q, dq)[0], x_d)]
+    for _ in range(int(round(duration / h))):
+        k1 = f(q, dq)
+        k2 = f(q + h / 2 * k1[0], dq + h / 2 * k1[1])
+        k3 = f(q + h / 2 * k2[0], dq + h / 2 * k2[1])
+        k4 = f(q + h * k3[0], dq + h * k3[1])
+        q = q + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        dq = dq + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        errors.append(ref.task_error(ref.tasks_full(q, dq)[0], x_d))
+    return np.array(errors)
+
+
+@pytest.mark.parametrize("name", SUITE)
+def test_step_in_the_first_task_leaves_the_others_at_rest(name, suite_robot):
+    """Sim #2-style decoupling: a 3 cm step of the first (position) task, the other tasks at zero error."""
+    ctrl, ref, _ = suite_robot(name)
+    first = ref.slices[0]
+    x0 = ref.tasks_full(ref.q0, np.zeros(ref.n))[0]
+    x_d = x0.copy()
+    x_d[first] += 0.03
+    e = _closed_loop(ctrl, ref, x_d)
+    assert np.abs(e[0, first]).max() == pytest.approx(0.03, rel=1e-9)          # the step is there
+    assert np.abs(e[-1, first]).max() < 0.03 * 0.5                       # and it is being tracked
+    others = np.abs(np.delete(e, np.arange(first.start, first.stop), axis=1)).max()
+    assert others < 1e-6, f"{name}: cross-task error {others:.3g}"
