@@ -51,6 +51,8 @@ def _element_statistics(abs_S: np.ndarray, counts: list[int]):
 def scaling_sweep(ctrl: Controller, samples: int = 100_000, seed: int = 0, thresholds=None,
                   progress: bool = True, q_ref=None) -> dict:
     """Fig. 11 data. Inverse dynamics #2 freezes Ω_d at `q_ref` (default: the build's q0)."""
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples <= 0:
+        raise ValueError(f"samples must be a positive integer, got {samples!r}")
     thresholds = list(DEFAULT_THRESHOLDS if thresholds is None else thresholds)
     n = ctrl.n
     lower = np.array([j["lower"] for j in ctrl.manifest["joints"]])

@@ -3,10 +3,71 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
 from pathlib import Path
 
 from .errors import FndgenError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the CLI's one-line errors (exit code 2)."""
+
+    def error(self, message):
+        print(f"fndgen: error: {self.prog.removeprefix('fndgen ') or 'fndgen'}: {message} (see {self.prog} --help)",
+              file=sys.stderr)
+        sys.exit(2)
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
+    return value
+
+
+def _can_write_in(folder: Path) -> bool:
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
+
+
+def writable_file(path) -> None:
+    """Refuse an output file path that is a folder or lies in a missing/unwritable folder, before any work."""
+    path = Path(path)
+    if path.is_dir():
+        raise FndgenError(f"{path}: is a folder, expected a file name")
+    parent = path.resolve().parent
+    if not parent.is_dir():
+        raise FndgenError(f"{path}: folder {parent} does not exist")
+    if not _can_write_in(parent) or (path.exists() and not os.access(path, os.W_OK)):
+        raise FndgenError(f"{path}: not writable")
+
+
+def writable_folder(path) -> None:
+    """Refuse an output folder that is a file or cannot be created/written, before any work."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise FndgenError(f"{path}: output path exists and is not a folder")
+    existing = next(p for p in (path.resolve(), *path.resolve().parents) if p.exists())
+    if not existing.is_dir() or not _can_write_in(existing):
+        raise FndgenError(f"{path}: output location is not writable")
 
 
 def _build(args) -> int:
@@ -27,6 +88,9 @@ def _check(args) -> int:
 def _scaling(args) -> int:
     from .analysis import run
 
+    for path in (args.json, args.plot):
+        if path is not None:
+            writable_file(path)
     run(args.build_dir, args.samples, args.seed, args.json, args.plot, progress=not args.quiet)
     return 0
 
@@ -48,6 +112,7 @@ def _simulate(args) -> int:
             raise FndgenError(f"unknown controller {', '.join(bad)} (known: {', '.join(known)}, all)")
     ctrl = Controller(args.build_dir)
     out = args.output or Path("sim") / sc.name
+    writable_folder(out)
     results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None)
     print(report.write_simulation(ctrl, results, out, sc.name, sc.description))
     if not args.quiet:
@@ -58,14 +123,15 @@ def _simulate(args) -> int:
 def _paper(args) -> int:
     from .report import paper
 
+    writable_folder(args.output)
     paper(args.output, samples=args.samples, seed=args.seed, progress=False if args.quiet else None,
           quiet=args.quiet)
     return 0
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fndgen", description="Full natural decoupling controllers as C code.")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = _Parser(prog="fndgen", description="Full natural decoupling controllers as C code.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     b = sub.add_parser("build", help="generate C controllers (and a shared library) from a URDF and tasks.yaml")
     b.add_argument("urdf", help="robot description (URDF)")
     b.add_argument("tasks", help="task list (YAML)")
@@ -83,8 +149,8 @@ def parser() -> argparse.ArgumentParser:
     c.set_defaults(run=_check)
     s = sub.add_parser("scaling", help="Sim #3: feedback scaling matrices over random configurations (Fig. 11)")
     s.add_argument("build_dir", type=Path)
-    s.add_argument("--samples", type=int, default=100_000)
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--samples", type=_count, default=100_000)
+    s.add_argument("--seed", type=_seed, default=0)
     s.add_argument("--json", type=Path, help="write the result as JSON")
     s.add_argument("--plot", type=Path, help="write Fig. 11-style panels as PNG")
     s.add_argument("-q", "--quiet", action="store_true")
@@ -100,8 +166,8 @@ def parser() -> argparse.ArgumentParser:
     m.set_defaults(run=_simulate)
     r = sub.add_parser("paper", help="build planar6 and reproduce the paper's Sims #1-#3 into a report folder")
     r.add_argument("-o", "--output", type=Path, default=Path("report"), help="report folder (default: report)")
-    r.add_argument("--samples", type=int, default=100_000, help="random configurations for Sim #3")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--samples", type=_count, default=100_000, help="random configurations for Sim #3")
+    r.add_argument("--seed", type=_seed, default=0)
     r.add_argument("-q", "--quiet", action="store_true")
     r.set_defaults(run=_paper)
     return p
@@ -113,6 +179,10 @@ def main(argv=None) -> int:
         return args.run(args)
     except FndgenError as e:
         print(f"fndgen: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        where = e.filename if e.filename is not None else "fndgen"
+        print(f"fndgen: error: {where}: {e.strerror or e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("fndgen: interrupted", file=sys.stderr)

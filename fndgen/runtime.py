@@ -21,10 +21,14 @@ from .errors import ControllerStatusError, FndgenError
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
+#: What the runtime reads from a build's manifest.
+_MANIFEST_KEYS = ("name", "dof", "library", "sources", "entry_points", "default_gains", "tasks", "joints", "q0")
+
+
 def _library_path(folder: Path, manifest: dict) -> Path:
     lib = folder / manifest["library"]
     sources = [folder / s for s in manifest["sources"]]
-    if lib.exists() and all(lib.stat().st_mtime >= s.stat().st_mtime for s in sources):
+    if lib.exists() and all(not s.exists() or lib.stat().st_mtime >= s.stat().st_mtime for s in sources):
         return lib
     digest = codegen.sources_digest(folder, manifest["sources"])
     cached = cache_root() / "libs" / f"{manifest['name']}-{digest}" / manifest["library"]
@@ -53,13 +57,15 @@ class EntryPoint:
             self._batch.argtypes = [ctypes.c_int] + self._fn.argtypes
 
     def _prepare(self, name: str, shape: tuple, value):
-        if shape == (1, 1):
+        try:
             arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.name}: '{name}' must be numbers, got {type(value).__name__} {value!r:.60}") from None
+        if shape == (1, 1):
             if arr.size != 1:
                 raise ValueError(f"{self.name}: '{name}' must be a scalar, got shape {arr.shape}")
             return float(arr.reshape(-1)[0]), None
         rows, cols = shape
-        arr = np.asarray(value, dtype=float)
         want = (rows,) if cols == 1 else (rows, cols)
         if arr.shape != want and not (cols == 1 and arr.shape == (rows, 1)):
             raise ValueError(f"{self.name}: '{name}' must have shape {want}, got {arr.shape}")
@@ -95,7 +101,10 @@ class EntryPoint:
         if len(shared) != len(self.inputs) - 1:
             raise TypeError(f"{self.name}.batch takes {len(self.inputs)} inputs, got {len(shared) + 1}")
         name, (rows, cols) = self.inputs[0]
-        items = np.ascontiguousarray(first, dtype=float)
+        try:
+            items = np.ascontiguousarray(first, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.name}.batch: '{name}' must be numbers, got {type(first).__name__}") from None
         if items.ndim != 2 or items.shape[1] != rows * cols:
             raise ValueError(f"{self.name}.batch: '{name}' must have shape (count, {rows * cols}), got {items.shape}")
         count = items.shape[0]
@@ -117,16 +126,31 @@ class Controller:
 
     def __init__(self, path):
         self.path = Path(path)
+        manifest_path = self.path / codegen.MANIFEST
+        if not self.path.is_dir():
+            raise FndgenError(f"{self.path}: no such build folder")
         try:
-            self.manifest = json.loads((self.path / codegen.MANIFEST).read_text())
+            self.manifest = json.loads(manifest_path.read_text())
         except OSError:
             raise FndgenError(f"{self.path}: no {codegen.MANIFEST}; not an fndgen build folder") from None
-        if self.manifest.get("generator") != codegen.GENERATOR:
+        except ValueError as e:
+            raise FndgenError(f"{manifest_path}: not valid JSON ({e})") from None
+        if not isinstance(self.manifest, dict) or self.manifest.get("generator") != codegen.GENERATOR:
             raise FndgenError(f"{self.path}: {codegen.MANIFEST} was not written by fndgen")
+        missing = [k for k in _MANIFEST_KEYS if k not in self.manifest]
+        if missing:
+            raise FndgenError(f"{manifest_path}: incomplete fndgen manifest (no {', '.join(missing)})")
+        lost = [s for s in self.manifest["sources"] if not (self.path / s).is_file()]
+        if lost and not (self.path / self.manifest["library"]).is_file():
+            raise FndgenError(f"{self.path}: build folder is incomplete: {', '.join(lost[:3])}"
+                              f"{' ...' if len(lost) > 3 else ''} missing and no {self.manifest['library']}")
         self.library_path = _library_path(self.path, self.manifest)
-        self._lib = ctypes.CDLL(os.fspath(self.library_path))
-        names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.get("status_codes", {}).items()}
-        self.functions = {e["name"]: EntryPoint(self._lib, e, names) for e in self.manifest["entry_points"]}
+        try:
+            self._lib = ctypes.CDLL(os.fspath(self.library_path))
+            names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.get("status_codes", {}).items()}
+            self.functions = {e["name"]: EntryPoint(self._lib, e, names) for e in self.manifest["entry_points"]}
+        except (OSError, AttributeError, KeyError, TypeError) as e:
+            raise FndgenError(f"{self.library_path}: does not match {manifest_path} ({e})") from None
         self.n = self.manifest["dof"]
         self.K0 = np.array(self.manifest["default_gains"]["K"])
         self.D0 = np.array(self.manifest["default_gains"]["D"])
@@ -137,11 +161,17 @@ class Controller:
         return f"<fndgen.Controller {self.manifest['name']}: {self.n} DOF, tasks {', '.join(self.task_names)}>"
 
     def _gains(self, K, D):
-        K = self.K0 if K is None else np.asarray(K, dtype=float)
-        D = self.D0 if D is None else np.asarray(D, dtype=float)
-        for label, G in (("K", K), ("D", D)):
+        gains = []
+        for label, G, G0 in (("K", K, self.K0), ("D", D, self.D0)):
+            try:
+                G = G0 if G is None else np.asarray(G, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{label} must be an {self.n}x{self.n} matrix of numbers, got {G!r:.60}") from None
             if G.shape != (self.n, self.n):
                 raise ValueError(f"{label} must have shape ({self.n}, {self.n}), got {G.shape}")
+            gains.append(G)
+        K, D = gains
+        for label, G in (("K", K), ("D", D)):
             mask = np.ones_like(G, dtype=bool)
             for s in self.task_slices:
                 mask[s, s] = False

@@ -125,3 +125,156 @@ def test_rebuild_replaces_an_earlier_build(tmp_path, previous_build):
     result = run_cli("build", URDF, TASKS, "-o", out, "-q", "--no-compile")
     assert result.returncode == 0, result.stderr
     assert (out / "manifest.json").read_text() == (previous_build / "manifest.json").read_text()
+
+
+# ----------------------------------------------------------------------------- every subcommand, in process
+def main_error(capsys, *args, fragments=()):
+    from fndgen import cli
+
+    try:
+        rc = cli.main([str(a) for a in args])
+    except SystemExit as e:  # argparse
+        rc = e.code
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert rc == 2, captured.err
+    assert len(lines) == 1, captured.err
+    for f in fragments:
+        assert f in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def broken_builds(previous_build, tmp_path_factory):
+    """Build folders a user may point at by mistake."""
+    root = tmp_path_factory.mktemp("broken")
+    (root / "foreign").mkdir()
+    _write(root / "foreign" / "notes.txt", "precious")
+    (root / "corrupt").mkdir()
+    _write(root / "corrupt" / "manifest.json", "{not json")
+    (root / "alien").mkdir()
+    _write(root / "alien" / "manifest.json", '{"generator": "someone else"}')
+    (root / "partial").mkdir()
+    _write(root / "partial" / "manifest.json", '{"generator": "fndgen", "name": "x"}')
+    shutil.copytree(previous_build, root / "nosources")
+    for p in [*(root / "nosources").glob("*.so"), *(root / "nosources").glob("planar6_fnd.c")]:
+        p.unlink()
+    _write(root / "a_file", "not a folder")
+    return root
+
+
+BUILD_DIR_CASES = {
+    "missing": ("missing", ["no such build folder"]),
+    "foreign": ("foreign", ["no manifest.json"]),
+    "corrupt manifest": ("corrupt", ["manifest.json", "not valid JSON"]),
+    "other generator": ("alien", ["not written by fndgen"]),
+    "incomplete manifest": ("partial", ["incomplete fndgen manifest", "library"]),
+    "sources removed": ("nosources", ["build folder is incomplete", "planar6_fnd.c"]),
+    "a file": ("a_file", ["no such build folder"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BUILD_DIR_CASES))
+@pytest.mark.parametrize("command", ["scaling", "simulate"])
+def test_bad_build_folders(command, case, capsys, broken_builds, tmp_path):
+    folder, fragments = BUILD_DIR_CASES[case]
+    extra = (["--samples", 10] if command == "scaling" else
+             ["--scenario", ROOT / "robots/planar6/scenarios/sim2_regulation.yaml", "-o", tmp_path / "sim", "-q"])
+    before = tree_digest(broken_builds)
+    main_error(capsys, command, broken_builds / folder, *extra, fragments=fragments)
+    assert tree_digest(broken_builds) == before
+    assert not (tmp_path / "sim").exists()
+
+
+@pytest.mark.parametrize("args, fragments", [
+    (["scaling", "B", "--samples", "0"], ["--samples", "positive integer", "got 0"]),
+    (["scaling", "B", "--samples", "-5"], ["--samples", "positive integer", "got -5"]),
+    (["scaling", "B", "--samples", "many"], ["--samples", "'many'"]),
+    (["scaling", "B", "--seed", "-1"], ["--seed", "non-negative"]),
+    (["paper", "--samples", "0"], ["paper", "--samples", "positive integer"]),
+    (["paper", "--samples", "1e3"], ["paper", "'1e3'"]),
+    ([], ["required", "command"]),
+    (["bogus"], ["invalid choice: 'bogus'"]),
+    (["build"], ["build", "urdf, tasks"]),
+    (["build", "U", "T", "--bogus"], ["unrecognized arguments: --bogus"]),
+    (["check", "U"], ["check", "tasks"]),
+    (["simulate", "B"], ["--scenario"]),
+    (["simulate", "B", "--scenario", "S", "--controller", "fnd,nope"], ["unknown controller nope"]),
+])
+def test_bad_arguments(args, fragments, capsys, previous_build):
+    subst = {"B": previous_build, "U": URDF, "T": TASKS, "S": ROOT / "robots/planar6/scenarios/sim2_regulation.yaml"}
+    main_error(capsys, *[subst.get(a, a) for a in args], fragments=fragments)
+
+
+@pytest.mark.parametrize("option", ["--json", "--plot"])
+def test_scaling_outputs_that_cannot_be_written_fail_before_the_sweep(option, capsys, previous_build, tmp_path):
+    keep = _write(tmp_path / "keep.json", "keep me")
+    for target, fragment in ((tmp_path, "is a folder"), (tmp_path / "nowhere" / "x.out", "does not exist"),
+                             (Path("/proc/fndgen-x.out"), "not writable")):
+        main_error(capsys, "scaling", previous_build, "--samples", 10, option, target, "-q", fragments=[fragment])
+    # a failing run leaves an existing output file alone
+    main_error(capsys, "scaling", tmp_path / "missing", "--samples", 10, option, keep, fragments=["missing"])
+    assert keep.read_text() == "keep me"
+
+
+@pytest.mark.parametrize("command", ["simulate", "paper"])
+def test_output_folders_that_cannot_be_written(command, capsys, previous_build, tmp_path):
+    a_file = _write(tmp_path / "a_file", "keep me")
+    pre = (["simulate", previous_build, "--scenario", ROOT / "robots/planar6/scenarios/sim2_regulation.yaml"]
+           if command == "simulate" else ["paper", "--samples", 10])
+    main_error(capsys, *pre, "-o", a_file, "-q", fragments=["not a folder"])
+    main_error(capsys, *pre, "-o", Path("/proc/fndgen-out"), "-q", fragments=["not writable"])
+    assert a_file.read_text() == "keep me"
+
+
+def test_check_bad_input_matches_build(capsys, tmp_path):
+    for urdf, tasks in ((tmp_path / "none.urdf", TASKS), (URDF, tmp_path / "none.yaml")):
+        line = main_error(capsys, "check", urdf, tasks)
+        assert line == main_error(capsys, "build", urdf, tasks, "-o", tmp_path / "out", "-q")
+    assert not (tmp_path / "out").exists()
+
+
+def test_locking_a_continuous_joint_is_refused(capsys, tmp_path):
+    from fndgen import robot_data
+
+    try:
+        urdf = robot_data.example_robot_data("kinova_description/robots/kinova.urdf")
+    except Exception as e:  # noqa: BLE001 -- the package is a test extra
+        pytest.skip(str(e))
+    tasks = _write(tmp_path / "t.yaml", "locked_joints: {j2s6s200_joint_1: 0.5}\n"
+                   "tasks:\n  - {name: J, type: joint, joints: [j2s6s200_joint_2], K: 1, D: 1}\n")
+    main_error(capsys, "build", urdf, tasks, "-o", tmp_path / "out", "-q", fragments=["j2s6s200_joint_1"])
+    assert not (tmp_path / "out").exists()
+
+
+# ----------------------------------------------------------------------------- Python calls
+def test_python_calls_name_the_argument_and_shape(controller):
+    import numpy as np
+
+    from fndgen.analysis import scaling_sweep
+
+    ctrl = controller("planar6")
+    z = np.zeros(6)
+    cases = [
+        (lambda: ctrl.fnd(np.zeros(5), z, z, z, z), "fnd: 'q' must have shape (6,), got (5,)"),
+        (lambda: ctrl.fnd(z, z, np.zeros((6, 2)), z, z), "'x_d' must have shape (6,), got (6, 2)"),
+        (lambda: ctrl.fnd(z, z, z, z, z, F_ext=np.zeros(3)), "'F_ext' must have shape (6,), got (3,)"),
+        (lambda: ctrl.fnd(z, z, z, z, z, K=np.eye(5)), "K must have shape (6, 6), got (5, 5)"),
+        (lambda: ctrl.fnd(z, z, z, z, z, D="stiff"), "D must be an 6x6 matrix of numbers"),
+        (lambda: ctrl.dynamics("q", z), "dynamics: 'q' must be numbers"),
+        (lambda: ctrl.tasks(z, np.zeros(7)), "tasks: 'dq' must have shape (6,), got (7,)"),
+        (lambda: ctrl.inertia([[0.0] * 6] * 2), "inertia: 'q' must have shape (6,), got (2, 6)"),
+        (lambda: ctrl.id2(z, z, z, z, z, Omega_d_ref=np.eye(3)), "'Omega_d_ref' must have shape (6, 6), got (3, 3)"),
+        (lambda: ctrl.scaling("fnd", np.zeros(4)), "scaling_fnd: 'q' must have shape (6,), got (4,)"),
+        (lambda: ctrl.functions["tasks"].batch(np.zeros((3, 5)), z), "'q' must have shape (count, 6), got (3, 5)"),
+        (lambda: ctrl.functions["tasks"].batch(np.zeros(6), z), "'q' must have shape (count, 6), got (6,)"),
+        (lambda: ctrl.fnd(z, z, z, z, z, alpha=2), "alpha must be 0 or 1"),
+        (lambda: scaling_sweep(ctrl, samples=0, progress=False), "samples must be a positive integer, got 0"),
+        (lambda: scaling_sweep(ctrl, samples=-3, progress=False), "samples must be a positive integer, got -3"),
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError) as info:
+            call()
+        assert message in str(info.value), (message, str(info.value))
+    with pytest.raises(TypeError, match="fnd takes 10 inputs"):
+        ctrl.functions["fnd"](z, z)
