@@ -6,9 +6,12 @@ dynamics from the (cached) Pinocchio-on-CasADi bridge, the task-space laws and t
 generation; "compile" is `fndgen.codegen.compile_library` on the result (gcc, one process per
 source file, in parallel). With --cold, it first times a cold compile of the bridge itself in a
 subprocess whose FNDGEN_CACHE_DIR is a fresh temporary folder (several minutes); the user's
-cache is not touched. Prints a Markdown table on stdout; progress goes to stderr.
+cache is not touched. Besides the shipped robots it times the suite of real robots of
+robots/suite.yaml (URDFs from the example-robot-data package); a robot the installed fndgen
+cannot take yet is listed with the reason. `--optimisation -O0` compiles as the tests do.
+Prints a Markdown table on stdout; progress goes to stderr.
 
-    python benchmarks/build_time.py [--robots planar6 lwr7 upper17] [--cold]
+    python benchmarks/build_time.py [--robots planar6 lwr7 upper17 panda ...] [--cold] [--optimisation -O0]
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from latency import ROBOTS, robot_files  # noqa: E402  (also puts the repository on sys.path)
-from fndgen import bridge_build, codegen, pipeline  # noqa: E402
+from fndgen import bridge_build, codegen, pipeline, robot_data  # noqa: E402
+from fndgen.errors import FndgenError  # noqa: E402
 
 COLD_BRIDGE = "from fndgen import bridge_build; bridge_build.bridge_executable()"
 
@@ -35,12 +39,17 @@ def say(msg: str) -> None:
     print(f"build_time: {msg}", file=sys.stderr, flush=True)
 
 
-def time_build(robot: str, scratch: Path) -> tuple[float, float]:
+def files(robot: str):
+    suite = robot_data.suite()
+    return robot_data.suite_files(robot) if robot in suite else robot_files(robot)
+
+
+def time_build(robot: str, scratch: Path, optimisation: str | None = None) -> tuple[float, float]:
     out = scratch / robot
     t0 = time.perf_counter()
-    manifest = pipeline.build(*robot_files(robot), out, compile=False, quiet=True)
+    manifest = pipeline.build(*files(robot), out, compile=False, quiet=True)
     t1 = time.perf_counter()
-    codegen.compile_library(out, manifest)
+    codegen.compile_library(out, manifest, optimisation=optimisation)
     t2 = time.perf_counter()
     return t1 - t0, t2 - t1
 
@@ -55,7 +64,9 @@ def time_cold_bridge() -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--robots", nargs="+", default=list(ROBOTS), metavar="ROBOT")
+    ap.add_argument("--robots", nargs="+", default=[*ROBOTS, *robot_data.suite()], metavar="ROBOT")
+    ap.add_argument("--optimisation", metavar="FLAG",
+                    help="one optimisation flag for every C file (default: fndgen's per-file choice)")
     ap.add_argument("--cold", action="store_true",
                     help="also time a cold bridge compile (fresh FNDGEN_CACHE_DIR, subprocess, minutes)")
     args = ap.parse_args(argv)
@@ -76,17 +87,23 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="fndgen-build-time-") as scratch:
         for r in args.robots:
             say(f"{r} ...")
-            gen, comp = time_build(r, Path(scratch))
+            try:
+                gen, comp = time_build(r, Path(scratch), args.optimisation)
+            except FndgenError as e:
+                say(f"{r}: not built: {e}")
+                rows.append((r, None, str(e).split(": ", 1)[-1]))
+                continue
             say(f"{r}: generate {gen:.1f} s, compile {comp:.1f} s")
             rows.append((r, gen, comp))
 
     print(f"<!-- {os.cpu_count()} logical CPUs; Python {platform.python_version()}; "
-          f"C flags {' '.join(codegen.C_FLAGS)}; bridge cached -->")
+          f"C flags {' '.join(codegen.C_FLAGS)} {args.optimisation or '(-O1, -O0 for large files)'}; "
+          "bridge cached -->")
     print()
     print("| robot | build s (generate) | compile s |")
     print("|---|---:|---:|")
     for r, gen, comp in rows:
-        print(f"| {r} | {gen:.1f} | {comp:.1f} |")
+        print(f"| {r} | {gen:.1f} | {comp:.1f} |" if gen is not None else f"| {r} | not built: {comp} | |")
     if cold is not None:
         print()
         print(f"Cold bridge compile (fresh FNDGEN_CACHE_DIR, once per environment): {cold:.0f} s.")

@@ -13,11 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import sim
+from . import robot_data, sim
 from .errors import FndgenError
 
 ORDER = ("fnd", "id1", "id2", "pdplus", "nullspace")
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _plt():
@@ -283,7 +282,7 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     from .runtime import Controller
 
     out = Path(out)
-    robot_dir = Path(robot_dir) if robot_dir else ROOT / "robots" / "planar6"
+    robot_dir = Path(robot_dir) if robot_dir else robot_data.robots_dir() / "planar6"
     scenarios = Path(scenarios) if scenarios else robot_dir / "scenarios"
     urdf, tasks = robot_dir / "planar6.urdf", robot_dir / "tasks.yaml"
     for p in (urdf, tasks, scenarios / "sim1_tracking.yaml", scenarios / "sim2_regulation.yaml"):

@@ -44,6 +44,18 @@ def test_report_matches_the_reference_at_q0(robot, reference):
         A = np.block([[np.zeros_like(K), np.eye(len(K))], [-np.linalg.solve(Om, K), -np.linalg.solve(Om, Dz)]])
         ev = np.linalg.eigvals(A)
         np.testing.assert_allclose(-ev.real / np.abs(ev), 0.7, rtol=1e-6)
+        # the inertia-shaped gains put every mode at the slowest natural frequency with ratio 0.7
+        shaped = b["inertia_shaped"]
+        Ks, Ds = np.array(shaped["K"]), np.array(shaped["D"])
+        A = np.block([[np.zeros_like(K), np.eye(len(K))], [-np.linalg.solve(Om, Ks), -np.linalg.solve(Om, Ds)]])
+        ev = np.linalg.eigvals(A)
+        np.testing.assert_allclose(np.abs(ev), shaped["omega_n"], rtol=1e-6)
+        np.testing.assert_allclose(-ev.real / np.abs(ev), 0.7, rtol=1e-6)
+        A = np.block([[np.zeros_like(K), np.eye(len(K))], [-np.linalg.solve(Om, K), -np.linalg.solve(Om, D)]])
+        too_fast = np.abs(np.linalg.eigvals(A)).max() * 1e-3 > 0.5
+        assert too_fast == any(f"task '{b['task']}': fastest closed-loop pole" in w for w in rep["warnings"])
+    if robot == "lwr7":  # its wrist's tool-axis roll has a tiny inertia: the scalar orientation D is too much
+        assert any("task 'T2': fastest closed-loop pole" in w for w in rep["warnings"])
     for e, x in zip(rep["euler"], ref.pitches(Q["x"])):
         assert e["pitch"] == pytest.approx(x, abs=1e-12)
 
