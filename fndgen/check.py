@@ -155,7 +155,7 @@ def analyse(spec, ts, problem: str | None) -> dict:
                       **({"axes": list(t.axes)} if t.axes else {}),
                       **({"joints": list(t.joints)} if t.joints else {}),
                       **({"relative_to": t.relative_to} if getattr(t, "relative_to", None) else {})})
-        if problem:
+        if problem:  # Ω needs J(q0)⁻¹
             continue
         Om = Omega[s, s]
         block = {"task": t.name, "Omega": Om.tolist(), "Omega_units": [_inertia_unit(u) for u in units],
@@ -163,10 +163,7 @@ def analyse(spec, ts, problem: str | None) -> dict:
         blocks.append(block)
         if min(block["zeta"]) < LOW_ZETA:
             D_fix = np.array(block["D_for_zeta"])
-            shown = (f"{D_fix[0, 0]:.4g}" if t.dim == 1 else
-                     "[" + ", ".join(f"{v:.4g}" for v in np.diag(D_fix)) + "]" if block["classical_damping"] and
-                     np.allclose(D_fix, np.diag(np.diag(D_fix)), atol=1e-9 * np.abs(D_fix).max()) else
-                     "[" + ", ".join("[" + ", ".join(f"{v:.4g}" for v in row) + "]" for row in D_fix) + "]")
+            shown = f"{D_fix[0, 0]:.6g}" if t.dim == 1 else _yaml_matrix(D_fix)
             warnings.append(f"task '{t.name}': damping ratio {min(block['zeta']):.3g} at q0 (lightly damped); "
                             f"D: {shown} gives {SUGGESTED_ZETA} in every mode")
 

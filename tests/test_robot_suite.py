@@ -139,3 +139,22 @@ def test_step_in_the_first_task_leaves_the_others_at_rest(name, suite_robot):
     assert np.abs(e[-1, first]).max() < 0.03 * 0.5                       # and it is being tracked
     others = np.abs(np.delete(e, np.arange(first.start, first.stop), axis=1)).max()
     assert others < 1e-6, f"{name}: cross-task error {others:.3g}"
+
+
+@pytest.mark.parametrize("name", SUITE)
+def test_check_passes_without_warnings(name, capsys):
+    """The suite's q0 and gains are what `fndgen check` asks for: regular, away from gimbal lock, damped, slow
+    enough for 1 kHz; continuous joints are listed without limits."""
+    from fndgen import check
+
+    urdf, tasks = robot_data.suite_files(name)
+    reason = unsupported(urdf, tasks)
+    if reason:
+        pytest.skip(reason)
+    report = check.run(urdf, tasks, as_json=True)
+    capsys.readouterr()
+    assert report["ok"] and report["warnings"] == [], report["warnings"]
+    assert report["sigma_min"] >= 0.05
+    continuous = [j for j in report["joints"] if j["type"] == "continuous"]
+    assert bool(continuous) == robot_data.suite()[name]["continuous"]
+    assert all(j["lower"] is None and j["upper"] is None for j in continuous)
