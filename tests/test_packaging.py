@@ -1,5 +1,6 @@
 """The installed package carries what it needs: robots/ as fndgen/robots, found from any working folder."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -29,7 +30,7 @@ def installed(tmp_path_factory):
 
 def run_installed(site, code, cwd):
     return subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True,
-                          env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin", "HOME": str(Path.home())})
+                          env={**os.environ, "PYTHONPATH": str(site)})
 
 
 def test_every_package_is_listed():
