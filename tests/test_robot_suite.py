@@ -158,3 +158,25 @@ def test_check_passes_without_warnings(name, capsys):
     continuous = [j for j in report["joints"] if j["type"] == "continuous"]
     assert bool(continuous) == robot_data.suite()[name]["continuous"]
     assert all(j["lower"] is None and j["upper"] is None for j in continuous)
+
+
+@pytest.mark.parametrize("name", [n for n, e in robot_data.suite().items() if e["continuous"]])
+def test_angle_reference_is_consistent(name):
+    """The angle-per-joint reference itself: J is the derivative of x over the angles (central differences),
+    angles 2π apart are the same configuration, and M is symmetric positive definite."""
+    ref = AngleReference(*robot_data.suite_files(name))
+    assert ref.continuous.any()
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        q, dq = ref.random_state(rng)
+        x, J, _, _ = ref.tasks_full(q, dq)
+        h = 1e-6
+        J_fd = np.column_stack([ref.task_error(ref.tasks_full(q + h * e, dq)[0], ref.tasks_full(q - h * e, dq)[0])
+                                / (2 * h) for e in np.eye(ref.n)])
+        np.testing.assert_allclose(J, J_fd, atol=1e-6)
+        turned = q + 2 * np.pi * ref.continuous
+        np.testing.assert_allclose(ref.task_error(ref.tasks_full(turned, dq)[0], x), 0, atol=1e-9)
+        np.testing.assert_allclose(ref.dynamics(turned, dq)[2], ref.dynamics(q, dq)[2], atol=1e-9)
+        M = ref.dynamics(q, dq)[0]
+        np.testing.assert_allclose(M, M.T, atol=1e-12)
+        assert np.linalg.eigvalsh(M).min() > 0
