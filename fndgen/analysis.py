@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
+from .controllers import LABELS, TABLE_I as CONTROLLERS
 from .runtime import Controller
 
-CONTROLLERS = Controller.CONTROLLERS
 DEFAULT_THRESHOLDS = (0.01,) + tuple(float(t) for t in np.round(np.arange(0.025, 0.3001, 0.025), 3))
 
 
@@ -55,8 +55,9 @@ def scaling_sweep(ctrl: Controller, samples: int = 100_000, seed: int = 0, thres
         raise ValueError(f"samples must be a positive integer, got {samples!r}")
     thresholds = list(DEFAULT_THRESHOLDS if thresholds is None else thresholds)
     n = ctrl.n
-    lower = np.array([j["lower"] for j in ctrl.manifest["joints"]])
-    upper = np.array([j["upper"] for j in ctrl.manifest["joints"]])
+    # a continuous joint (lower/upper null) is sampled over one turn
+    lower = np.array([-np.pi if j["lower"] is None else j["lower"] for j in ctrl.manifest["joints"]], float)
+    upper = np.array([np.pi if j["upper"] is None else j["upper"] for j in ctrl.manifest["joints"]], float)
     rng = np.random.default_rng(seed)
     Q = rng.uniform(lower, upper, size=(samples, n))
     steps = 2 + len(CONTROLLERS)
@@ -79,9 +80,6 @@ def scaling_sweep(ctrl: Controller, samples: int = 100_000, seed: int = 0, thres
             result[key][name] = stats[key]
     _progress(progress, steps, steps, "done")
     return result
-
-
-LABELS = {"fnd": "FND", "id1": "Inv. dyn. #1", "id2": "Inv. dyn. #2", "pdplus": "PD+", "nullspace": "Nullspace"}
 
 
 def plot_scaling(result: dict, png_path) -> None:

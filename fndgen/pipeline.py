@@ -15,10 +15,12 @@ import numpy as np
 
 from . import codegen, dynamics, spec as spec_mod, tasks as tasks_mod
 from .errors import FndgenError
-from .laws import LawInputs, TaskSpaceDynamics, entry_points
+from .laws import LawInputs, TaskSpaceDynamics, entry_points, observer
 
 #: σ_min(J(q0)) below this is reported as a singular reference configuration.
 SINGULAR_THRESHOLD = 1e-6
+#: an Euler pitch closer than this to ±π/2 at q0 is reported as gimbal lock [rad].
+EULER_LOCK_MARGIN = 1e-6
 
 
 def _say(msg: str, quiet: bool) -> None:
@@ -47,8 +49,15 @@ def singular_tasks(spec, J: np.ndarray) -> tuple[float, list[str]]:
     return float(s[-1]), [t.name for t, sl in zip(spec.tasks, spec.task_slices()) if np.linalg.norm(weak[sl]) > 0.1]
 
 
-def reference_configuration_problem(spec, J0: np.ndarray) -> str | None:
-    """Assumption 4 at q0: J(q0) must be invertible; the message names the tasks along the weakest direction."""
+def reference_configuration_problem(spec, x0: np.ndarray, J0: np.ndarray) -> str | None:
+    """Assumption 4 at q0: J(q0) must be invertible; the message names the tasks along the weakest direction.
+    An Euler pitch at ±π/2 (gimbal lock of the Euler-rate map) is named first: J is not finite there."""
+    for name, i in spec.euler_pitches():
+        if abs(abs(x0[i]) - np.pi / 2) < EULER_LOCK_MARGIN:
+            return (f"{spec.tasks_path}: task '{name}': the Euler pitch at q0 is {x0[i]:.6g} rad, at the "
+                    "singularity ±π/2 of its Euler angles; choose another q0 or Euler convention")
+    if not np.all(np.isfinite(J0)):
+        return f"{spec.tasks_path}: J(q0) is not finite"
     s = np.linalg.svd(J0, compute_uv=False)
     if s[-1] >= SINGULAR_THRESHOLD * max(1.0, s[0]):
         return None
@@ -63,8 +72,8 @@ def prepare(spec: spec_mod.RobotSpec, quiet: bool = True) -> tuple[TaskSpaceDyna
     _say(f"{spec.name}: {spec.dof} DOF, {len(spec.tasks)} tasks; symbolic dynamics from Pinocchio", quiet)
     dyn = dynamics.build(spec)
     ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
-    J0 = np.array(ca.Function("J", [ts.q], [ts.J])(spec.q0))
-    return ts, reference_configuration_problem(spec, J0)
+    x0, J0 = (np.array(v) for v in ca.Function("xJ", [ts.q], [ts.x, ts.J])(spec.q0))
+    return ts, reference_configuration_problem(spec, x0.ravel(), J0)
 
 
 def _swap_in(tmp: Path, out: Path) -> None:
@@ -105,7 +114,7 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
             raise FndgenError(problem)
         entries = entry_points(ts, LawInputs.symbols(spec.dof))
         _say(f"generating C ({time.monotonic() - start:.1f} s)", quiet)
-        manifest = codegen.generate(spec, entries, tmp)
+        manifest = codegen.generate(spec, entries, observer.kernels(ts), tmp)
         if compile:
             _say(f"compiling {len(manifest['sources'])} C files ({time.monotonic() - start:.1f} s)", quiet)
             codegen.compile_library(tmp, manifest, optimisation=optimisation)

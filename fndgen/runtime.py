@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import codegen
+from . import codegen, controllers
 from .bridge_build import cache_root
 from .errors import ControllerStatusError, FndgenError
 
@@ -93,6 +93,37 @@ class EntryPoint:
         status = self._fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
         return (outs[0] if len(outs) == 1 else tuple(outs)), status
 
+    def bind(self, fixed: dict):
+        """fn(*others) -> outputs: this entry point with the inputs named in `fixed` checked and converted
+        once; the others are given positionally in input order. Raises on a non-zero status like a call."""
+        slots = [self._prepare(name, shape, fixed[name]) if name in fixed else None for name, shape in self.inputs]
+        free = [(i, name, shape) for i, (name, shape) in enumerate(self.inputs) if name not in fixed]
+        out_shapes = [shape if shape[1] != 1 else shape[0] for _, shape in self.outputs]
+        fn, prepare, status_names = self._fn, self._prepare, self.status_names
+
+        def call(*args):
+            if len(args) != len(free):
+                raise TypeError(f"{self.name} (bound) takes {', '.join(n for _, n, _ in free)}, got {len(args)} inputs")
+            c_args = [s[0] if s is not None else None for s in slots]
+            keep = []
+            for (i, name, shape), value in zip(free, args):
+                c_args[i], arr = prepare(name, shape, value)
+                keep.append(arr)
+            outs = [np.zeros(shape, order="F") for shape in out_shapes]
+            status = fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
+            res = outs[0] if len(outs) == 1 else tuple(outs)
+            if status != 0:
+                raise ControllerStatusError(f"{self.c_name} returned status {status} "
+                                            f"({status_names.get(status, 'error')})", status, res)
+            return res
+
+        call.keep = slots
+        return call
+
+    @property
+    def input_names(self) -> list[str]:
+        return [name for name, _ in self.inputs]
+
     def batch(self, first, *shared):
         """Evaluate for every row of `first` (items x size of the first input) in one C loop; the
         other inputs are shared. Outputs get a leading item axis."""
@@ -119,6 +150,74 @@ class EntryPoint:
             raise FndgenError(f"{self.c_name}_batch returned status {status}")
         outs = [o[:, 0, :] if o.shape[1] == 1 else o.transpose(0, 2, 1) for o in outs]
         return outs[0] if len(outs) == 1 else tuple(outs)
+
+
+class Observer:
+    """The generated momentum observer (docs/observer.md): `<robot>_observer_init/_step` on a state
+    buffer owned by this object, K_O (per joint, a scalar is broadcast) and dt fixed at construction."""
+
+    def __init__(self, lib: ctypes.CDLL, manifest: dict, K_O, dt: float, status_names: dict):
+        info, n = manifest["observer"], manifest["dof"]
+        self.n, self.status_names = n, status_names
+        self.K_O = np.ascontiguousarray(np.broadcast_to(np.asarray(K_O, dtype=float), (n,)))
+        self.dt = float(dt)
+        if not (np.all(np.isfinite(self.K_O)) and np.all(self.K_O >= 0)):
+            raise ValueError(f"K_O must be finite and non-negative, got {K_O!r}")
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"dt must be positive, got {dt!r}")
+        self._init, self._step = getattr(lib, info["init"]), getattr(lib, info["step"])
+        size = getattr(lib, info["init"].replace("_init", "_state_bytes"))
+        size.restype = ctypes.c_int
+        if size() != info["state_bytes"]:
+            raise FndgenError(f"{info['state_type']} has {size()} bytes, the manifest says {info['state_bytes']}")
+        self._state = ctypes.create_string_buffer(info["state_bytes"])
+        self._init.restype = self._step.restype = ctypes.c_int
+        self._init.argtypes = [ctypes.c_char_p, _DOUBLE_P, _DOUBLE_P]
+        self._step.argtypes = [ctypes.c_char_p, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_double, _DOUBLE_P,
+                               _DOUBLE_P, _DOUBLE_P]
+        self.ready = False
+
+    def _vector(self, name, value):
+        arr = np.ascontiguousarray(value, dtype=float)
+        if arr.shape != (self.n,):
+            raise ValueError(f"observer: '{name}' must have shape ({self.n},), got {arr.shape}")
+        return arr
+
+    def _check(self, status, what, outs=None):
+        if status != 0:
+            meaning = self.status_names.get(status, "error")
+            raise ControllerStatusError(f"{what} returned status {status} ({meaning})", status, outs)
+
+    def reset(self, q, dq):
+        """Start at the sample (q, q̇) with r = 0."""
+        q, dq = self._vector("q", q), self._vector("dq", dq)
+        self._check(self._init(self._state, q.ctypes.data_as(_DOUBLE_P), dq.ctypes.data_as(_DOUBLE_P)),
+                    "observer_init")
+        self.ready = True
+
+    def step_with_status(self, q, dq, tau):
+        """((τ̂_ext, F̂_ext), status) for the new sample (q, q̇), τ applied since the previous one."""
+        if not self.ready:
+            raise FndgenError("observer: call reset(q, dq) before step")
+        args = [self._vector(k, v) for k, v in (("q", q), ("dq", dq), ("tau", tau))]
+        tau_ext, F_ext = np.zeros(self.n), np.zeros(self.n)
+        p = [a.ctypes.data_as(_DOUBLE_P) for a in args]
+        status = self._step(self._state, *p, self.dt, self.K_O.ctypes.data_as(_DOUBLE_P),
+                            tau_ext.ctypes.data_as(_DOUBLE_P), F_ext.ctypes.data_as(_DOUBLE_P))
+        return (tau_ext, F_ext), status
+
+    def step(self, q, dq, tau):
+        """(τ̂_ext, F̂_ext); a non-zero status raises ControllerStatusError holding the last estimate."""
+        outs, status = self.step_with_status(q, dq, tau)
+        self._check(status, "observer_step", outs)
+        return outs
+
+    @property
+    def state(self) -> dict:
+        """A copy of the C state: p, beta, tau_ext, F_ext (n each) and t."""
+        flat = np.frombuffer(self._state.raw, dtype=np.float64)
+        return {k: flat[i * self.n:(i + 1) * self.n].copy() for i, k in enumerate(codegen.OBSERVER_STATE_FIELDS)} | {
+            "t": float(flat[-1])}
 
 
 class Controller:
@@ -156,6 +255,9 @@ class Controller:
         self.D0 = np.array(self.manifest["default_gains"]["D"])
         self.task_slices = [slice(t["start"], t["stop"]) for t in self.manifest["tasks"]]
         self.task_names = [t["name"] for t in self.manifest["tasks"]]
+        self._off_block = np.ones((self.n, self.n), dtype=bool)
+        for s in self.task_slices:
+            self._off_block[s, s] = False
 
     def __repr__(self):
         return f"<fndgen.Controller {self.manifest['name']}: {self.n} DOF, tasks {', '.join(self.task_names)}>"
@@ -169,15 +271,10 @@ class Controller:
                 raise ValueError(f"{label} must be an {self.n}x{self.n} matrix of numbers, got {G!r:.60}") from None
             if G.shape != (self.n, self.n):
                 raise ValueError(f"{label} must have shape ({self.n}, {self.n}), got {G.shape}")
-            gains.append(G)
-        K, D = gains
-        for label, G in (("K", K), ("D", D)):
-            mask = np.ones_like(G, dtype=bool)
-            for s in self.task_slices:
-                mask[s, s] = False
-            if np.any(G[mask] != 0):
+            if np.any(G[self._off_block] != 0):
                 raise ValueError(f"{label} must be block-diagonal per task (26)-(27); off-block entries are nonzero")
-        return K, D
+            gains.append(G)
+        return tuple(gains)
 
     def _zeros(self, v):
         return np.zeros(self.n) if v is None else v
@@ -214,10 +311,10 @@ class Controller:
         K, D = self._gains(K, D)
         return self.functions["pdplus"](q, dq, x_d, dx_d, ddx_d, K, D)
 
-    def nullspace(self, q, dq, x_d, dx_d, ddx_d, K=None, D=None):
-        """Hierarchical nullspace control after [18], T1 highest priority (Table I)."""
-        K, D = self._gains(K, D)
-        return self.functions["nullspace"](q, dq, x_d, dx_d, ddx_d, K, D)
+    def nullspace(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None):
+        """Hierarchical nullspace control after [18], T1 highest priority (Table I); α = 1 feeds back
+        α(ĴᵀF_ext − τ_ext), so each level feels only its own F_ext,i (docs/nullspace.md)."""
+        return self._law("nullspace", q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
 
     def fnd_qp(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, metric="fnd", F_ext=None,
                tau_ext=None, alpha=0, K=None, D=None, warm_start=True, **kw):
@@ -232,6 +329,13 @@ class Controller:
         from .qp import EmbeddedQP
 
         return EmbeddedQP(self.path, self.manifest)
+
+    def observer(self, K_O, dt):
+        """A momentum observer of τ_ext and F_ext (docs/observer.md) running the generated C."""
+        if "observer" not in self.manifest:
+            raise FndgenError(f"{self.path}: this build has no observer; rebuild it with this fndgen")
+        names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest["observer"]["status_codes"].items()}
+        return Observer(self._lib, self.manifest, K_O, dt, names)
 
     def dynamics(self, q, dq):
         """(M, C, g) of (1)."""
@@ -249,13 +353,42 @@ class Controller:
         """(μ, μ_d, μ̂) of (17), (23), (21)."""
         return self.functions["coriolis"](q, dq)
 
-    CONTROLLERS = ("fnd", "id1", "id2", "pdplus", "nullspace")
+    CONTROLLERS = controllers.TABLE_I
 
     def controller(self, name):
-        """The torque callable of controller `name` (one of CONTROLLERS)."""
-        if name not in self.CONTROLLERS:
-            raise ValueError(f"unknown controller {name!r} (known: {', '.join(self.CONTROLLERS)})")
-        return getattr(self, name)
+        """The torque callable of a closed-form controller `name` (kind "law" in fndgen.controllers;
+        variants with ext_feedback return the law they call, to be given F_ext, tau_ext, alpha = 1)."""
+        info = controllers.REGISTRY.get(name)
+        if info is None or info.kind != "law":
+            known = ", ".join(controllers.names("law"))
+            raise ValueError(f"unknown controller {name!r} (known: {known})")
+        return getattr(self, info.law)
+
+    def bound(self, name, K=None, D=None, Omega_d_ref=None):
+        """law(q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0) -> tau of controller `name`
+        (kind "law") with the gains (and id2's Omega_d_ref) checked and converted once: the same C call as
+        `controller(name)(...)`, for loops that call it every sample."""
+        law = self.controller(name).__name__
+        K, D = self._gains(K, D)
+        ep = self.functions[law]
+        fixed = {"K": K, "D": D}
+        if law == "id2":
+            fixed["Omega_d_ref"] = self.omega_d_ref(Omega_d_ref=Omega_d_ref)
+        call = ep.bind(fixed)
+        zeros = np.zeros(self.n)
+        if "F_ext" in ep.input_names:
+            def bound_law(q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0):
+                if alpha not in (0, 1):
+                    raise ValueError(f"alpha must be 0 or 1 (25), got {alpha!r}")
+                return call(q, dq, x_d, dx_d, ddx_d, zeros if F_ext is None else F_ext,
+                            zeros if tau_ext is None else tau_ext, alpha)
+        else:
+            def bound_law(q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0):
+                if F_ext is not None or tau_ext is not None or alpha:
+                    raise ValueError(f"the {law} law of this build takes no F_ext, tau_ext, alpha")
+                return call(q, dq, x_d, dx_d, ddx_d)
+        bound_law.takes_ext = "F_ext" in ep.input_names
+        return bound_law
 
     def scaling(self, name, q, q_ref=None, Omega_d_ref=None):
         """Feedback scaling matrix of controller `name` (Table I, third column)."""
