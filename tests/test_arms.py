@@ -15,13 +15,6 @@ URDF = CONT6 / "cont6.urdf"
 VARIANTS = ("relative", "com", "world")
 
 
-def kinova_urdf() -> Path | None:
-    from fndgen import toolchain
-
-    path = toolchain.cmeel_prefix() / "share" / "example-robot-data" / "robots" / "kinova_description" / "robots"
-    return path / "kinova.urdf" if (path / "kinova.urdf").is_file() else None
-
-
 def rel_err(a, b):
     return np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max())
 
@@ -72,20 +65,6 @@ def test_continuous_joints_and_new_tasks_match_reference(variant, build_root):
     worst = compare(ctrl, Reference(URDF, tasks), np.random.default_rng(7), STATES)
     bad = {k: v for k, v in worst.items() if not v <= TOL}
     assert not bad, f"{variant}: relative errors above {TOL}: {bad}"
-
-
-def test_kinova_matches_reference(build_root):
-    from reference import Reference
-
-    urdf = kinova_urdf()
-    if urdf is None:
-        pytest.skip("example-robot-data is not installed")
-    tasks = ROOT / "tests" / "robots" / "kinova" / "tasks.yaml"
-    ctrl, _ = build(urdf, tasks, build_root)
-    assert [j["type"] for j in ctrl.manifest["joints"]].count("continuous") == 3
-    worst = compare(ctrl, Reference(urdf, tasks), np.random.default_rng(3), STATES)
-    bad = {k: v for k, v in worst.items() if not v <= TOL}
-    assert not bad, f"kinova: relative errors above {TOL}: {bad}"
 
 
 def test_manifest_marks_continuous_joints_and_angular_coordinates(build_root):

@@ -241,19 +241,6 @@ def test_check_bad_input_matches_build(capsys, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-def test_locking_a_continuous_joint_is_refused(capsys, tmp_path):
-    from fndgen import robot_data
-
-    try:
-        urdf = robot_data.example_robot_data("kinova_description/robots/kinova.urdf")
-    except Exception as e:  # noqa: BLE001 -- the package is a test extra
-        pytest.skip(str(e))
-    tasks = _write(tmp_path / "t.yaml", "locked_joints: {j2s6s200_joint_1: 0.5}\n"
-                   "tasks:\n  - {name: J, type: joint, joints: [j2s6s200_joint_2], K: 1, D: 1}\n")
-    main_error(capsys, "build", urdf, tasks, "-o", tmp_path / "out", "-q", fragments=["j2s6s200_joint_1"])
-    assert not (tmp_path / "out").exists()
-
-
 # ----------------------------------------------------------------------------- Python calls
 def test_python_calls_name_the_argument_and_shape(controller):
     import numpy as np

@@ -10,11 +10,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from reference_angles import AngleReference
+from reference import Reference
 
 import fndgen
-from fndgen import robot_data, spec
-from fndgen.errors import FndgenError
+from fndgen import robot_data
 
 TOL = 1e-9
 STATES = 100
@@ -24,17 +23,6 @@ try:
     importlib.metadata.distribution(robot_data.ROBOT_DATA)
 except importlib.metadata.PackageNotFoundError:
     pytest.skip(f"needs the {robot_data.ROBOT_DATA} package (pip install -e '.[test]')", allow_module_level=True)
-
-
-def unsupported(urdf, tasks):
-    """Why fndgen cannot take this robot yet (a joint type the spec refuses), else None."""
-    try:
-        spec.load(urdf, tasks)
-    except FndgenError as e:
-        if "nq=2" in str(e):
-            return f"the spec does not accept continuous joints yet: {str(e).split(': ', 1)[1]}"
-        raise
-    return None
 
 
 _builds = {}
@@ -47,16 +35,10 @@ def suite_robot(build_root):
     def get(name):
         if name not in _builds:
             urdf, tasks = robot_data.suite_files(name)
-            reason = unsupported(urdf, tasks)
-            if reason:
-                _builds[name] = reason
-            else:
-                start = time.monotonic()
-                fndgen.build(urdf, tasks, build_root / f"suite-{name}", quiet=True, optimisation="-O0")
-                _builds[name] = (fndgen.load(build_root / f"suite-{name}"), AngleReference(urdf, tasks),
-                                 time.monotonic() - start)
-        if isinstance(_builds[name], str):
-            pytest.skip(_builds[name])
+            start = time.monotonic()
+            fndgen.build(urdf, tasks, build_root / f"suite-{name}", quiet=True, optimisation="-O0")
+            _builds[name] = (fndgen.load(build_root / f"suite-{name}"), Reference(urdf, tasks),
+                             time.monotonic() - start)
         return _builds[name]
 
     return get
@@ -80,6 +62,7 @@ def test_q0_is_well_conditioned(name, suite_robot):
     _, J, _, _ = ref.tasks_full(ref.q0, np.zeros(ref.n))
     assert np.linalg.svd(J, compute_uv=False)[-1] >= 0.05
     assert ctrl.n == ref.n and ctrl.manifest["name"] == name
+    assert [j["type"] == "continuous" for j in ctrl.manifest["joints"]] == list(ref.continuous)
 
 
 @pytest.mark.parametrize("name", SUITE)
@@ -95,9 +78,12 @@ def test_generated_matches_numeric_reference(name, suite_robot):
         got.update(zip(("Omega", "Omega_d"), ctrl.inertia(q)))
         x_d = Q["x"] + 0.2 * rng.normal(size=n)
         dx_d, ddx_d, F, tau_ext = (rng.normal(size=n) for _ in range(4))
+        D = ref.ratio_damping(ref.K, Q["Omega_d"])
         for alpha in (0, 1):
             got[f"tau(alpha={alpha})"] = ctrl.fnd(q, dq, x_d, dx_d, ddx_d, F_ext=F, tau_ext=tau_ext, alpha=alpha)
-            Q[f"tau(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, ref.D)
+            Q[f"tau(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, D)
+        tau = 5 * rng.normal(size=n)
+        got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
         for key, value in got.items():
             worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
     bad = {k: v for k, v in worst.items() if not v <= TOL}
@@ -111,7 +97,7 @@ def _closed_loop(ctrl, ref, x_d, duration=1.0, h=1e-3):
 
     def f(q, dq):
         tau = ctrl.fnd(q, dq, x_d, z, z)
-        return dq, pin.aba(model, data, ref.configuration(q), dq, tau)
+        return dq, pin.aba(model, data, ref.config(q), dq, tau)
 
     q, dq = ref.q0.copy(), z.copy()
     errors = [ref.task_error(ref.tasks_full(q, dq)[0], x_d)]
@@ -148,9 +134,6 @@ def test_check_passes_without_warnings(name, capsys):
     from fndgen import check
 
     urdf, tasks = robot_data.suite_files(name)
-    reason = unsupported(urdf, tasks)
-    if reason:
-        pytest.skip(reason)
     report = check.run(urdf, tasks, as_json=True)
     capsys.readouterr()
     assert report["ok"] and report["warnings"] == [], report["warnings"]
@@ -162,9 +145,9 @@ def test_check_passes_without_warnings(name, capsys):
 
 @pytest.mark.parametrize("name", [n for n, e in robot_data.suite().items() if e["continuous"]])
 def test_angle_reference_is_consistent(name):
-    """The angle-per-joint reference itself: J is the derivative of x over the angles (central differences),
-    angles 2π apart are the same configuration, and M is symmetric positive definite."""
-    ref = AngleReference(*robot_data.suite_files(name))
+    """The reference's angle per continuous joint: J is the derivative of x over the angles (central
+    differences), angles 2π apart are the same configuration, and M is symmetric positive definite."""
+    ref = Reference(*robot_data.suite_files(name))
     assert ref.continuous.any()
     rng = np.random.default_rng(5)
     for _ in range(5):

@@ -13,5 +13,5 @@ tasks:
     type: orientation
     frame: j2s6s200_end_effector
     coordinates: euler_xyz
-    K: 50.0
-    D: 5.0
+    K: [0.3, 50.0, 45.0]      # the roll about the hand's axis moves only the last link
+    damping_ratio: 0.7

@@ -16,8 +16,8 @@ tasks:
     type: orientation
     frame: l_gripper_tool_frame
     coordinates: euler_xyz
-    K: 100.0
-    D: 10.0
+    K: [4.0, 100.0, 100.0]    # the roll about the gripper's axis moves only the wrist roll link
+    damping_ratio: 0.7
   - name: right_hand_position
     description: r_gripper_tool_frame position in world axes
     type: position
@@ -30,8 +30,8 @@ tasks:
     type: orientation
     frame: r_gripper_tool_frame
     coordinates: euler_xyz
-    K: 100.0
-    D: 10.0
+    K: [4.0, 100.0, 100.0]    # the roll about the gripper's axis moves only the wrist roll link
+    damping_ratio: 0.7
   - name: elbows
     description: upper-arm rolls (each elbow on its self-motion circle)
     type: joint
