@@ -2,7 +2,10 @@
 
 The spec and the symbolic model come from the same `pipeline.prepare` a build runs, then everything
 is evaluated numerically at q0: σ_min(J(q0)) (Assumption 4), the natural inertias Ω_ii(q0) (15), (19)
-and the modes of each closed-loop block Ω_ii x̃̈ + D_ii x̃̇ + K_ii x̃ = 0 ((28) at rest, μ_d = 0).
+and the modes of each closed-loop block Ω_ii x̃̈ + D_ii x̃̇ + K_ii x̃ = 0 ((28) at rest, μ_d = 0), with
+D_ii = ζ(Ω_ii^½K_ii^½ + K_ii^½Ω_ii^½) for a task damped by ratio (the FND law's D at q0).
+Where J(q0) cannot be used (an Euler pitch at ±π/2, entries not finite) the report says so and
+looks for a nearby configuration instead.
 """
 
 from __future__ import annotations
@@ -37,6 +40,17 @@ def _euler_tasks(spec) -> list[tuple[str, slice]]:
 
 def _inertia_unit(unit: str) -> str:
     return {"m": "kg", "rad": "kg m^2"}.get(unit, f"N/({unit}/s^2)")
+
+
+def _sqrtm_spd(A: np.ndarray) -> np.ndarray:
+    w, V = np.linalg.eigh(0.5 * (A + A.T))
+    return V @ np.diag(np.sqrt(w)) @ V.T
+
+
+def ratio_damping(zeta: float, inertia: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """D = ζ(Λ^½K^½ + K^½Λ^½) of a task damped by ratio (laws/damping.py), numerically."""
+    L_half, K_half = _sqrtm_spd(inertia), _sqrtm_spd(K)
+    return zeta * (L_half @ K_half + K_half @ L_half)
 
 
 def closed_loop_block(Omega: np.ndarray, K: np.ndarray, D: np.ndarray, zeta: float = SUGGESTED_ZETA) -> dict:
@@ -100,13 +114,17 @@ def nearby_regular_configuration(spec, ev: _Evaluator, target: float = WELL_COND
     for radius in (0.02, 0.05, 0.1, 0.2, 0.4, 0.8, 1.6):
         Q = np.clip(q0 + rng.uniform(-radius, radius, (samples, ev.n)), lo, hi)
         X, Js = ev.xJ_batch(Q)
-        sig = np.linalg.svd(Js, compute_uv=False)[:, -1]
+        finite = np.isfinite(Js).all(axis=(1, 2)) & np.isfinite(X).all(axis=1)
+        sig = np.zeros(samples)
+        if finite.any():
+            sig[finite] = np.linalg.svd(Js[finite], compute_uv=False)[:, -1]
         ok = [k for k in range(samples) if sig[k] >= target and _pitch_ok(spec, X[k])]
         if ok:
             best = min(ok, key=lambda k: np.linalg.norm(Q[k] - q0))
             for q in (np.clip(np.round(Q[best], 3), lo, hi), Q[best]):
                 x, J = (np.array(v) for v in ev.xJ(q))
-                if np.linalg.svd(J, compute_uv=False)[-1] >= target and _pitch_ok(spec, x.ravel()):
+                if (np.isfinite(J).all() and np.linalg.svd(J, compute_uv=False)[-1] >= target
+                        and _pitch_ok(spec, x.ravel())):
                     return q
     return None
 
@@ -127,9 +145,15 @@ def analyse(spec, ts, problem: str | None) -> dict:
     q0 = np.asarray(spec.q0, float)
     x, J = (np.array(v) for v in ev.xJ(q0))
     x = x.ravel()
-    M, Omega = (np.array(v) for v in ev.MOmega(q0))
-    svals = np.linalg.svd(J, compute_uv=False)
-    sigma, weak = pipeline.singular_tasks(spec, J)
+    locked = [name for name, i in spec.euler_pitches() if abs(abs(x[i]) - np.pi / 2) < pipeline.EULER_LOCK_MARGIN]
+    usable = bool(np.isfinite(x).all() and np.isfinite(J).all()) and not locked
+    if usable:
+        svals = np.linalg.svd(J, compute_uv=False)
+        sigma, weak = pipeline.singular_tasks(spec, J)
+    else:
+        svals, sigma, weak = [None], None, []
+    if not problem:  # Ω needs J(q0)⁻¹
+        Omega = np.array(ev.MOmega(q0)[1])
     errors = [problem] if problem else []
     warnings = []
 
@@ -149,23 +173,28 @@ def analyse(spec, ts, problem: str | None) -> dict:
     tasks, blocks = [], []
     for t, s in zip(spec.tasks, spec.task_slices()):
         units = t.units()
+        ratio = t.damping_ratio is not None
+        D = ratio_damping(t.damping_ratio, Omega[s, s], t.K) if ratio and not problem else t.D
         tasks.append({"name": t.name, "type": t.kind, "dim": t.dim, "start": s.start, "stop": s.stop,
-                      "units": units, "K": t.K.tolist(), "D": t.D.tolist(),
+                      "units": units, "K": t.K.tolist(), "D": None if ratio and problem else D.tolist(),
+                      "damping_ratio": t.damping_ratio,
                       **{k: v for k, v in (("frame", t.frame), ("coordinates", t.coordinates)) if v},
                       **({"axes": list(t.axes)} if t.axes else {}),
                       **({"joints": list(t.joints)} if t.joints else {}),
                       **({"relative_to": t.relative_to} if getattr(t, "relative_to", None) else {})})
-        if problem:  # Ω needs J(q0)⁻¹
+        if problem:
             continue
         Om = Omega[s, s]
         block = {"task": t.name, "Omega": Om.tolist(), "Omega_units": [_inertia_unit(u) for u in units],
-                 **closed_loop_block(Om, t.K, t.D)}
+                 **closed_loop_block(Om, t.K, D)}
         blocks.append(block)
         if min(block["zeta"]) < LOW_ZETA:
             D_fix = np.array(block["D_for_zeta"])
             shown = f"{D_fix[0, 0]:.6g}" if t.dim == 1 else _yaml_matrix(D_fix)
+            fix = (f"damping_ratio: {SUGGESTED_ZETA} gives about {SUGGESTED_ZETA}" if ratio
+                   else f"D: {shown} gives {SUGGESTED_ZETA}")
             warnings.append(f"task '{t.name}': damping ratio {min(block['zeta']):.3g} at q0 (lightly damped); "
-                            f"D: {shown} gives {SUGGESTED_ZETA} in every mode")
+                            f"{fix} in every mode")
 
         fastest = max(abs(complex(*v)) for v in block["eigenvalues"])
         if fastest * CONTROL_PERIOD > MAX_POLE_PERIOD:
@@ -173,11 +202,15 @@ def analyse(spec, ts, problem: str | None) -> dict:
             warnings.append(f"task '{t.name}': fastest closed-loop pole |lambda| = {fastest:.3g} 1/s at q0, too fast "
                             f"for a {1 / CONTROL_PERIOD:.0f} Hz loop (|lambda| h > {MAX_POLE_PERIOD}); gains shaped "
                             f"by Omega_ii(q0) put every mode at {shaped['omega_n']:.3g} rad/s, zeta {SUGGESTED_ZETA}: "
-                            f"K: {_yaml_matrix(shaped['K'])}, D: {_yaml_matrix(shaped['D'])}")
+                            f"K: {_yaml_matrix(shaped['K'])}, "
+                            + (f"damping_ratio: {SUGGESTED_ZETA}" if ratio else f"D: {_yaml_matrix(shaped['D'])}"))
 
     euler = []
     for name, s in _euler_tasks(spec):
         pitch = float(x[s][1])
+        if not np.isfinite(pitch):
+            euler.append({"task": name, "pitch": None, "margin": None})
+            continue
         margin = float(np.pi / 2 - abs(pitch))
         euler.append({"task": name, "pitch": pitch, "margin": margin})
         if abs(pitch) > MAX_PITCH:
@@ -186,20 +219,26 @@ def analyse(spec, ts, problem: str | None) -> dict:
                             f"with |pitch| <= {MAX_PITCH}")
 
     suggestion = None
-    if problem or sigma < WELL_CONDITIONED:
+    if problem or not usable or sigma < WELL_CONDITIONED:
         suggestion = nearby_regular_configuration(spec, ev)
-        where = "at" if problem else "near"
-        fix = (f"a configuration with sigma_min >= {WELL_CONDITIONED} near it is q0: {_fmt_q(suggestion)}"
-               if suggestion is not None else f"no configuration with sigma_min >= {WELL_CONDITIONED} found near it")
-        warnings.append(f"q0 is {where} a singular configuration (sigma_min(J) = {sigma:.3g}; tasks along the "
-                        f"weakest direction: {', '.join(weak)}); {fix}")
+        wanted = f"sigma_min >= {WELL_CONDITIONED}" + (f" and |Euler pitch| <= {MAX_PITCH}" if euler else "")
+        fix = (f"a configuration with {wanted} near it is q0: {_fmt_q(suggestion)}"
+               if suggestion is not None else f"no configuration with {wanted} found near it")
+        if locked:
+            why = f"J(q0) is not defined at the Euler-pitch singularity of {', '.join(repr(n) for n in locked)}"
+        elif not usable:
+            why = "J(q0) is not finite"
+        else:
+            why = (f"q0 is {'at' if problem else 'near'} a singular configuration (sigma_min(J) = {sigma:.3g}; "
+                   f"tasks along the weakest direction: {', '.join(weak)})")
+        warnings.append(f"{why}; {fix}")
 
     return {
         "robot": spec.name, "urdf": str(spec.urdf_path), "tasks_file": str(spec.tasks_path), "dof": spec.dof,
         "joints": joints, "locked_joints": dict(spec.locked_joints), "tasks": tasks,
         "task_dims": sum(t.dim for t in spec.tasks),
-        "q0": q0.tolist(), "sigma_min": float(sigma), "sigma_max": float(svals[0]),
-        "singular_tasks": weak if (problem or sigma < WELL_CONDITIONED) else [],
+        "q0": q0.tolist(), "sigma_min": sigma, "sigma_max": None if svals[0] is None else float(svals[0]),
+        "singular_tasks": weak if usable and (problem or sigma < WELL_CONDITIONED) else [],
         "suggested_q0": None if suggestion is None else suggestion.tolist(),
         "blocks": blocks, "euler": euler, "warnings": warnings, "errors": errors, "ok": not errors,
     }
@@ -241,13 +280,19 @@ def render(report: dict) -> str:
         if t.get("relative_to"):
             on += f" rel. {t['relative_to']}"
         detail = " ".join(t.get("axes", [])) or t.get("coordinates", "")
+        damping = (f"zeta {t['damping_ratio']:g}" if t.get("damping_ratio") is not None
+                   else _matrix_summary(t["D"]))
         rows.append([t["name"], t["type"] + (f" {detail}" if detail else ""), str(t["dim"]),
-                     f"{t['start']}:{t['stop']}", " ".join(t["units"]), _matrix_summary(t["K"]),
-                     _matrix_summary(t["D"]), on])
+                     f"{t['start']}:{t['stop']}", " ".join(t["units"]), _matrix_summary(t["K"]), damping, on])
     out += _table(rows)
-    out += ["", f"at q0: sigma_min(J) = {r['sigma_min']:.4g}, sigma_max(J) = {r['sigma_max']:.4g}"]
+    if r["sigma_min"] is None:
+        out += ["", "at q0: J(q0) cannot be used (see the warnings)"]
+    else:
+        out += ["", f"at q0: sigma_min(J) = {r['sigma_min']:.4g}, sigma_max(J) = {r['sigma_max']:.4g}"]
     if r["blocks"]:
         out.append("closed loop per task at rest (Omega_ii x'' + D_ii x' + K_ii x = 0)")
+        if any(t.get("damping_ratio") is not None for t in r["tasks"]):
+            out.append("  D_ii of a task damped by ratio zeta: zeta (Omega_ii^1/2 K_ii^1/2 + K_ii^1/2 Omega_ii^1/2)")
         rows = [["task", "Omega_ii(q0)", "omega_n rad/s", "f_n Hz", "zeta"]]
         for b in r["blocks"]:
             Om = np.array(b["Omega"])
@@ -260,7 +305,10 @@ def render(report: dict) -> str:
                          ", ".join(f"{z:.3g}" for z in b["zeta"]) + ("" if b["classical_damping"] else " (modal)")])
         out += _table(rows)
     for e in r["euler"]:
-        out.append(f"Euler pitch of {e['task']} at q0: {e['pitch']:.4g} rad ({e['margin']:.3g} rad from +-pi/2)")
+        if e["pitch"] is None:
+            out.append(f"Euler pitch of {e['task']} at q0: not finite")
+        else:
+            out.append(f"Euler pitch of {e['task']} at q0: {e['pitch']:.4g} rad ({e['margin']:.3g} rad from +-pi/2)")
     if r["warnings"]:
         out += ["", "warnings"] + [f"  - {w}" for w in r["warnings"]]
     out += ["", "a build would succeed" if r["ok"] else "a build would fail: " + "; ".join(r["errors"])]
