@@ -227,7 +227,7 @@ def analyse(spec, ts, problem: str | None) -> dict:
         if locked:
             why = f"J(q0) is not defined at the Euler-pitch singularity of {', '.join(repr(n) for n in locked)}"
         elif not usable:
-            why = "J(q0) is not finite"
+            why = "x(q0) or J(q0) is not finite"
         else:
             why = (f"q0 is {'at' if problem else 'near'} a singular configuration (sigma_min(J) = {sigma:.3g}; "
                    f"tasks along the weakest direction: {', '.join(weak)})")

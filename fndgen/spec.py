@@ -155,6 +155,8 @@ def _construct_mapping(loader, node, deep=False):
     out.key_lines = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
+        if not isinstance(key, (str, int, float)):
+            raise FndgenError(f"{loader.name}:{key_node.start_mark.line + 1}: a key must be a name, got {key!r}")
         if key in out:
             raise FndgenError(f"{loader.name}:{key_node.start_mark.line + 1}: duplicate key '{key}'")
         out[key] = loader.construct_object(value_node, deep=True)
@@ -219,6 +221,15 @@ def _load_urdf(path: Path):
         raise FndgenError(f"{path}: Pinocchio cannot load this URDF: {str(e).strip().splitlines()[0]}") from None
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _numbers(raw) -> bool:
+    """A number or nested lists of numbers (YAML booleans and strings are not numbers)."""
+    return _is_number(raw) or (isinstance(raw, list) and bool(raw) and all(_numbers(v) for v in raw))
+
+
 def _gain(where: _Where, task: _Map, key: str, dim: int) -> np.ndarray:
     if key not in task:
         where.fail(None, f"task '{task.get('name')}' has no {key} (a scalar, {dim} diagonal values or a {dim}x{dim} matrix)")
@@ -226,7 +237,11 @@ def _gain(where: _Where, task: _Map, key: str, dim: int) -> np.ndarray:
     try:
         a = np.asarray(raw, dtype=float)
     except (TypeError, ValueError):
-        where.fail(key, f"{key} must be numbers, got {raw!r}")
+        a = None
+    if a is None or not _numbers(raw):
+        where.fail(key, f"{key} of task '{task.get('name')}' must be numbers, got {raw!r}")
+    if not np.all(np.isfinite(a)):
+        where.fail(key, f"{key} of task '{task.get('name')}' must be finite, got {raw!r}")
     if a.ndim == 0:
         m = float(a) * np.eye(dim)
     elif a.shape == (dim,):
@@ -235,7 +250,7 @@ def _gain(where: _Where, task: _Map, key: str, dim: int) -> np.ndarray:
         m = a
     else:
         where.fail(key, f"{key} of task '{task.get('name')}' has shape {a.shape}; expected a scalar, {dim} values or {dim}x{dim}")
-    if not np.all(np.isfinite(m)) or not np.allclose(m, m.T, rtol=0, atol=1e-12 * max(1.0, np.abs(m).max())):
+    if not np.allclose(m, m.T, rtol=0, atol=1e-12 * max(1.0, np.abs(m).max())):
         where.fail(key, f"{key} of task '{task.get('name')}' is not symmetric positive definite (not symmetric)")
     eig = np.linalg.eigvalsh(m)
     if eig.min() <= 0:
@@ -263,7 +278,9 @@ def _vector(where: _Where, node: _Map, key: str, length: int) -> np.ndarray:
     try:
         a = np.asarray(node[key], dtype=float)
     except (TypeError, ValueError):
-        where.fail(key, f"'{key}' must be a list of {length} numbers")
+        a = None
+    if a is None or not _numbers(node[key]):
+        where.fail(key, f"'{key}' must be a list of {length} numbers, got {node[key]!r}")
     if a.shape != (length,) or not np.all(np.isfinite(a)):
         where.fail(key, f"'{key}' must be a list of {length} finite numbers, got {node[key]!r}")
     return a
@@ -322,25 +339,31 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
             top.fail(key, f"unknown key '{key}' (known: {', '.join(sorted(known))})")
 
     name = doc.get("name", root.get("name", urdf_path.stem))
-    if not isinstance(name, str) or not _C_NAME.match(name) or keyword.iskeyword(name):
+    if not isinstance(name, str):
+        top.fail("name", f"name must be a string (a C identifier), got {name!r}")
+    if not _C_NAME.match(name) or keyword.iskeyword(name):
         top.fail("name", f"name {name!r} is not a valid C identifier")
     gravity = _vector(top, doc, "gravity", 3) if "gravity" in doc else np.array([0.0, 0.0, -9.81])
 
     locked = doc.get("locked_joints") or {}
-    if not isinstance(locked, dict):
+    if locked and not isinstance(locked, _Map):
         top.fail("locked_joints", "'locked_joints' must map joint names to values")
+    at = _Where(tasks_path, locked)
     full_names = list(full.names)[1:]
     for j, v in locked.items():
         if j not in full_names:
-            top.fail("locked_joints", f"unknown joint '{j}' in locked_joints (joints: {', '.join(full_names)})")
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not np.isfinite(v):
-            top.fail("locked_joints", f"locked joint '{j}' needs a finite numeric value, got {v!r}")
+            at.fail(j, f"unknown joint {j!r} in locked_joints (joints: {', '.join(full_names)})")
+        if not _is_number(v) or not np.isfinite(v):
+            at.fail(j, f"locked joint '{j}' needs a finite numeric value, got {v!r}")
+        jm = full.joints[full.getJointId(j)]
+        kind = _joint_type(jm)
+        if kind is None:
+            at.fail(j, f"only 1-dof joints can be locked: '{j}' ({jm.shortname()})")
+        lo, hi = full.lowerPositionLimit[jm.idx_q], full.upperPositionLimit[jm.idx_q]
+        if kind != "continuous" and not lo - 1e-12 <= v <= hi + 1e-12:
+            at.fail(j, f"locked joint '{j}' = {v} is outside its limits [{lo:g}, {hi:g}]")
     model = full
     if locked:
-        for j in locked:
-            jm = full.joints[full.getJointId(j)]
-            if _joint_type(jm) is None:
-                top.fail("locked_joints", f"only 1-dof joints can be locked: '{j}' ({jm.shortname()})")
         q_ref = _configuration(full, {j: float(v) for j, v in locked.items()})
         model = pin.buildReducedModel(full, [full.getJointId(j) for j in locked], q_ref)
 
@@ -368,8 +391,10 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
             top.fail("tasks", "each task must be a mapping with name, type and gains")
         w = _Where(tasks_path, raw)
         tname = raw.get("name")
+        if "name" not in raw:
+            w.fail(None, "task without a 'name'")
         if not isinstance(tname, str) or not tname:
-            w.fail("name", "task without a 'name'")
+            w.fail("name", f"a task name must be a non-empty string, got {tname!r}")
         if tname in seen:
             w.fail("name", f"duplicate task name '{tname}' (first at line {seen[tname]})")
         seen[tname] = w("name").rsplit(":", 1)[1]
@@ -413,8 +438,9 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
             joints = raw.get("joints")
             if isinstance(joints, str):
                 joints = [joints]
-            if not isinstance(joints, list) or not joints or len(set(joints)) != len(joints):
-                w.fail("joints", f"task '{tname}': 'joints' must be a list of distinct joint names")
+            if (not isinstance(joints, list) or not joints or not all(isinstance(j, str) for j in joints)
+                    or len(set(joints)) != len(joints)):
+                w.fail("joints", f"task '{tname}': 'joints' must be a list of distinct joint names, got {joints!r}")
             for j in joints:
                 if j in locked:
                     w.fail("joints", f"task '{tname}': joint '{j}' is locked")

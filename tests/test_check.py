@@ -1,11 +1,12 @@
 """`fndgen check` against the numeric reference: σ_min(J(q0)), Ω_ii(q0), closed-loop modes, warnings, exit codes."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
-from conftest import robot_files
+from conftest import ROOT, robot_files
 from test_cli_errors import expect_error, run_cli, tasks_text
 
 
@@ -141,3 +142,66 @@ def test_input_errors_are_the_builds(tmp_path):
     result = run_cli("check", urdf, bad, "--json")
     assert result.returncode == 2 and json.loads(result.stdout) == {"ok": False, "errors": [line[len("fndgen: error: "):]],
                                                                     "warnings": []}
+
+
+CONT6 = ROOT / "tests" / "robots" / "cont6"
+LOCK_Q0 = "q0: [0.0, 0.3, 0.8, 0.0, 1.5707963267948966, 0.0]"   # wrist's euler_zyx pitch at π/2
+
+
+def test_euler_pitch_singularity_at_q0_is_reported_and_a_nearby_q0_suggested(tmp_path):
+    from reference import Reference
+
+    urdf, tasks = CONT6 / "cont6.urdf", tmp_path / "t.yaml"
+    tasks.write_text((CONT6 / "com.yaml").read_text().replace("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]", LOCK_Q0))
+    line = expect_error(run_cli("check", urdf, tasks), "task 'wrist': the Euler pitch at q0 is 1.5708 rad")
+    assert line == expect_error(run_cli("build", urdf, tasks, "-o", tmp_path / "out", "-q"))
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 2 and rep["errors"] == [line.removeprefix("fndgen: error: ")]
+    assert rep["sigma_min"] is None and rep["blocks"] == [] and rep["singular_tasks"] == []
+    assert any("Euler-pitch singularity of 'wrist'" in w for w in rep["warnings"])
+    assert "J(q0) cannot be used" in run_cli("check", urdf, tasks).stdout
+    ref, q = Reference(urdf, tasks), np.array(rep["suggested_q0"])
+    x, J, _, _ = ref.tasks_full(q, np.zeros(ref.n))
+    assert np.linalg.svd(J, compute_uv=False)[-1] >= 0.05 and abs(ref.pitches(x)[0]) <= 1.25
+    assert np.all(ref.lower <= q) and np.all(q <= ref.upper)
+
+
+def test_tasks_not_finite_at_q0_are_reported(tmp_path):
+    """A massless robot's centre of mass is 0/0: x(q0) is NaN; check says so instead of failing."""
+    text = (CONT6 / "cont6.urdf").read_text()
+    massless = re.sub(r'<inertia [^>]*/>', '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+                      re.sub(r'<mass value="[^"]*"/>', '<mass value="0"/>', text))
+    assert massless != text
+    urdf, tasks = tmp_path / "massless.urdf", tmp_path / "t.yaml"
+    urdf.write_text(massless)
+    tasks.write_text("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]\ntasks:\n  - {name: com, type: com, K: 10.0, D: 2.0}\n"
+                     "  - {name: wrist, type: joint, joints: [j4, j5, j6], K: 10.0, D: 2.0}\n")
+    line = expect_error(run_cli("check", urdf, tasks), "x(q0) or J(q0) is not finite")
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 2 and rep["errors"] == [line.removeprefix("fndgen: error: ")]
+    assert rep["sigma_min"] is None and any("is not finite; no configuration" in w for w in rep["warnings"])
+
+
+def test_ratio_damped_tasks_in_the_report(tmp_path, reference):
+    """T1 (K = 200 I) and T2 damped by ratio: D_ii = ζ(Ω_ii^½K_ii^½ + K_ii^½Ω_ii^½) at q0 (numpy reference), every
+    mode at that ratio, `zeta` in the table, no damping warning."""
+    urdf, _ = robot_files("planar6")
+    tasks = tmp_path / "t.yaml"
+    tasks.write_text(tasks_text(**{"D: 40.0": "damping_ratio: 0.7", "coordinates: z\n    K: 50.0\n    D: 5.0":
+                                   "coordinates: z\n    K: 50.0\n    damping_ratio: 0.1"}))
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 0, result.stderr
+    from reference import Reference
+
+    ref = Reference(urdf, tasks)
+    Q = ref.quantities(ref.q0, np.zeros(ref.n))
+    D = ref.ratio_damping(ref.K, Q["Omega_d"])
+    for t, b, sl, z in zip(rep["tasks"], rep["blocks"], ref.slices, (0.7, 0.1, None, None, None)):
+        assert t["damping_ratio"] == z
+        np.testing.assert_allclose(t["D"], D[sl, sl], rtol=1e-8, atol=1e-12)
+        if z is not None:
+            np.testing.assert_allclose(b["zeta"], z, rtol=1e-8)
+    w = " | ".join(rep["warnings"])
+    assert "task 'T1'" not in w and "task 'T2': damping ratio 0.1" in w and "damping_ratio: 0.7 gives" in w
+    out = run_cli("check", urdf, tasks).stdout
+    assert "zeta 0.7" in out and "zeta 0.1" in out
