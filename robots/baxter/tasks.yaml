@@ -2,11 +2,12 @@ name: baxter
 locked_joints: {head_pan: 0.0, l_gripper_l_finger_joint: 0.0, l_gripper_r_finger_joint: 0.0, r_gripper_l_finger_joint: 0.0, r_gripper_r_finger_joint: 0.0}
 q0: [0.27, -1.00, -0.25, 1.87, 0.60, 0.74, -0.59, 0.08, -0.03, -0.14, 1.88, 0.31, -0.54, 0.20]
 tasks:
-  - name: left_hand_position
-    description: left_gripper position in world axes
-    type: position
+  - name: left_hand_from_right
+    description: left_gripper position relative to right_gripper, in world axes (the hands' offset)
+    type: relative_position
     frame: left_gripper
-    axes: [x, y, z]
+    relative_to: right_gripper
+    expressed_in: world
     K: 400.0
     D: 80.0
   - name: left_hand_orientation
