@@ -145,8 +145,8 @@ def analyse(spec, ts, problem: str | None) -> dict:
     q0 = np.asarray(spec.q0, float)
     x, J = (np.array(v) for v in ev.xJ(q0))
     x = x.ravel()
-    locked = [name for name, i in spec.euler_pitches() if abs(abs(x[i]) - np.pi / 2) < pipeline.EULER_LOCK_MARGIN]
-    usable = bool(np.isfinite(x).all() and np.isfinite(J).all()) and not locked
+    gimbal = [name for name, i in spec.euler_pitches() if abs(abs(x[i]) - np.pi / 2) < pipeline.EULER_LOCK_MARGIN]
+    usable = bool(np.isfinite(x).all() and np.isfinite(J).all()) and not gimbal
     if usable:
         svals = np.linalg.svd(J, compute_uv=False)
         sigma, weak = pipeline.singular_tasks(spec, J)
@@ -224,8 +224,8 @@ def analyse(spec, ts, problem: str | None) -> dict:
         wanted = f"sigma_min >= {WELL_CONDITIONED}" + (f" and |Euler pitch| <= {MAX_PITCH}" if euler else "")
         fix = (f"a configuration with {wanted} near it is q0: {_fmt_q(suggestion)}"
                if suggestion is not None else f"no configuration with {wanted} found near it")
-        if locked:
-            why = f"J(q0) is not defined at the Euler-pitch singularity of {', '.join(repr(n) for n in locked)}"
+        if gimbal:
+            why = f"J(q0) is not defined at the Euler-pitch singularity of {', '.join(repr(n) for n in gimbal)}"
         elif not usable:
             why = "x(q0) or J(q0) is not finite"
         else:
