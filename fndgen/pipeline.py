@@ -42,23 +42,38 @@ def check_output_folder(out: Path) -> None:
             raise FndgenError(f"{out}: folder is not empty and holds no earlier fndgen build; refusing to replace it")
 
 
-def check_reference_configuration(spec, ts) -> None:
-    """Assumption 4 at q0: J(q0) must be invertible; name the tasks along the weakest direction.
-    An Euler pitch at ±π/2 (gimbal lock of the Euler-rate map) is named first: J is not finite there."""
-    x = np.array(ca.Function("x", [ts.q], [ts.x])(spec.q0)).ravel()
-    for name, i in spec.euler_pitches():
-        if abs(abs(x[i]) - np.pi / 2) < EULER_LOCK_MARGIN:
-            raise FndgenError(f"{spec.tasks_path}: task '{name}': the Euler pitch at q0 is {x[i]:.6g} rad, at the "
-                              "singularity ±π/2 of its Euler angles; choose another q0 or Euler convention")
-    J = np.array(ca.Function("J", [ts.q], [ts.J])(spec.q0))
-    if not np.all(np.isfinite(J)):
-        raise FndgenError(f"{spec.tasks_path}: J(q0) is not finite")
+def singular_tasks(spec, J: np.ndarray) -> tuple[float, list[str]]:
+    """σ_min(J) and the tasks whose rows carry the weakest left singular direction."""
     U, s, _ = np.linalg.svd(J)
-    if s[-1] < SINGULAR_THRESHOLD * max(1.0, s[0]):
-        weak = U[:, -1]
-        involved = [t.name for t, sl in zip(spec.tasks, spec.task_slices()) if np.linalg.norm(weak[sl]) > 0.1]
-        raise FndgenError(f"{spec.tasks_path}: J is singular at q0 (sigma_min = {s[-1]:.3g}); "
-                          f"tasks involved: {', '.join(involved)}")
+    weak = U[:, -1]
+    return float(s[-1]), [t.name for t, sl in zip(spec.tasks, spec.task_slices()) if np.linalg.norm(weak[sl]) > 0.1]
+
+
+def reference_configuration_problem(spec, x0: np.ndarray, J0: np.ndarray) -> str | None:
+    """Assumption 4 at q0: J(q0) must be invertible; the message names the tasks along the weakest direction.
+    An Euler pitch at ±π/2 (gimbal lock of the Euler-rate map) is named first: J is not finite there."""
+    for name, i in spec.euler_pitches():
+        if abs(abs(x0[i]) - np.pi / 2) < EULER_LOCK_MARGIN:
+            return (f"{spec.tasks_path}: task '{name}': the Euler pitch at q0 is {x0[i]:.6g} rad, at the "
+                    "singularity ±π/2 of its Euler angles; choose another q0 or Euler convention")
+    if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(J0))):
+        return f"{spec.tasks_path}: x(q0) or J(q0) is not finite"
+    s = np.linalg.svd(J0, compute_uv=False)
+    if s[-1] >= SINGULAR_THRESHOLD * max(1.0, s[0]):
+        return None
+    sigma, involved = singular_tasks(spec, J0)
+    return (f"{spec.tasks_path}: J is singular at q0 (sigma_min = {sigma:.3g}); "
+            f"tasks involved: {', '.join(involved)}")
+
+
+def prepare(spec: spec_mod.RobotSpec, quiet: bool = True) -> tuple[TaskSpaceDynamics, str | None]:
+    """What `build` and `check` share: the task-space model of `spec` (the bridge runs, nothing is
+    compiled) and the reason a build stops at the reference configuration (None when J(q0) is invertible)."""
+    _say(f"{spec.name}: {spec.dof} DOF, {len(spec.tasks)} tasks; symbolic dynamics from Pinocchio", quiet)
+    dyn = dynamics.build(spec)
+    ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
+    x0, J0 = (np.array(v) for v in ca.Function("xJ", [ts.q], [ts.x, ts.J])(spec.q0))
+    return ts, reference_configuration_problem(spec, x0.ravel(), J0)
 
 
 def _swap_in(tmp: Path, out: Path) -> None:
@@ -84,24 +99,25 @@ def _make_staging_folder(out: Path) -> Path:
     return tmp
 
 
-def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False) -> dict:
-    """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`."""
+def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False,
+          optimisation: str | None = None) -> dict:
+    """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`;
+    `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level."""
     out = Path(out)
     start = time.monotonic()
     check_output_folder(out)
     spec = spec_mod.load(urdf, tasks_file)
     tmp = _make_staging_folder(out)
     try:
-        _say(f"{spec.name}: {spec.dof} DOF, {len(spec.tasks)} tasks; symbolic dynamics from Pinocchio", quiet)
-        dyn = dynamics.build(spec)
-        ts = TaskSpaceDynamics(spec, dyn, tasks_mod.build(spec, dyn))
-        check_reference_configuration(spec, ts)
+        ts, problem = prepare(spec, quiet)
+        if problem:
+            raise FndgenError(problem)
         entries = entry_points(ts, LawInputs.symbols(spec.dof))
         _say(f"generating C ({time.monotonic() - start:.1f} s)", quiet)
         manifest = codegen.generate(spec, entries, observer.kernels(ts), tmp)
         if compile:
             _say(f"compiling {len(manifest['sources'])} C files ({time.monotonic() - start:.1f} s)", quiet)
-            codegen.compile_library(tmp, manifest)
+            codegen.compile_library(tmp, manifest, optimisation=optimisation)
         if qp:
             from . import qp as qp_mod
 

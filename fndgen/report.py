@@ -13,11 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import scenario, sim
+from . import robot_data, scenario, sim
 from .controllers import LABELS, TABLE_I as ORDER
 from .errors import FndgenError
 from .metrics import settling_times
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _plt():
@@ -273,7 +272,7 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     from .runtime import Controller
 
     out = Path(out)
-    robot_dir = Path(robot_dir) if robot_dir else ROOT / "robots" / "planar6"
+    robot_dir = Path(robot_dir) if robot_dir else robot_data.robots_dir() / "planar6"
     scenarios = Path(scenarios) if scenarios else robot_dir / "scenarios"
     urdf, tasks = robot_dir / "planar6.urdf", robot_dir / "tasks.yaml"
     for p in (urdf, tasks, scenarios / "sim1_tracking.yaml", scenarios / "sim2_regulation.yaml"):
