@@ -44,12 +44,14 @@ def _colors(names) -> dict:
 
 
 def ended(r) -> str:
-    """'completed', 'e-stop at t = … s (reason)' or 'diverged at t = … s (reason)'."""
+    """'completed', 'e-stop at t = … s (reason)' or 'diverged at t = … s (reason)', '|' escaped for tables."""
     if r.estop:
-        return f"e-stop at t = {r.t_estop:.3f} s ({r.estop_reason})"
-    if r.diverged:
-        return f"diverged at t = {r.t_diverged:.3f} s ({r.reason})"
-    return "completed"
+        text = f"e-stop at t = {r.t_estop:.3f} s ({r.estop_reason})"
+    elif r.diverged:
+        text = f"diverged at t = {r.t_diverged:.3f} s ({r.reason})"
+    else:
+        text = "completed"
+    return text.replace("|", "\\|")
 
 
 # ============================================================================ Exp. #2 metric
