@@ -1,0 +1,364 @@
+"""Closed loops in C, many at once: the loop of `fndgen.sim` without Python in it.
+
+`templates/closed_loop_batch.c.in` is rendered for a build and compiled with the build's generated
+sources (manifest["sources"]) into a cached shared library. Each run is a Table I law (alpha = 0, ZOH
+at the scenario's control period) on the build's own `forward_dynamics` (Pinocchio's aba, generated),
+RK4 with the scenario's substeps, and the actuation chain of `fndgen.plant` (delay, saturation, first or
+second order torque loop, viscous + Coulomb friction); measurement noise is drawn in Python exactly as
+`sim.simulate` draws it (numpy default_rng(noise.seed), q then dq each step) and passed in as arrays.
+
+Not in the C path (`encode` refuses such scenarios): model error (the plant *is* the build's model;
+a perturbed plant would need its own build, so maps here are for the ideal rigid body under actuation
+effects), external disturbances, the observer and F_ext feedback, torque-limited controllers and
+`hold: continuous`.
+
+`ClosedLoop(build).run(params)` runs rows of `encode(...)` and returns one `Summary` per run;
+`run_parallel` spreads rows over local worker processes or a Dask cluster (`scheduler=`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import codegen, controllers, toolchain
+from .bridge_build import cache_root
+from .errors import FndgenError
+from .progress import Progress
+from .scenario import Scenario, Setup, resolve
+from .sim import DQ_LIMIT, ERROR_LIMIT
+
+MAX_DELAY = 16
+MAX_TERMS = 32
+TEMPLATE = "closed_loop_batch.c.in"
+#: Law codes of the C switch, for the controllers the C path runs.
+LAWS = {"fnd": 0, "id1": 1, "id2": 2, "pdplus": 3, "nullspace": 4}
+LOOPS = {None: 0, "first_order": 1, "second_order": 2}
+STATES = ("ok", "estop", "diverged")
+REASONS = {1: "estop_dq", 2: "estop_tau", 3: "non-finite state", 4: "non-finite torque", 5: f"|dq| > {DQ_LIMIT:g}",
+           6: f"|x error| > {ERROR_LIMIT:g}", 7: "controller status"}
+
+
+def _layout(n: int, nt: int):
+    """Offsets (in doubles) of one run's parameter row (P_*) and summary row (S_*)."""
+    params = [("LAW", 1), ("STEPS", 1), ("SUBSTEPS", 1), ("DT", 1), ("LOOP", 1), ("OMEGA", 1), ("ZETA", 1),
+              ("DELAY", 1), ("ESTOP", 1), ("WRAP", 1), ("NTERMS", 1), ("INV_VS", 1),
+              ("Q_INIT", n), ("DQ_INIT", n), ("X_ORIGIN", n), ("OFFSET", n), ("SAT_LO", n), ("SAT_HI", n),
+              ("VISCOUS", n), ("COULOMB", n), ("DQ_STOP", n), ("TAU_STOP", n), ("NOISE_Q", n), ("NOISE_DQ", n),
+              ("K", n * n), ("D", n * n), ("OMEGA_D_REF", n * n), ("TERMS", 4 * MAX_TERMS)]
+    summary = [("STATE", 1), ("REASON", 1), ("INDEX", 1), ("VALUE", 1), ("BOUND", 1), ("T_END", 1), ("ROWS", 1),
+               ("TAU_MAX", n), ("ERR_MAX", nt), ("V_FINAL", nt), ("E_FINAL", n), ("Q_FINAL", n), ("DQ_FINAL", n)]
+    out = {}
+    for prefix, fields in (("P", params), ("S", summary)):
+        off = 0
+        for name, size in fields:
+            out[f"{prefix}_{name}"] = (off, size)
+            off += size
+        out[f"{prefix}_SIZE"] = (off, 0)
+    return out
+
+
+def render(manifest: dict) -> str:
+    n, tasks = manifest["dof"], manifest["tasks"]
+    layout = _layout(n, len(tasks))
+    defines = [f"#define {k} {off}" for k, (off, _) in layout.items()]
+    defines += [f"#define STATE_{s.upper()} {i}" for i, s in enumerate(STATES)]
+    defines += [f"#define R_{k} {v}" for k, v in (("ESTOP_DQ", 1), ("ESTOP_TAU", 2), ("NONFINITE_STATE", 3),
+                                                 ("NONFINITE_TORQUE", 4), ("DQ_LIMIT", 5), ("ERROR_LIMIT", 6),
+                                                 ("CONTROLLER", 7))]
+    angular = [int(a) for t in tasks for a in t["angular"]]
+    values = {"robot": manifest["name"], "ROBOT": manifest["name"].upper(), "LAYOUT": "\n".join(defines),
+              "MAX_DELAY": MAX_DELAY, "MAX_TERMS": MAX_TERMS, "DQ_LIMIT": repr(float(DQ_LIMIT)),
+              "ERROR_LIMIT": repr(float(ERROR_LIMIT)),
+              "TASK_STOP": "{" + ", ".join(str(t["stop"]) for t in tasks) + "}",
+              "ANGULAR": "{" + ", ".join(map(str, angular)) + "}"}
+    text = (codegen.TEMPLATES / TEMPLATE).read_text()
+    for key, value in values.items():
+        text = text.replace(f"@{key}@", str(value))
+    return text
+
+
+def library(folder: Path, manifest: dict) -> Path:
+    """The cached shared library of the build's sources plus the rendered batch loop (compiled once per
+    sources digest and template)."""
+    text = render(manifest)
+    digest = hashlib.sha256((codegen.sources_digest(folder, manifest["sources"]) + text).encode()).hexdigest()[:16]
+    name = manifest["name"]
+    target = cache_root() / "libs" / f"{name}-closed-loop-{digest}" / f"lib{name}_closed_loop.so"
+    if target.exists():
+        return target
+    target.parent.mkdir(parents=True, exist_ok=True)
+    source = target.parent / f"{name}_closed_loop_batch.c"
+    source.write_text(text)
+    cc = toolchain.compiler("c")
+    commands = [([cc, *codegen.C_FLAGS, codegen.optimisation_flag(folder / s), "-I", str(folder)], folder / s)
+                for s in manifest["sources"]]
+    commands.append(([cc, *codegen.C_FLAGS, "-O2", "-I", str(folder)], source))
+    return toolchain.build_shared_library(commands, target, "the closed-loop library")
+
+
+# ============================================================================ encode
+def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = None) -> np.ndarray:
+    """One parameter row for the C loop: scenario `sc` (resolved as `setup`, default resolve(ctrl, sc))
+    with controller `controller`; FndgenError for what the C path does not model."""
+    where = sc.where
+    if controller not in LAWS:
+        info = controllers.get(controller, where)
+        raise FndgenError(f"{where}: the C closed loop runs the Table I laws ({', '.join(LAWS)}), not {info.name}")
+    unsupported = [what for what, present in (
+        ("model_error", sc.model_error is not None and (sc.model_error.plant_urdf is not None or sc.model_error.scale > 0)),
+        ("disturbance", sc.disturbance is not None and (sc.disturbance.wrenches or sc.disturbance.joint_torques)),
+        ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous")) if present]
+    if unsupported:
+        raise FndgenError(f"{where}: the C closed loop does not model {', '.join(unsupported)} (its plant is the "
+                          f"build's own aba); remove it or use fndgen simulate")
+    st = setup or resolve(ctrl, sc)
+    n = ctrl.n
+    lay = _layout(n, len(ctrl.task_names))
+    p = np.zeros(lay["P_SIZE"][0])
+
+    def put(key, value):
+        off, size = lay[f"P_{key}"]
+        p[off:off + size] = np.ravel(np.asarray(value, float), order="F") if size > 1 else value
+
+    act, fric = sc.actuation, sc.friction
+    loop = act.torque_loop if act is not None else None
+    delay = act.delay if act is not None else 0
+    if delay > MAX_DELAY:
+        raise FndgenError(f"{where}: actuation.delay {delay} exceeds the C loop's {MAX_DELAY} samples")
+    if len(st.terms) > MAX_TERMS:
+        raise FndgenError(f"{where}: {len(st.terms)} reference terms exceed the C loop's {MAX_TERMS}")
+    dt = sc.control_period
+    put("LAW", LAWS[controller])
+    put("STEPS", int(round(sc.duration / dt)))
+    put("SUBSTEPS", sc.substeps)
+    put("DT", dt)
+    put("LOOP", LOOPS[loop.kind if loop is not None else None])
+    put("OMEGA", loop.omega if loop is not None else 0.0)
+    put("ZETA", loop.damping if loop is not None else 0.0)
+    put("DELAY", delay)
+    put("ESTOP", 1.0 if st.dq_stop is not None else 0.0)
+    put("WRAP", 1.0 if sc.wrap_angles else 0.0)
+    put("NTERMS", len(st.terms))
+    put("INV_VS", 1.0 / (fric.velocity_scale if fric is not None else 0.01))
+    put("Q_INIT", st.q_init)
+    put("DQ_INIT", st.dq_init)
+    put("X_ORIGIN", st.x_origin)
+    put("OFFSET", st.offset)
+    lim = np.full(n, math.inf) if act is None or act.saturation is None else act.saturation * st.effort
+    put("SAT_LO", -lim)
+    put("SAT_HI", lim)
+    zero = np.zeros(n)
+    put("VISCOUS", st.friction_viscous if st.friction_viscous is not None else zero)
+    put("COULOMB", st.friction_coulomb if st.friction_coulomb is not None else zero)
+    put("DQ_STOP", st.dq_stop if st.dq_stop is not None else np.full(n, math.inf))
+    put("TAU_STOP", st.tau_stop if st.tau_stop is not None else np.full(n, math.inf))
+    put("NOISE_Q", st.noise_q if st.noise_q is not None else zero)
+    put("NOISE_DQ", st.noise_dq if st.noise_dq is not None else zero)
+    put("K", st.K)
+    put("D", st.D)
+    put("OMEGA_D_REF", ctrl.omega_d_ref(q_ref=st.q_init) if controller == "id2" else np.zeros((n, n)))
+    terms = np.zeros(4 * MAX_TERMS)
+    for i, t in enumerate(st.terms):
+        terms[4 * i:4 * i + 4] = (t.index, t.a, t.omega, t.phase)
+    put("TERMS", terms)
+    return p
+
+
+def noise_draws(sc: Scenario, n: int, seed: int | None = None) -> np.ndarray | None:
+    """(steps + 1, 2, n) standard normal draws in the order sim.simulate makes them (None: no noise)."""
+    if sc.noise is None:
+        return None
+    rows = int(round(sc.duration / sc.control_period)) + 1
+    return np.random.default_rng(sc.noise.seed if seed is None else seed).standard_normal((rows, 2, n))
+
+
+# ============================================================================ run
+@dataclass
+class Summary:
+    """One run: state "ok" | "estop" | "diverged" (as sim.SimResult: an e-stop scenario's divergence is
+    an e-stop too, see `stopped`), when and why, and per-run figures over the recorded steps."""
+
+    state: str
+    reason: str
+    t_end: float           # time of the e-stop / divergence (NaN: ran to the end)
+    rows: int              # recorded control steps
+    tau_max: np.ndarray    # max |commanded tau_j|
+    err_max: np.ndarray    # per task: max ||x~_i||
+    V_final: np.ndarray    # per task: storage (30) at the last recorded step
+    e_final: np.ndarray    # x~ at the last recorded step
+    q_final: np.ndarray
+    dq_final: np.ndarray
+    estop_enabled: bool = False
+
+    @property
+    def stopped(self) -> bool:
+        """The emergency stop fired (or the run diverged in a scenario with an e-stop), as SimResult.estop."""
+        return self.state == "estop" or (self.estop_enabled and self.state == "diverged")
+
+    @property
+    def stable(self) -> bool:
+        return self.state == "ok"
+
+
+def decode(row: np.ndarray, params: np.ndarray, n: int, nt: int, joint_names: list[str]) -> Summary:
+    lay = _layout(n, nt)
+
+    def get(key):
+        off, size = lay[f"S_{key}"]
+        return row[off:off + size].copy() if size > 1 or key in ("TAU_MAX", "E_FINAL") else float(row[off])
+
+    state, code, idx = STATES[int(get("STATE"))], int(get("REASON")), int(get("INDEX"))
+    reason = ""
+    if code in (1, 2):
+        reason = (f"|{'dq' if code == 1 else 'tau'}| of {joint_names[idx]} = {get('VALUE'):.4g} > "
+                  f"{get('BOUND'):.4g}")
+    elif code == 7:
+        reason = f"controller error: status {idx}"
+    elif code:
+        reason = REASONS[code]
+    vec = lambda key: np.atleast_1d(get(key))  # noqa: E731
+    return Summary(state, reason, get("T_END"), int(get("ROWS")), vec("TAU_MAX"), vec("ERR_MAX"), vec("V_FINAL"),
+                   vec("E_FINAL"), vec("Q_FINAL"), vec("DQ_FINAL"), bool(params[lay["P_ESTOP"][0]]))
+
+
+_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+class ClosedLoop:
+    """The compiled batch loop of one build folder."""
+
+    def __init__(self, build):
+        from .runtime import Controller
+
+        self.ctrl = build if hasattr(build, "manifest") else Controller(build)
+        m = self.ctrl.manifest
+        self.n, self.nt = m["dof"], len(m["tasks"])
+        self.joint_names = [j["name"] for j in m["joints"]]
+        self.path = library(self.ctrl.path, m)
+        self._lib = ctypes.CDLL(os.fspath(self.path))
+        self._fn = getattr(self._lib, f"{m['name']}_closed_loop_batch")
+        self._fn.restype = ctypes.c_int
+        self._fn.argtypes = [ctypes.c_int, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P]
+        lay = _layout(self.n, self.nt)
+        self.param_size, self.summary_size = lay["P_SIZE"][0], lay["S_SIZE"][0]
+        for what, want in (("param", self.param_size), ("summary", self.summary_size)):
+            got = getattr(self._lib, f"{m['name']}_closed_loop_{what}_size")
+            got.restype = ctypes.c_int
+            if got() != want:
+                raise FndgenError(f"{self.path}: {what} layout {got()} != {want}; stale closed-loop library")
+
+    def raw(self, params: np.ndarray, noise: np.ndarray | None = None, trajectory: bool = False):
+        """(summary rows (runs x S_SIZE), trajectories (runs x (steps + 1) x 3 x n: q, dq, tau) or None)."""
+        params = np.ascontiguousarray(np.atleast_2d(params), dtype=float)
+        runs = params.shape[0]
+        if params.shape[1] != self.param_size:
+            raise FndgenError(f"closed loop: parameter rows must have {self.param_size} values, got {params.shape[1]}")
+        rows = int(params[0, _layout(self.n, self.nt)["P_STEPS"][0]]) + 1
+        if noise is not None:
+            noise = np.ascontiguousarray(noise, dtype=float)
+            if noise.shape != (runs, rows, 2, self.n):
+                raise FndgenError(f"closed loop: noise must have shape {(runs, rows, 2, self.n)}, got {noise.shape}")
+        summary = np.zeros((runs, self.summary_size))
+        traj = np.full((runs, rows, 3, self.n), np.nan) if trajectory else None
+        ptr = lambda a: None if a is None else a.ctypes.data_as(_DOUBLE_P)  # noqa: E731
+        status = self._fn(runs, ptr(params), ptr(noise), ptr(summary), ptr(traj))
+        if status != 0:
+            raise FndgenError(f"closed loop: run {-1 - status} has parameters out of range (steps differ between "
+                              f"runs, substeps < 1, delay > {MAX_DELAY}, ...)")
+        return summary, traj
+
+    def run(self, params: np.ndarray, noise: np.ndarray | None = None) -> list[Summary]:
+        params = np.atleast_2d(params)
+        summary, _ = self.raw(params, noise)
+        return [decode(s, p, self.n, self.nt, self.joint_names) for s, p in zip(summary, params)]
+
+
+# ============================================================================ parallel
+_LOADED: dict[str, ClosedLoop] = {}
+
+
+def run_chunk(build: str, params: np.ndarray, noise_sigma_seeds=None) -> np.ndarray:
+    """Summary rows of `params` in this process (the library loaded once per process); noise_sigma_seeds:
+    None, or per run the seed of its noise draws (shape (runs,); -1: no noise)."""
+    loop = _LOADED.get(build)
+    if loop is None:
+        loop = _LOADED[build] = ClosedLoop(build)
+    noise = None
+    if noise_sigma_seeds is not None:
+        rows = int(params[0, _layout(loop.n, loop.nt)["P_STEPS"][0]]) + 1
+        noise = np.stack([np.random.default_rng(int(s)).standard_normal((rows, 2, loop.n)) if s >= 0
+                          else np.zeros((rows, 2, loop.n)) for s in noise_sigma_seeds])
+    return loop.raw(params, noise)[0]
+
+
+def _dask_client(scheduler: str):
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise FndgenError("--scheduler needs dask.distributed: pip install 'fndgen[cluster]'") from None
+    try:
+        return Client(scheduler, timeout=10)
+    except (OSError, TimeoutError, ValueError) as e:
+        raise FndgenError(f"cannot reach the Dask scheduler {scheduler} ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
+
+
+def map_chunks(build, jobs: list, workers: int | None = None, scheduler=None, progress=None, on_result=None):
+    """Run jobs [(params, noise_seeds)] as run_chunk(build, ...) in parallel: local worker processes (default
+    os.cpu_count(); 1: in this process) or a Dask cluster (`scheduler`: an address, or a dask Client).
+    on_result(index, summary_rows) as each finishes (any order); returns the results in job order.
+    The library is compiled once here before the workers start."""
+    build = str(Path(build if not hasattr(build, "path") else build.path).resolve())
+    ClosedLoop(build)
+    out = [None] * len(jobs)
+    bar = progress if progress is not None else Progress("closed loops", False)
+
+    def done(i, res):
+        out[i] = res
+        if on_result:
+            on_result(i, res)
+        bar.update(sum(r is not None for r in out) / max(len(jobs), 1))
+
+    if scheduler is not None:
+        client = scheduler if hasattr(scheduler, "submit") else _dask_client(scheduler)
+        from dask.distributed import as_completed
+
+        futures = {client.submit(run_chunk, build, p, s, pure=False): i for i, (p, s) in enumerate(jobs)}
+        try:
+            for fut in as_completed(futures):
+                done(futures[fut], fut.result())
+        finally:
+            for fut in futures:
+                fut.cancel()
+            if client is not scheduler:
+                client.close()
+        return out
+    workers = workers or os.cpu_count() or 1
+    if workers == 1 or len(jobs) <= 1:
+        for i, (p, s) in enumerate(jobs):
+            done(i, run_chunk(build, p, s))
+        return out
+    import concurrent.futures as cf
+    import multiprocessing
+
+    pool = cf.ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("fork"))
+    try:
+        futures = {pool.submit(run_chunk, build, p, s): i for i, (p, s) in enumerate(jobs)}
+        for fut in cf.as_completed(futures):
+            done(futures[fut], fut.result())
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return out
+
+
+def progress_bar(label: str, enabled: bool | None = None) -> Progress:
+    return Progress(label, sys.stderr.isatty() if enabled is None else enabled)
