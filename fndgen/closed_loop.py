@@ -299,13 +299,13 @@ def run_chunk(build: str, params: np.ndarray, noise_sigma_seeds=None) -> np.ndar
     return loop.raw(params, noise)[0]
 
 
-def _dask_client(scheduler: str):
+def _dask_client(scheduler: str, timeout: float = 10):
     try:
         from dask.distributed import Client
     except ImportError:
         raise FndgenError("--scheduler needs dask.distributed: pip install 'fndgen[cluster]'") from None
     try:
-        return Client(scheduler, timeout=10)
+        return Client(scheduler, timeout=timeout)
     except (OSError, TimeoutError, ValueError) as e:
         raise FndgenError(f"cannot reach the Dask scheduler {scheduler} ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
 
