@@ -121,6 +121,42 @@ def _simulate(args) -> int:
     return 0
 
 
+def _robustness(args) -> int:
+    from . import closed_loop, robustness, scenario
+    from .runtime import Controller
+
+    for path in (args.json, args.plot):
+        if path is not None:
+            writable_file(path)
+    bandwidths = robustness.log_range(args.bandwidth, "--bandwidth")
+    scales = robustness.log_range(args.gain_scale, "--gain-scale")
+    names = robustness.controller_list(args.controllers)
+    sc = scenario.Scenario.load(args.scenario)
+    act = sc.actuation
+    delay_list = robustness.delays(args.delay) if args.delay is not None else [act.delay if act else 0]
+    ctrl = Controller(args.build_dir)
+    client = closed_loop._dask_client(args.scheduler) if args.scheduler else None
+    bar = closed_loop.progress_bar(f"robustness {sc.name}", False if args.quiet else None)
+    result = robustness.sweep(ctrl, sc, bandwidths, scales, delay_list, names, runs=args.runs_per_cell,
+                              seed=args.seed, spread=args.initial_spread, duration=args.duration,
+                              workers=args.workers, scheduler=client, progress=bar)
+    if result["not_modelled"] and not args.quiet:
+        print(f"fndgen: note: the C closed loop does not model {', '.join(result['not_modelled'])} of "
+              f"{sc.where}; the map is for the build's own model", file=sys.stderr)
+    if args.json is not None:
+        robustness.write_json(result, args.json)
+    if args.plot is not None and result["cells"]:
+        robustness.plot(result, args.plot)
+    for name, per_delay in result["lowest_stable_bandwidth_hz"].items():
+        print(f"{name:10s} " + "  ".join(f"delay {d}: " + (f">= 95 % stable from {b:.3g} Hz" if b is not None
+                                                             else "< 95 % stable at nominal gains")
+                                         for d, b in per_delay.items()))
+    if result["interrupted"]:
+        print(f"fndgen: interrupted; {len(result['cells'])} finished cells written", file=sys.stderr)
+        return 130
+    return 0
+
+
 def _paper(args) -> int:
     from .report import paper
 
@@ -166,6 +202,26 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("--urdf", type=Path, help="plant URDF (default: robot.urdf of the scenario)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     m.set_defaults(run=_simulate)
+    o = sub.add_parser("robustness", help="stability map: share of closed loops without e-stop over torque-loop "
+                                          "bandwidth x gain scale, per controller (C closed loops, parallel)")
+    o.add_argument("build_dir", type=Path, help="build folder")
+    o.add_argument("--scenario", type=Path, required=True, help="scenario YAML (docs/scenarios.md)")
+    o.add_argument("--bandwidth", default="5:500:20", help="torque-loop bandwidths lo:hi:count [Hz], log-spaced")
+    o.add_argument("--gain-scale", default="0.25:4:12", help="gain scales s lo:hi:count (K s, D sqrt(s)), "
+                                                             "log-spaced; s = 1 is added when inside")
+    o.add_argument("--delay", help="delays in control samples, comma list (default: the scenario's)")
+    o.add_argument("--runs-per-cell", type=_count, default=20)
+    o.add_argument("--controllers", default="all", help=f"comma list of {', '.join(controllers.TABLE_I)}, or all")
+    o.add_argument("--duration", type=float, help="seconds per run (default: the scenario's)")
+    o.add_argument("--seed", type=_seed, default=0)
+    o.add_argument("--initial-spread", type=float, default=0.05,
+                   help="random initial joint offsets, uniform in +-this [rad | m] (default 0.05)")
+    o.add_argument("--workers", type=_count, help="local worker processes (default: all cores)")
+    o.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (pip install 'fndgen[cluster]')")
+    o.add_argument("--json", type=Path, help="write the map as JSON (docs/robustness.md)")
+    o.add_argument("--plot", type=Path, help="write the heat maps as PNG")
+    o.add_argument("-q", "--quiet", action="store_true")
+    o.set_defaults(run=_robustness)
     r = sub.add_parser("paper", help="reproduce the paper's Sims #1-#3 (planar6) and the Section VI experiments "
                                      "(upper17) into a report folder")
     r.add_argument("-o", "--output", type=Path, default=Path("report"), help="report folder (default: report)")
