@@ -212,8 +212,7 @@ def plot(result: dict, path) -> None:
     ex, ey = _edges(bw), _edges(gs)
     fig, axes = plt.subplots(len(dl), len(names), figsize=(3.0 * len(names) + 1.2, 2.7 * len(dl) + 0.6),
                              sharex=True, sharey=True, squeeze=False, layout="constrained")
-    cmap = matplotlib.colormaps["RdYlGn"].copy()
-    cmap.set_bad("0.85")
+    cmap = matplotlib.colormaps["RdYlGn"].with_extremes(bad="0.85")
     mesh = None
     for i, d in enumerate(dl):
         for j, name in enumerate(names):
