@@ -35,6 +35,10 @@ from .progress import Progress
 from .scenario import Scenario, Setup, resolve
 from .sim import DQ_LIMIT, ERROR_LIMIT
 
+#: The kernels the loop calls are compiled at -O1 up to this size (the controller library compiles
+#: sources above codegen.LARGE_SOURCE_BYTES at -O0; -O1 takes about 10 s for upper17's 0.7 MB `fnd`).
+HOT_SOURCE_BYTES = 3_000_000
+LOOP_FLAGS = [*codegen.C_FLAGS, "-O2"]
 MAX_DELAY = 16
 MAX_TERMS = 32
 TEMPLATE = "closed_loop_batch.c.in"
@@ -87,10 +91,17 @@ def render(manifest: dict) -> str:
 
 def library(folder: Path, manifest: dict) -> Path:
     """The cached shared library of the build's sources plus the rendered batch loop (compiled once per
-    sources digest and template)."""
-    text = render(manifest)
-    digest = hashlib.sha256((codegen.sources_digest(folder, manifest["sources"]) + text).encode()).hexdigest()[:16]
-    name = manifest["name"]
+    sources digest, template and flags)."""
+    text, name = render(manifest), manifest["name"]
+    hot = {f"{name}_{e}.c" for e in (*LAWS, "tasks", "storage", "forward_dynamics")} | {f"{name}.c"}
+
+    def flag(s):
+        size = (folder / s).stat().st_size
+        return "-O1" if s in hot and size < HOT_SOURCE_BYTES else codegen.optimisation_flag(folder / s)
+
+    flags = [(s, [*codegen.C_FLAGS, flag(s)]) for s in manifest["sources"]]
+    key = codegen.sources_digest(folder, manifest["sources"]) + text + repr(flags) + repr(LOOP_FLAGS)
+    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     target = cache_root() / "libs" / f"{name}-closed-loop-{digest}" / f"lib{name}_closed_loop.so"
     if target.exists():
         return target
@@ -98,9 +109,8 @@ def library(folder: Path, manifest: dict) -> Path:
     source = target.parent / f"{name}_closed_loop_batch.c"
     source.write_text(text)
     cc = toolchain.compiler("c")
-    commands = [([cc, *codegen.C_FLAGS, codegen.optimisation_flag(folder / s), "-I", str(folder)], folder / s)
-                for s in manifest["sources"]]
-    commands.append(([cc, *codegen.C_FLAGS, "-O2", "-I", str(folder)], source))
+    commands = [([cc, *f, "-I", str(folder)], folder / s) for s, f in flags]
+    commands.append(([cc, *LOOP_FLAGS, "-I", str(folder)], source))
     return toolchain.build_shared_library(commands, target, "the closed-loop library")
 
 
@@ -316,7 +326,8 @@ def map_chunks(build, jobs: list, workers: int | None = None, scheduler=None, pr
     on_result(index, summary_rows) as each finishes (any order); returns the results in job order.
     The library is compiled once here before the workers start."""
     build = str(Path(build if not hasattr(build, "path") else build.path).resolve())
-    ClosedLoop(build)
+    if build not in _LOADED:
+        _LOADED[build] = ClosedLoop(build)      # compiled here; forked workers inherit it
     out = [None] * len(jobs)
     bar = progress if progress is not None else Progress("closed loops", False)
 

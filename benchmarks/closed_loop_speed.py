@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""Simulated closed-loop seconds per wall second of the batch C loop (fndgen.closed_loop), against
+`fndgen.sim.simulate` (Python loop, numeric Pinocchio plant) on the same scenario in the same run.
+
+The scenario: FND with a slow sine on the first task, 1 kHz, RK4 with 4 substeps, a second-order 40 Hz
+torque loop (zeta 0.7), one sample of delay, saturation, friction and the emergency stop armed (no model
+error, disturbance or noise: the C path does not model the first two). On upper17 the TCP rotation tasks
+get D = 0.2 as in benchmarks/sim_speed.py. The C loop runs `--runs` runs: in this process (1 core), then
+spread over `--workers` local processes; sim.simulate runs once (`record="lean"`).
+
+    python benchmarks/closed_loop_speed.py [--robot upper17] [--duration 2] [--runs 8] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import fndgen  # noqa: E402
+from fndgen import closed_loop as cl, scenario, sim  # noqa: E402
+
+
+def scenario_for(ctrl, robot: str, duration: float) -> scenario.Scenario:
+    first = ctrl.manifest["tasks"][0]
+    doc = {"name": f"{robot}_bench", "duration": duration,
+           "robot": {"urdf": str(ROOT / "robots" / robot / f"{robot}.urdf")},
+           "reference": {"terms": [{"task": first["name"], "a": 0.05, "omega": 3.0}]},
+           "actuation": {"torque_loop": {"type": "second_order", "bandwidth_hz": 40.0, "damping": 0.7},
+                         "delay": 1, "saturation": True},
+           "friction": {"viscous": 0.5, "coulomb": 0.5, "velocity_scale": 0.01},
+           "emergency_stop": {"velocity_scale": 5.0, "torque_scale": 2.0}}
+    if robot == "upper17":
+        doc["gains"] = {"T2": {"K": 40.0, "D": 0.2}, "T4": {"K": 40.0, "D": 0.2}}
+    return scenario.Scenario.from_dict(doc, ROOT / "benchmarks" / f"{doc['name']}.yaml")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robot", default="planar6")
+    ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--runs", type=int, default=8)
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    ctrl = fndgen.load(ROOT / "generated" / a.robot)
+    sc = scenario_for(ctrl, a.robot, a.duration)
+    loop = cl.ClosedLoop(ctrl)
+    row = cl.encode(ctrl, sc, "fnd")
+    params = np.repeat(row[None], a.runs, axis=0)
+    t = time.perf_counter()
+    one = loop.run(params)
+    serial = time.perf_counter() - t
+    jobs = [(params[i::a.workers], None) for i in range(a.workers)]
+    t = time.perf_counter()
+    cl.map_chunks(ctrl.path, jobs, workers=a.workers)
+    parallel = time.perf_counter() - t
+    t = time.perf_counter()
+    r = sim.simulate(ctrl, sc, "fnd", progress=False, record="lean")
+    python = time.perf_counter() - t
+    sim_s = one[0].rows * sc.control_period
+    assert all(s.state == one[0].state for s in one) and one[0].rows == len(r.t), "runs disagree"
+    c1, cp, py = a.runs * sim_s / serial, a.runs * sim_s / parallel, len(r.t) * sc.control_period / python
+    print(f"| {a.robot} | {sim_s:.1f} s x {a.runs} | {c1:.1f} | {cp:.1f} ({a.workers} processes) | {py:.2f} | "
+          f"{c1 / py:.0f}x | {cp / py:.0f}x | {1e6 / (c1 / sc.control_period):.0f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    print("| robot | simulated | C, 1 process [sim s / wall s] | C, local pool | sim.simulate | ratio 1 process | "
+          "ratio pool | C us per control step |")
+    print("|---|---|---|---|---|---|---|---|")
+    sys.exit(main())
