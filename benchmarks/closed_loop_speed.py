@@ -53,26 +53,27 @@ def main() -> int:
     loop = cl.ClosedLoop(ctrl)
     row = cl.encode(ctrl, sc, "fnd")
     params = np.repeat(row[None], a.runs, axis=0)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     one = loop.run(params)
-    serial = time.perf_counter() - t
+    serial, serial_cpu = time.perf_counter() - t, time.process_time() - c
     jobs = [(params[i::a.workers], None) for i in range(a.workers)]
     t = time.perf_counter()
     cl.map_chunks(ctrl.path, jobs, workers=a.workers)
     parallel = time.perf_counter() - t
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     r = sim.simulate(ctrl, sc, "fnd", progress=False, record="lean")
-    python = time.perf_counter() - t
+    python, python_cpu = time.perf_counter() - t, time.process_time() - c
     sim_s = one[0].rows * sc.control_period
     assert all(s.state == one[0].state for s in one) and one[0].rows == len(r.t), "runs disagree"
     c1, cp, py = a.runs * sim_s / serial, a.runs * sim_s / parallel, len(r.t) * sc.control_period / python
+    cpu_ratio = (a.runs * sim_s / serial_cpu) / (len(r.t) * sc.control_period / python_cpu)
     print(f"| {a.robot} | {sim_s:.1f} s x {a.runs} | {c1:.1f} | {cp:.1f} ({a.workers} processes) | {py:.2f} | "
-          f"{c1 / py:.0f}x | {cp / py:.0f}x | {1e6 / (c1 / sc.control_period):.0f} |")
+          f"{c1 / py:.0f}x | {cp / py:.0f}x | {cpu_ratio:.0f}x | {1e6 * serial_cpu / (a.runs * one[0].rows):.0f} |")
     return 0
 
 
 if __name__ == "__main__":
     print("| robot | simulated | C, 1 process [sim s / wall s] | C, local pool | sim.simulate | ratio 1 process | "
-          "ratio pool | C us per control step |")
-    print("|---|---|---|---|---|---|---|---|")
+          "ratio pool | ratio per CPU s | C CPU us per control step |")
+    print("|---|---|---|---|---|---|---|---|---|")
     sys.exit(main())
