@@ -206,11 +206,12 @@ BUILD_DIR_CASES = {
 
 
 @pytest.mark.parametrize("case", list(BUILD_DIR_CASES))
-@pytest.mark.parametrize("command", ["scaling", "simulate"])
+@pytest.mark.parametrize("command", ["scaling", "simulate", "robustness"])
 def test_bad_build_folders(command, case, capsys, broken_builds, tmp_path):
     folder, fragments = BUILD_DIR_CASES[case]
-    extra = (["--samples", 10] if command == "scaling" else
-             ["--scenario", ROOT / "robots/planar6/scenarios/sim2_regulation.yaml", "-o", tmp_path / "sim", "-q"])
+    scenario = ROOT / "robots/planar6/scenarios/sim2_regulation.yaml"
+    extra = {"scaling": ["--samples", 10], "simulate": ["--scenario", scenario, "-o", tmp_path / "sim", "-q"],
+             "robustness": ["--scenario", scenario, "--json", tmp_path / "sim", "-q"]}[command]
     before = tree_digest(broken_builds)
     main_error(capsys, command, broken_builds / folder, *extra, fragments=fragments)
     assert tree_digest(broken_builds) == before
@@ -231,6 +232,9 @@ def test_bad_build_folders(command, case, capsys, broken_builds, tmp_path):
     (["check", "U"], ["check", "tasks"]),
     (["simulate", "B"], ["--scenario"]),
     (["simulate", "B", "--scenario", "S", "--controller", "fnd,nope"], ["unknown controller nope"]),
+    (["robustness", "B"], ["--scenario"]),
+    (["robustness", "B", "--scenario", "missing.yaml"], ["missing.yaml", "cannot read scenario"]),
+    (["robustness", "B", "--scenario", "S", "--runs-per-cell", "0"], ["--runs-per-cell", "positive integer"]),
 ])
 def test_bad_arguments(args, fragments, capsys, previous_build):
     subst = {"B": previous_build, "U": URDF, "T": TASKS, "S": ROOT / "robots/planar6/scenarios/sim2_regulation.yaml"}
