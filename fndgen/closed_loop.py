@@ -356,19 +356,24 @@ def map_chunks(build, jobs: list, workers: int | None = None, scheduler=None, pr
         for i, (p, s) in enumerate(jobs):
             done(i, run_chunk(build, p, s))
         return out
-    import concurrent.futures as cf
     import multiprocessing
 
-    pool = cf.ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("fork"))
+    pool = multiprocessing.get_context("fork").Pool(min(workers, len(jobs)))
     try:
-        futures = {pool.submit(run_chunk, build, p, s): i for i, (p, s) in enumerate(jobs)}
-        for fut in cf.as_completed(futures):
-            done(futures[fut], fut.result())
+        for i, res in pool.imap_unordered(_indexed_chunk, [(i, build, p, s) for i, (p, s) in enumerate(jobs)]):
+            done(i, res)
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        pool.terminate()         # Ctrl-C or a failed job: stop the workers now, not after their queue
+        pool.join()
         raise
-    pool.shutdown()
+    pool.close()
+    pool.join()
     return out
+
+
+def _indexed_chunk(job):
+    i, build, params, seeds = job
+    return i, run_chunk(build, params, seeds)
 
 
 def progress_bar(label: str, enabled: bool | None = None) -> Progress:

@@ -113,3 +113,30 @@ def test_model_error_is_dropped_and_named(ctrl, tmp_path):
         cl.encode(ctrl, sc)
     res = robustness.sweep(ctrl, sc, [50.0], [1.0], [0], ["fnd"], runs=1, duration=0.01, workers=1)
     assert res["not_modelled"] == ["model_error"] and math.isfinite(res["cells"][0]["share"])
+
+
+def test_ctrl_c_on_the_process_group_keeps_finished_cells(ctrl, built, tmp_path):
+    """A real Ctrl-C (SIGINT to the whole process group, workers included) during a long local-pool sweep:
+    exit 130 at once, one line on stderr, the finished cells in the JSON, no worker left behind."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cl.ClosedLoop(ctrl)                               # the library is cached before the timer starts
+    out = tmp_path / "m.json"
+    proc = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "robustness", str(built("planar6")), "--scenario",
+                             str(SIM2), "--workers", "2", "--json", str(out), "-q"],
+                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(8)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert len(err.strip().splitlines()) == 1 and "finished cells written" in err
+    res = json.loads(out.read_text())
+    assert res["interrupted"] and 0 < len(res["cells"]) < 5 * 20 * 13
+    time.sleep(0.5)
+    with pytest.raises(ProcessLookupError):
+        os.killpg(proc.pid, 0)                        # the group is empty: no worker survived
