@@ -219,23 +219,25 @@ class Summary:
 
 
 def decode(row: np.ndarray, params: np.ndarray, n: int, nt: int, joint_names: list[str]) -> Summary:
+    """The `Summary` of one summary row (`params`: its parameter row)."""
     lay = _layout(n, nt)
 
-    def get(key):
+    def vec(key):
         off, size = lay[f"S_{key}"]
-        return row[off:off + size].copy() if size > 1 or key in ("TAU_MAX", "E_FINAL") else float(row[off])
+        return row[off:off + size].copy()
 
-    state, code, idx = STATES[int(get("STATE"))], int(get("REASON")), int(get("INDEX"))
+    def num(key):
+        return float(row[lay[f"S_{key}"][0]])
+
+    state, code, idx = STATES[int(num("STATE"))], int(num("REASON")), int(num("INDEX"))
     reason = ""
     if code in (1, 2):
-        reason = (f"|{'dq' if code == 1 else 'tau'}| of {joint_names[idx]} = {get('VALUE'):.4g} > "
-                  f"{get('BOUND'):.4g}")
+        reason = f"|{'dq' if code == 1 else 'tau'}| of {joint_names[idx]} = {num('VALUE'):.4g} > {num('BOUND'):.4g}"
     elif code == 7:
         reason = f"controller error: status {idx}"
     elif code:
         reason = REASONS[code]
-    vec = lambda key: np.atleast_1d(get(key))  # noqa: E731
-    return Summary(state, reason, get("T_END"), int(get("ROWS")), vec("TAU_MAX"), vec("ERR_MAX"), vec("V_FINAL"),
+    return Summary(state, reason, num("T_END"), int(num("ROWS")), vec("TAU_MAX"), vec("ERR_MAX"), vec("V_FINAL"),
                    vec("E_FINAL"), vec("Q_FINAL"), vec("DQ_FINAL"), bool(params[lay["P_ESTOP"][0]]))
 
 
