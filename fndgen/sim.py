@@ -438,10 +438,12 @@ def _estop(dq, tau, st: Setup, ctrl) -> str:
     return ""
 
 
-def run_all(ctrl, sc: Scenario, controllers=None, urdf=None, progress=None, **kw) -> dict[str, SimResult]:
-    """Run several controllers (default: the scenario's list, else the five of Table I) on one plant."""
+def run_all(ctrl, sc: Scenario, controllers=None, urdf=None, progress=None, plant=None,
+            **kw) -> dict[str, SimResult]:
+    """Run several controllers (default: the scenario's list, else the five of Table I) on one plant
+    (default `scenario_plant`; e.g. a `fndgen.mujoco_plant.MuJoCoPlant`)."""
     names = controllers or sc.controllers or ctrl.CONTROLLERS
-    rigid = scenario_plant(ctrl, sc, urdf)
+    rigid = plant or scenario_plant(ctrl, sc, urdf)
     setup = resolve(ctrl, sc)
     return {c: simulate(ctrl, sc, c, plant=rigid, setup=setup, progress=progress, **kw) for c in names}
 
