@@ -40,12 +40,23 @@ def _simulate(args) -> int:
         bad = [c for c in names if c not in known]
         if bad:
             raise FndgenError(f"unknown controller {', '.join(bad)} (known: {', '.join(known)}, all)")
+    if args.video is not None and args.video.suffix.lower() not in (".gif", ".mp4"):
+        raise FndgenError(f"--video {args.video}: must end in .gif or .mp4")
     ctrl = Controller(args.build_dir)
     out = args.output or Path("sim") / sc.name
-    results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None)
+    plant = None
+    if args.plant == "mujoco":
+        from .mujoco_plant import scenario_plant
+
+        plant = scenario_plant(ctrl, sc, args.urdf, args.mujoco_integrator, args.mesh_dir)
+    results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None, plant=plant)
     print(report.write_simulation(ctrl, results, out, sc.name, sc.description))
+    if args.video is not None:
+        from .render import video
+
+        video(args.video, sim.find_urdf(sc, args.urdf), ctrl.manifest, results, mesh_dir=args.mesh_dir)
     if not args.quiet:
-        print(f"fndgen: wrote {out}", file=sys.stderr)
+        print(f"fndgen: wrote {out}" + (f" and {args.video}" if args.video is not None else ""), file=sys.stderr)
     return 0
 
 
@@ -85,6 +96,12 @@ def parser() -> argparse.ArgumentParser:
                         f"list, else {', '.join(controllers.TABLE_I)})")
     m.add_argument("-o", "--output", type=Path, help="output folder (default: sim/<scenario name>)")
     m.add_argument("--urdf", type=Path, help="plant URDF (default: robot.urdf of the scenario)")
+    m.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
+                   help="the simulated robot: numeric Pinocchio + RK4 (default) or MuJoCo (docs/mujoco.md)")
+    m.add_argument("--mujoco-integrator", choices=("rk4", "euler", "implicit", "implicitfast"), default="rk4",
+                   help="MuJoCo's integrator for --plant mujoco (step: control_period / substeps)")
+    m.add_argument("--video", type=Path, help="also draw the runs side by side (MuJoCo, offscreen) into a .gif or .mp4")
+    m.add_argument("--mesh-dir", type=Path, help="where the URDF's package:// meshes are (default: beside the URDF)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     m.set_defaults(run=_simulate)
     r = sub.add_parser("paper", help="build planar6 and reproduce the paper's Sims #1-#3 into a report folder")

@@ -13,6 +13,7 @@ step h, the torque held as `qfrc_applied`.
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 from xml.etree import ElementTree
@@ -35,6 +36,7 @@ INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
 
 
 def _mujoco():
+    os.environ.setdefault("MUJOCO_GL", "egl")    # headless offscreen rendering; read when mujoco is imported
     try:
         import mujoco
     except ImportError:

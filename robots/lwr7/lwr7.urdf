@@ -1,7 +1,17 @@
 <?xml version="1.0"?>
 <robot name="lwr7">
   <!-- LWR-III / LBR-iiwa-7-like 7-DOF S-R-S arm (axes z y z y z y z). Parameters are plausible approximations. -->
+  <material name="fndgen_link"><color rgba="0.55 0.62 0.72 1"/></material>
+  <material name="fndgen_joint"><color rgba="0.95 0.55 0.15 1"/></material>
+  <material name="fndgen_tool"><color rgba="0.85 0.15 0.15 1"/></material>
+  <material name="fndgen_base"><color rgba="0.3 0.3 0.3 1"/></material>
   <link name="base">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.055" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.11"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.05" rpy="0 0 0"/>
       <mass value="4"/>
@@ -16,6 +26,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="176" velocity="1.71"/>
   </joint>
   <link name="link1">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.12" rpy="0 0 0"/>
       <mass value="2.7"/>
@@ -30,6 +51,17 @@
     <limit lower="-2.094395" upper="2.094395" effort="176" velocity="1.71"/>
   </joint>
   <link name="link2">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.02 0.08" rpy="0 0 0"/>
       <mass value="2.7"/>
@@ -44,6 +76,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="100" velocity="1.75"/>
   </joint>
   <link name="link3">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.02 0.12" rpy="0 0 0"/>
       <mass value="2.5"/>
@@ -58,6 +101,17 @@
     <limit lower="-2.094395" upper="2.094395" effort="100" velocity="2.27"/>
   </joint>
   <link name="link4">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.08" rpy="0 0 0"/>
       <mass value="2.5"/>
@@ -72,6 +126,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="100" velocity="2.44"/>
   </joint>
   <link name="link5">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.095" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.19"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.11" rpy="0 0 0"/>
       <mass value="1.7"/>
@@ -86,6 +151,12 @@
     <limit lower="-2.094395" upper="2.094395" effort="38" velocity="3.14"/>
   </joint>
   <link name="link6">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.01 0.01" rpy="0 0 0"/>
       <mass value="1.6"/>
@@ -100,6 +171,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="38" velocity="3.14"/>
   </joint>
   <link name="link7">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.039" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.078"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.04" rpy="0 0 0"/>
       <mass value="0.3"/>
@@ -111,5 +193,12 @@
     <child link="tcp"/>
     <origin xyz="0 0 0.078" rpy="0 0 0"/>
   </joint>
-  <link name="tcp"/>
+  <link name="tcp">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.054"/></geometry>
+      <material name="fndgen_tool"/>
+    </visual>
+  </link>
 </robot>

@@ -1,7 +1,18 @@
 <?xml version="1.0"?>
 <robot name="upper17">
   <!-- Humanoid upper body (Rollin' Justin-like): 3-DOF torso + two 7-DOF LWR-like arms. Z up. -->
-  <link name="base"/>
+  <material name="fndgen_link"><color rgba="0.55 0.62 0.72 1"/></material>
+  <material name="fndgen_joint"><color rgba="0.95 0.55 0.15 1"/></material>
+  <material name="fndgen_tool"><color rgba="0.85 0.15 0.15 1"/></material>
+  <material name="fndgen_base"><color rgba="0.3 0.3 0.3 1"/></material>
+  <link name="base">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.4" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.8"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+  </link>
   <joint name="torso1" type="revolute">
     <parent link="base"/>
     <child link="torso_link1"/>
@@ -10,6 +21,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="300" velocity="1.5"/>
   </joint>
   <link name="torso_link1">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.05" rpy="0 0 0"/>
       <mass value="12"/>
@@ -24,6 +46,17 @@
     <limit lower="-1.570796" upper="1.570796" effort="300" velocity="1.5"/>
   </joint>
   <link name="torso_link2">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.2" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.4"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.2" rpy="0 0 0"/>
       <mass value="10"/>
@@ -38,6 +71,22 @@
     <limit lower="-2.094395" upper="2.094395" effort="300" velocity="1.5"/>
   </joint>
   <link name="chest">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0.1 0.16" rpy="-0.558599 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.377359"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 -0.1 0.16" rpy="0.558599 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.377359"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.18" rpy="0 0 0"/>
       <mass value="15"/>
@@ -52,6 +101,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="176" velocity="1.71"/>
   </joint>
   <link name="l_link1">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.12" rpy="0 0 0"/>
       <mass value="2"/>
@@ -66,6 +126,17 @@
     <limit lower="-2.094395" upper="2.094395" effort="176" velocity="1.71"/>
   </joint>
   <link name="l_link2">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.02 0.08" rpy="0 0 0"/>
       <mass value="2"/>
@@ -80,6 +151,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="100" velocity="1.75"/>
   </joint>
   <link name="l_link3">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.02 0.12" rpy="0 0 0"/>
       <mass value="1.8"/>
@@ -94,6 +176,17 @@
     <limit lower="-2.094395" upper="2.094395" effort="100" velocity="2.27"/>
   </joint>
   <link name="l_link4">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.08" rpy="0 0 0"/>
       <mass value="1.8"/>
@@ -108,6 +201,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="100" velocity="2.44"/>
   </joint>
   <link name="l_link5">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.095" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.19"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.11" rpy="0 0 0"/>
       <mass value="1.3"/>
@@ -122,6 +226,12 @@
     <limit lower="-2.094395" upper="2.094395" effort="38" velocity="3.14"/>
   </joint>
   <link name="l_link6">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.01 0.01" rpy="0 0 0"/>
       <mass value="1.2"/>
@@ -136,6 +246,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="38" velocity="3.14"/>
   </joint>
   <link name="l_link7">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.039" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.078"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.04" rpy="0 0 0"/>
       <mass value="0.5"/>
@@ -147,7 +268,14 @@
     <child link="l_tcp"/>
     <origin xyz="0 0 0.078" rpy="0 0 0"/>
   </joint>
-  <link name="l_tcp"/>
+  <link name="l_tcp">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.054"/></geometry>
+      <material name="fndgen_tool"/>
+    </visual>
+  </link>
   <joint name="r1" type="revolute">
     <parent link="chest"/>
     <child link="r_link1"/>
@@ -156,6 +284,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="176" velocity="1.71"/>
   </joint>
   <link name="r_link1">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.12" rpy="0 0 0"/>
       <mass value="2"/>
@@ -170,6 +309,17 @@
     <limit lower="-2.094395" upper="2.094395" effort="176" velocity="1.71"/>
   </joint>
   <link name="r_link2">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.02 0.08" rpy="0 0 0"/>
       <mass value="2"/>
@@ -184,6 +334,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="100" velocity="1.75"/>
   </joint>
   <link name="r_link3">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.02 0.12" rpy="0 0 0"/>
       <mass value="1.8"/>
@@ -198,6 +359,17 @@
     <limit lower="-2.094395" upper="2.094395" effort="100" velocity="2.27"/>
   </joint>
   <link name="r_link4">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.2"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.08" rpy="0 0 0"/>
       <mass value="1.8"/>
@@ -212,6 +384,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="100" velocity="2.44"/>
   </joint>
   <link name="r_link5">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.095" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.19"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 -0.02 0.11" rpy="0 0 0"/>
       <mass value="1.3"/>
@@ -226,6 +409,12 @@
     <limit lower="-2.094395" upper="2.094395" effort="38" velocity="3.14"/>
   </joint>
   <link name="r_link6">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0" rpy="-1.5708 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0.01 0.01" rpy="0 0 0"/>
       <mass value="1.2"/>
@@ -240,6 +429,17 @@
     <limit lower="-2.967060" upper="2.967060" effort="38" velocity="3.14"/>
   </joint>
   <link name="r_link7">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0.039" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.078"/></geometry>
+      <material name="fndgen_link"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.144"/></geometry>
+      <material name="fndgen_joint"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.04" rpy="0 0 0"/>
       <mass value="0.5"/>
@@ -251,5 +451,12 @@
     <child link="r_tcp"/>
     <origin xyz="0 0 0.078" rpy="0 0 0"/>
   </joint>
-  <link name="r_tcp"/>
+  <link name="r_tcp">
+    <!-- visual only: no effect on the dynamics -->
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.054"/></geometry>
+      <material name="fndgen_tool"/>
+    </visual>
+  </link>
 </robot>
