@@ -44,6 +44,10 @@ def _simulate(args) -> int:
         raise FndgenError(f"--video {args.video}: must end in .gif or .mp4")
     ctrl = Controller(args.build_dir)
     out = args.output or Path("sim") / sc.name
+    if args.video is not None:
+        from .render import check
+
+        check()
     plant = None
     if args.plant == "mujoco":
         from .mujoco_plant import scenario_plant

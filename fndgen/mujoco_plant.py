@@ -34,9 +34,10 @@ COMPILER = ('<mujoco><compiler discardvisual="false" fusestatic="false" inertiaf
 
 INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
 
+os.environ.setdefault("MUJOCO_GL", "egl")        # headless offscreen rendering; read when mujoco is imported
+
 
 def _mujoco():
-    os.environ.setdefault("MUJOCO_GL", "egl")    # headless offscreen rendering; read when mujoco is imported
     try:
         import mujoco
     except ImportError:
@@ -45,9 +46,12 @@ def _mujoco():
 
 
 def urdf_text(urdf, mesh_dir=None) -> str:
-    """The URDF's text with the compiler element injected and every mesh filename made absolute:
-    `package://PKG/rest` -> mesh_dir/rest (or, without mesh_dir, the URDF's folder / rest, else its parent's
-    PKG/rest); relative names -> relative to the URDF's folder (or mesh_dir)."""
+    """The URDF's text with the compiler element injected and every mesh filename made absolute.
+
+    `package://PKG/rest` is looked up as mesh_dir/rest or mesh_dir/PKG/rest when mesh_dir is given; else in
+    the URDF's nearest enclosing folder named PKG, then as rest and PKG/rest beside the URDF and one folder
+    up (the usual PKG/urdf/, PKG/meshes/ layout). A relative name is relative to mesh_dir, else to the
+    URDF's folder."""
     urdf = Path(urdf)
     try:
         text = urdf.read_text()
@@ -67,8 +71,11 @@ def urdf_text(urdf, mesh_dir=None) -> str:
         name = match.group(2)
         if name.startswith("package://"):
             pkg, _, rest = name[len("package://"):].partition("/")
-            candidates = [base / rest] if mesh_dir is not None else [base / rest, base.parent / pkg / rest,
-                                                                      base / pkg / rest]
+            if mesh_dir is not None:
+                candidates = [base / rest, base / pkg / rest]
+            else:
+                candidates = [d / rest for d in urdf.resolve().parents if d.name == pkg][:1]
+                candidates += [d / sub for d in (base, base.parent) for sub in (rest, f"{pkg}/{rest}")]
         else:
             candidates = [Path(name) if Path(name).is_absolute() else base / name]
         found = next((c for c in candidates if c.is_file()), None)

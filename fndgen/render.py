@@ -48,45 +48,47 @@ def scene(urdf, manifest: dict, mesh_dir=None):
     return spec, model, qadr
 
 
-def _positions(model, data, qadr, qs) -> np.ndarray:
+def _positions(model, data, qadr, qs) -> tuple[np.ndarray, np.ndarray]:
+    """World positions of all shapes (else bodies) over the configurations qs, and their bounding radii."""
     mujoco = _mujoco()
     pts = []
     for q in qs:
         data.qpos[qadr] = q
         mujoco.mj_kinematics(model, data)
         pts.append(data.geom_xpos.copy() if model.ngeom else data.xpos.copy())
-    return np.concatenate(pts)
+    radii = model.geom_rbound if model.ngeom else np.zeros(model.nbody)
+    return np.concatenate(pts), np.tile(radii, len(pts))
 
 
-def camera(points: np.ndarray, up: np.ndarray, aspect: float):
-    """(position, x axis, y axis, planar) of a fixed camera seeing all `points` with `up` up in the picture."""
+def camera(points: np.ndarray, radii: np.ndarray, up: np.ndarray, aspect: float):
+    """(position, x axis, y axis, planar) of a fixed camera seeing all spheres (points, radii) with `up` up
+    in the picture: along the normal of their plane if they lie in one, else from the side, turned by 35
+    degrees about the vertical and looking 18 degrees down."""
     centre = 0.5 * (points.min(0) + points.max(0))
     spread = points - points.mean(0)
     w, v = np.linalg.eigh(spread.T @ spread)
     planar = w[0] <= 1e-8 * max(w[-1], 1e-300)
-    if planar:
-        f = v[:, 0]
-    else:
-        f = v[:, 0] - (v[:, 0] @ up) * up
-        if np.linalg.norm(f) < 1e-6:
-            f = np.cross(up, [1.0, 0.0, 0.0]) if abs(up[0]) < 0.9 else np.cross(up, [0.0, 1.0, 0.0])
-        f /= np.linalg.norm(f)
-        c, s = math.cos(math.radians(35)), math.sin(math.radians(35))
-        f = c * f + s * np.cross(up, f)                                   # turned about the vertical
-        t = math.radians(18)
-        f = math.cos(t) * f - math.sin(t) * up                           # looking slightly down
+    f = v[:, 0] if planar else v[:, 0] - (v[:, 0] @ up) * up
+    if np.linalg.norm(f) < 1e-6:
+        f = np.cross(up, [1.0, 0.0, 0.0]) if abs(up[0]) < 0.9 else np.cross(up, [0.0, 1.0, 0.0])
     f = f / np.linalg.norm(f)
-    if f.sum() > 0:
+    if f.sum() > 0:                               # a fixed choice between the two sides
         f = -f
+    if not planar:
+        c, s = math.cos(math.radians(35)), math.sin(math.radians(35))
+        f = c * f + s * np.cross(up, f)
+        t = math.radians(18)
+        f = math.cos(t) * f - math.sin(t) * up
+        f = f / np.linalg.norm(f)
     z = -f
     y = up - (up @ z) * z
     y /= np.linalg.norm(y)
     x = np.cross(y, z)
     rel = points - centre
-    half_w, half_h = np.max(np.abs(rel @ x)), np.max(np.abs(rel @ y))
-    depth = np.max(np.abs(rel @ z))
-    dist = 1.2 * max(half_h, half_w / aspect) / math.tan(math.radians(FOVY / 2)) + depth
-    return centre - f * max(dist, 0.5), x, y, planar
+    half_w, half_h = np.max(np.abs(rel @ x) + radii), np.max(np.abs(rel @ y) + radii)
+    depth = np.max(np.abs(rel @ z) + radii)
+    dist = 1.1 * max(half_h, half_w / aspect) / math.tan(math.radians(FOVY / 2)) + depth
+    return centre - f * dist, x, y, planar
 
 
 def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int = 300, fps: float = 20.0,
@@ -102,15 +104,15 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
     times = np.arange(0.0, t_end + 1e-9, 1.0 / fps)
     picks = {c: np.minimum(np.searchsorted(r.t, times - 1e-12), len(r.t) - 1) for c, r in runs.items()}
     sample = np.concatenate([r.q[p] for r, p in ((runs[c], picks[c]) for c in runs)])
-    points = _positions(model, data, qadr, sample)
+    points, radii = _positions(model, data, qadr, sample)
     g = np.asarray(manifest.get("gravity", [0, 0, -9.81]), float)
     up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 0.0, 1.0])
-    pos, x, y, planar = camera(points, up, width / height)
+    pos, x, y, planar = camera(points, radii, up, width / height)
     spec.worldbody.add_camera(name="fndgen_view", pos=pos, xyaxes=np.concatenate([x, y]), fovy=FOVY)
     spec.worldbody.add_light(name="fndgen_key", pos=pos + 2.0 * y, dir=-(np.cross(x, y)) - 0.5 * y,
                              type=int(mujoco.mjtLightType.mjLIGHT_DIRECTIONAL), diffuse=[0.45, 0.45, 0.45])
     if not planar:
-        low = float(np.min(points @ up))
+        low = float(np.min(points @ up - radii))
         spec.add_texture(name="fndgen_grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                          builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.82, 0.82],
                          rgb2=[0.7, 0.7, 0.7], width=256, height=256)
@@ -119,11 +121,7 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
                                 material="fndgen_floor", contype=0, conaffinity=0)
     model = spec.compile()
     data = mujoco.MjData(model)
-    try:
-        renderer = mujoco.Renderer(model, height, width)
-    except Exception as e:  # the GL back ends raise various types
-        raise RenderError(f"MuJoCo's offscreen renderer cannot start ({' '.join(str(e).split()) or type(e).__name__}); "
-                          f"headless rendering needs MUJOCO_GL=egl and libegl1, libgl1-mesa-dri, libegl-mesa0") from None
+    renderer = _renderer(model, height, width)
     font = _font(height)
     with renderer:
         for i in range(len(times)):
@@ -139,6 +137,22 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
                     img = _label(img, f"{controllers.label(c)}{stop}   t = {times[i]:.2f} s", font)
                 tiles.append(img)
             yield np.concatenate(tiles, axis=1)
+
+
+def _renderer(model, height: int, width: int):
+    mujoco = _mujoco()
+    try:
+        return mujoco.Renderer(model, height, width)
+    except Exception as e:  # the GL back ends raise various types
+        raise RenderError(f"MuJoCo's offscreen renderer cannot start ({' '.join(str(e).split()) or type(e).__name__}); "
+                          f"headless rendering needs MUJOCO_GL=egl and libegl1, libgl1-mesa-dri, libegl-mesa0") from None
+
+
+def check() -> None:
+    """Raise `RenderError` unless MuJoCo's offscreen renderer starts here (before a long run is spent)."""
+    mujoco = _mujoco()
+    with _renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8):
+        pass
 
 
 def _font(height):
@@ -173,7 +187,8 @@ def write_video(path, frames, fps: float = 20.0) -> Path:
         if path.suffix.lower() == ".gif":
             from PIL import Image
 
-            ims = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT) for f in frames]
+            ims = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+                   for f in frames]
             if not ims:
                 raise FndgenError(f"{path}: no frames")
             ims[0].save(tmp, format="GIF", save_all=True, append_images=ims[1:], loop=0,
