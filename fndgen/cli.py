@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import controllers
+from . import controllers, scenario
 from .errors import FndgenError
 
 
@@ -48,11 +48,13 @@ def _simulate(args) -> int:
         from .render import check
 
         check()
+    if args.plant is not None or args.mujoco_integrator is not None:
+        sc = sc.with_(plant=args.plant or sc.plant, plant_integrator=args.mujoco_integrator or sc.plant_integrator)
     plant = None
-    if args.plant == "mujoco":
+    if sc.plant == "mujoco":
         from .mujoco_plant import scenario_plant
 
-        plant = scenario_plant(ctrl, sc, args.urdf, args.mujoco_integrator, args.mesh_dir)
+        plant = scenario_plant(ctrl, sc, args.urdf, mesh_dir=args.mesh_dir)
     results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None, plant=plant)
     print(report.write_simulation(ctrl, results, out, sc.name, sc.description))
     if args.video is not None:
@@ -100,10 +102,11 @@ def parser() -> argparse.ArgumentParser:
                         f"list, else {', '.join(controllers.TABLE_I)})")
     m.add_argument("-o", "--output", type=Path, help="output folder (default: sim/<scenario name>)")
     m.add_argument("--urdf", type=Path, help="plant URDF (default: robot.urdf of the scenario)")
-    m.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio",
-                   help="the simulated robot: numeric Pinocchio + RK4 (default) or MuJoCo (docs/mujoco.md)")
-    m.add_argument("--mujoco-integrator", choices=("rk4", "euler", "implicit", "implicitfast"), default="rk4",
-                   help="MuJoCo's integrator for --plant mujoco (step: control_period / substeps)")
+    m.add_argument("--plant", choices=scenario.PLANTS,
+                   help="the simulated robot: numeric Pinocchio + RK4 or MuJoCo (docs/mujoco.md); default: the "
+                        "scenario's plant, else pinocchio")
+    m.add_argument("--mujoco-integrator", choices=scenario.MUJOCO_INTEGRATORS,
+                   help="MuJoCo's integrator (step control_period / substeps); default: the scenario's, else rk4")
     m.add_argument("--video", type=Path, help="also draw the runs side by side (MuJoCo, offscreen) into a .gif or .mp4")
     m.add_argument("--mesh-dir", type=Path, help="where the URDF's package:// meshes are (default: beside the URDF)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

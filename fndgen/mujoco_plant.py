@@ -21,6 +21,8 @@ from xml.etree import ElementTree
 import numpy as np
 
 from .errors import FndgenError
+from .plant import rk4
+from .scenario import MUJOCO_INTEGRATORS
 
 #: Lower bound MuJoCo needs on each body's principal inertias (it refuses zero ones, e.g. planar6's point
 #: masses); each revolute joint of a chain of k bodies sees at most k times this in M(q).
@@ -32,7 +34,7 @@ BOUND_INERTIA = 1e-14
 COMPILER = ('<mujoco><compiler discardvisual="false" fusestatic="false" inertiafromgeom="false" '
             f'balanceinertia="false" boundinertia="{BOUND_INERTIA:g}" strippath="false"/></mujoco>')
 
-INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
+INTEGRATORS = MUJOCO_INTEGRATORS
 
 os.environ.setdefault("MUJOCO_GL", "egl")        # headless offscreen rendering; read when mujoco is imported
 
@@ -173,8 +175,8 @@ class MuJoCoPlant:
 
     def rk4(self, q, dq, tau, h, steps):
         """`steps` steps of length h of MuJoCo's own integrator (`self.integrator`) with tau held."""
-        if callable(tau):
-            raise FndgenError("the MuJoCo plant integrates with a held torque only (hold: zoh)")
+        if callable(tau):      # hold: continuous evaluates the law at every stage: fndgen's RK4 on MuJoCo's q̈
+            return rk4(self.accel, q, dq, tau, h, steps)
         m, d = self.model, self.data
         m.opt.timestep = h
         self._set(q, dq, tau)
@@ -200,9 +202,9 @@ class MuJoCoPlant:
         return np.vstack([jp, jr])[:, self.vadr]
 
 
-def scenario_plant(ctrl, sc, urdf=None, integrator: str = "rk4", mesh_dir=None) -> MuJoCoPlant:
-    """The MuJoCo plant of scenario `sc`: its URDF (or model_error.plant_urdf); per-body scaled model error
-    is a Pinocchio-plant feature."""
+def scenario_plant(ctrl, sc, urdf=None, integrator: str | None = None, mesh_dir=None) -> MuJoCoPlant:
+    """The MuJoCo plant of scenario `sc`: its URDF (or model_error.plant_urdf), integrator `integrator`
+    (default the scenario's plant.integrator); per-body scaled model error is a Pinocchio-plant feature."""
     from .sim import find_urdf
 
     me = sc.model_error
@@ -210,4 +212,4 @@ def scenario_plant(ctrl, sc, urdf=None, integrator: str = "rk4", mesh_dir=None) 
         raise FndgenError(f"{sc.where}: model_error.scale perturbs the Pinocchio plant's bodies; with the MuJoCo "
                           f"plant give model_error.plant_urdf")
     path = me.plant_urdf if me is not None and me.plant_urdf is not None else find_urdf(sc, urdf)
-    return MuJoCoPlant(path, ctrl.manifest, integrator=integrator, mesh_dir=mesh_dir)
+    return MuJoCoPlant(path, ctrl.manifest, integrator=integrator or sc.plant_integrator, mesh_dir=mesh_dir)

@@ -20,6 +20,8 @@ from . import controllers
 from .errors import FndgenError
 
 HOLDS = ("zoh", "continuous")
+PLANTS = ("pinocchio", "mujoco")
+MUJOCO_INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
 LOOP_TYPES = ("first_order", "second_order")
 PROFILES = {"constant": (), "ramp": ("t0", "duration"), "smooth_step": ("t0", "duration"),
             "sine": ("frequency", "phase", "t0")}
@@ -220,6 +222,8 @@ class Scenario:
     model_error: ModelError | None = None
     disturbance: Disturbance | None = None
     emergency_stop: EStop | None = None
+    plant: str = "pinocchio"                     # "pinocchio" or "mujoco" (fndgen.mujoco_plant)
+    plant_integrator: str = "rk4"                # MuJoCo's integrator for plant "mujoco"
     description: str = ""
     path: Path | None = None
 
@@ -269,7 +273,7 @@ def step_variant(sc: Scenario, task: str, offset) -> Scenario:
 class _Parser:
     TOP = {"name", "description", "robot", "duration", "control_period", "substeps", "initial", "reference",
            "gains", "controllers", "wrap_angles", "hold", "torque_limits", "actuation", "friction", "noise",
-           "model_error", "disturbance", "emergency_stop"}
+           "model_error", "disturbance", "emergency_stop", "plant"}
 
     def __init__(self, path):
         self.path = Path(path) if path is not None else None
@@ -374,7 +378,7 @@ class _Parser:
             **init, **ref, gains=self.gains(doc), controllers=self.controllers(doc), wrap_angles=wrap_angles,
             hold=hold, tau_min=tau_min, tau_max=tau_max, actuation=self.actuation(doc), friction=self.friction(doc),
             noise=self.noise(doc), model_error=self.model_error(doc), disturbance=self.disturbance(doc),
-            emergency_stop=self.emergency_stop(doc), description=str(doc.get("description") or ""),
+            emergency_stop=self.emergency_stop(doc), **self.plant(doc), description=str(doc.get("description") or ""),
             path=self.path)
         if hold == "continuous" and (sc.noise is not None or (sc.actuation is not None and sc.actuation != Actuation())):
             self.fail(doc, "hold", "hold: continuous evaluates the law at every RK4 stage and cannot be combined "
@@ -445,6 +449,21 @@ class _Parser:
             self.fail(doc, "controllers", f"unknown controller(s) {', '.join(map(str, bad))} "
                                           f"(known: {', '.join(controllers.REGISTRY)})")
         return ctrls
+
+    def plant(self, doc) -> dict:
+        """`plant: pinocchio | mujoco` or `plant: {engine: mujoco, integrator: rk4 | euler | implicit | implicitfast}`."""
+        p = doc.get("plant")
+        if p is None:
+            return {}
+        p = {"engine": p} if isinstance(p, str) else self.mapping(doc, "plant", {"engine", "integrator"}, "plant")
+        engine, integrator = p.get("engine", "pinocchio"), p.get("integrator", "rk4")
+        where = (doc, "plant") if isinstance(doc["plant"], str) else (p, "engine")
+        if engine not in PLANTS:
+            self.fail(*where, f"plant must be one of {', '.join(PLANTS)}, got {engine!r}")
+        if integrator not in MUJOCO_INTEGRATORS or (integrator != "rk4" and engine != "mujoco"):
+            self.fail(p, "integrator", f"plant integrator must be one of {', '.join(MUJOCO_INTEGRATORS)} for MuJoCo "
+                                       f"(the Pinocchio plant is RK4), got {integrator!r}")
+        return {"plant": engine, "plant_integrator": integrator}
 
     def torque_limits(self, doc):
         lim = doc.get("torque_limits")

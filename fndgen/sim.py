@@ -60,7 +60,12 @@ def find_urdf(sc: Scenario, urdf=None) -> Path:
 
 
 def scenario_plant(ctrl, sc: Scenario, urdf=None) -> PinocchioPlant:
-    """The rigid plant of `sc`: the URDF's model, or its model-error variant (scenario `model_error`)."""
+    """The rigid plant of `sc`: the URDF's model, or its model-error variant (scenario `model_error`);
+    MuJoCo's for scenario `plant: mujoco` (fndgen.mujoco_plant)."""
+    if sc.plant == "mujoco":
+        from .mujoco_plant import scenario_plant as mujoco_scenario_plant
+
+        return mujoco_scenario_plant(ctrl, sc, urdf)
     return plants.build(find_urdf(sc, urdf), ctrl.manifest, sc.model_error, sc.where)
 
 

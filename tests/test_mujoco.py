@@ -271,3 +271,17 @@ def test_cli_video_without_renderer_fails_before_running(built, tmp_path):
                        capture_output=True, text=True, env=env)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
     assert "offscreen renderer cannot start" in p.stderr and not out.exists() and not (tmp_path / "v.gif").exists()
+
+
+def test_scenario_plant_key(planar6):
+    doc = yaml.safe_load(SIM2.read_text())
+    doc["robot"] = {k: str(SIM2.parent / v) for k, v in doc["robot"].items()}
+    sc = scenario.Scenario.from_dict(dict(doc, plant={"engine": "mujoco", "integrator": "euler"}))
+    p = sim.scenario_plant(planar6, sc)
+    assert isinstance(p, mujoco_plant.MuJoCoPlant) and p.integrator == "euler"
+    assert isinstance(sim.scenario_plant(planar6, scenario.Scenario.from_dict(doc)), plants.PinocchioPlant)
+    for bad, fragment in (("bullet", "plant must be one of"), ({"engine": "mujoco", "integrator": "rk2"}, "rk2"),
+                          ({"engine": "pinocchio", "integrator": "euler"}, "Pinocchio plant is RK4"),
+                          ({"engine": "mujoco", "step": 1}, "unknown plant key")):
+        with pytest.raises(FndgenError, match=fragment):
+            scenario.Scenario.from_dict(dict(doc, plant=bad))
