@@ -49,23 +49,31 @@ def scene(urdf, manifest: dict, mesh_dir=None):
 
 
 def _positions(model, data, qadr, qs) -> tuple[np.ndarray, np.ndarray]:
-    """World positions of all shapes (else bodies) over the configurations qs, and their bounding radii."""
+    """World positions of the body origins, and of the corners of every shape's bounding box (else the
+    body origins), over the configurations qs."""
     mujoco = _mujoco()
-    pts = []
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    pts, origins = [], []
     for q in qs:
         data.qpos[qadr] = q
         mujoco.mj_kinematics(model, data)
-        pts.append(data.geom_xpos.copy() if model.ngeom else data.xpos.copy())
-    radii = model.geom_rbound if model.ngeom else np.zeros(model.nbody)
-    return np.concatenate(pts), np.tile(radii, len(pts))
+        origins.append(data.xpos.copy())
+        if not model.ngeom:
+            pts.append(data.xpos.copy())
+            continue
+        aabb = model.geom_aabb.reshape(-1, 6)
+        local = aabb[:, None, :3] + signs[None] * aabb[:, None, 3:]              # geoms x 8 x 3
+        rot = data.geom_xmat.reshape(-1, 3, 3)
+        pts.append((np.einsum("gij,gkj->gki", rot, local) + data.geom_xpos[:, None]).reshape(-1, 3))
+    return np.concatenate(origins), np.concatenate(pts)
 
 
-def camera(points: np.ndarray, radii: np.ndarray, up: np.ndarray, aspect: float):
-    """(position, x axis, y axis, planar) of a fixed camera seeing all spheres (points, radii) with `up` up
-    in the picture: along the normal of their plane if they lie in one, else from the side, turned by 35
+def camera(origins: np.ndarray, points: np.ndarray, up: np.ndarray, aspect: float):
+    """(position, x axis, y axis, planar) of a fixed camera seeing all `points` with `up` up in the picture:
+    along the normal of the body `origins`' plane if they lie in one, else from the side, turned by 35
     degrees about the vertical and looking 18 degrees down."""
     centre = 0.5 * (points.min(0) + points.max(0))
-    spread = points - points.mean(0)
+    spread = origins - origins.mean(0)
     w, v = np.linalg.eigh(spread.T @ spread)
     planar = w[0] <= 1e-8 * max(w[-1], 1e-300)
     f = v[:, 0] if planar else v[:, 0] - (v[:, 0] @ up) * up
@@ -85,8 +93,8 @@ def camera(points: np.ndarray, radii: np.ndarray, up: np.ndarray, aspect: float)
     y /= np.linalg.norm(y)
     x = np.cross(y, z)
     rel = points - centre
-    half_w, half_h = np.max(np.abs(rel @ x) + radii), np.max(np.abs(rel @ y) + radii)
-    depth = np.max(np.abs(rel @ z) + radii)
+    half_w, half_h = np.max(np.abs(rel @ x)), np.max(np.abs(rel @ y))
+    depth = np.max(np.abs(rel @ z))
     dist = 1.1 * max(half_h, half_w / aspect) / math.tan(math.radians(FOVY / 2)) + depth
     return centre - f * dist, x, y, planar
 
@@ -104,15 +112,15 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
     times = np.arange(0.0, t_end + 1e-9, 1.0 / fps)
     picks = {c: np.minimum(np.searchsorted(r.t, times - 1e-12), len(r.t) - 1) for c, r in runs.items()}
     sample = np.concatenate([r.q[p] for r, p in ((runs[c], picks[c]) for c in runs)])
-    points, radii = _positions(model, data, qadr, sample)
+    origins, points = _positions(model, data, qadr, sample)
     g = np.asarray(manifest.get("gravity", [0, 0, -9.81]), float)
     up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 0.0, 1.0])
-    pos, x, y, planar = camera(points, radii, up, width / height)
+    pos, x, y, planar = camera(origins, points, up, width / height)
     spec.worldbody.add_camera(name="fndgen_view", pos=pos, xyaxes=np.concatenate([x, y]), fovy=FOVY)
     spec.worldbody.add_light(name="fndgen_key", pos=pos + 2.0 * y, dir=-(np.cross(x, y)) - 0.5 * y,
                              type=int(mujoco.mjtLightType.mjLIGHT_DIRECTIONAL), diffuse=[0.45, 0.45, 0.45])
     if not planar:
-        low = float(np.min(points @ up - radii))
+        low = float(np.min(points @ up))
         spec.add_texture(name="fndgen_grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                          builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.82, 0.82],
                          rgb2=[0.7, 0.7, 0.7], width=256, height=256)
