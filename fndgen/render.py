@@ -2,7 +2,8 @@
 controllers side by side, written as an animated GIF (Pillow) or MP4 (imageio-ffmpeg).
 
 The scene is the URDF's visual shapes (MuJoCo's URDF compiler, `fndgen.mujoco_plant.urdf_text`) plus a
-light, a sky and, for a robot that moves in 3-D, a floor; all tiles share one fixed camera that looks at
+light, a sky, a translucent green sphere at each position task's reference x_d and, for a robot that
+moves in 3-D, a floor; all tiles share one fixed camera that looks at
 the motion of all runs: along the normal of its plane for a planar robot, else from the side with the
 build's gravity pointing down in the picture. Headless: MuJoCo's EGL back end (MUJOCO_GL=egl, Debian's
 libegl1, libgl1-mesa-dri, libegl-mesa0); `RenderError` when it cannot start.
@@ -127,8 +128,11 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
         spec.add_material(name="fndgen_floor", texrepeat=[8, 8], textures=["", "fndgen_grid"])
         spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[4, 4, 0.1], pos=low * up, zaxis=up,
                                 material="fndgen_floor", contype=0, conaffinity=0)
+    size = 0.015 * float(np.max(points.max(0) - points.min(0)))
+    targets = _targets(spec, model, manifest, size)
     model = spec.compile()
     data = mujoco.MjData(model)
+    targets = [(model.body(f"fndgen_target_{k}").mocapid[0], bid, s, axes) for k, (bid, s, axes) in enumerate(targets)]
     renderer = _renderer(model, height, width)
     font = _font(height)
     with renderer:
@@ -137,6 +141,11 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
             for c, r in runs.items():
                 data.qpos[qadr] = r.q[picks[c][i]]
                 mujoco.mj_kinematics(model, data)
+                if targets:
+                    for mid, bid, sl, axes in targets:
+                        data.mocap_pos[mid] = data.xpos[bid]
+                        data.mocap_pos[mid, axes] = r.x_d[picks[c][i], sl]
+                    mujoco.mj_kinematics(model, data)
                 mujoco.mj_camlight(model, data)
                 renderer.update_scene(data, camera="fndgen_view")
                 img = renderer.render()
@@ -145,6 +154,25 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
                     img = _label(img, f"{controllers.label(c)}{stop}   t = {times[i]:.2f} s", font)
                 tiles.append(img)
             yield np.concatenate(tiles, axis=1)
+
+
+def _targets(spec, model, manifest: dict, size: float) -> list:
+    """A translucent sphere (mocap body) per position task at its reference x_d, the coordinates the task
+    leaves free taken from its frame; [(frame body id, task slice, axes)]. Frames MuJoCo has no body of are
+    left without a marker."""
+    mujoco = _mujoco()
+    out = []
+    for t in manifest["tasks"]:
+        if t["type"] != "position":
+            continue
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, t["frame"])
+        if bid < 0:
+            continue
+        body = spec.worldbody.add_body(name=f"fndgen_target_{len(out)}", mocap=True)
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[size, 0, 0], rgba=[0.1, 0.75, 0.25, 0.4],
+                      contype=0, conaffinity=0)
+        out.append((bid, slice(t["start"], t["stop"]), np.array(["xyz".index(a) for a in t["axes"]], int)))
+    return out
 
 
 def _renderer(model, height: int, width: int):
