@@ -3,7 +3,7 @@
 Nothing here goes through Pinocchio, casadi or the generated C, so it cross-checks both the generated
 dynamics (M(q), C(q, q̇)q̇ + g(q) of (1)) and the Pinocchio plant of `fndgen.plant`. Joints are mapped
 by name to the controller's order; the base is fixed; gravity is the build's. What MuJoCo would add to
-the rigid body of (1) -- joint limits, contacts, armature, damping and friction loss from the URDF -- is
+the rigid body of (1) -- joint limits, contacts, damping and friction loss from the URDF, armature -- is
 switched off, so the two plants model the same system (docs/mujoco.md).
 
 `MuJoCoPlant` has the plant interface of `fndgen.plant` (`accel`, `rk4`, `mass_matrix`, `frame_id`,
@@ -28,9 +28,10 @@ from .scenario import MUJOCO_INTEGRATORS
 #: masses); each revolute joint of a chain of k bodies sees at most k times this in M(q).
 BOUND_INERTIA = 1e-14
 
-#: What the compiler element injected into the URDF says: keep the visual shapes (for pictures) as bodies
-#: of their own links, take masses and inertias only from <inertial> (never from shapes), keep them as
-#: written (no balancing), mesh paths as given (absolute after `urdf_text`).
+#: The compiler element injected into the URDF: keep the visual shapes (for pictures), keep links behind
+#: fixed joints as bodies of their own (frames for wrenches and markers), take masses and inertias only
+#: from <inertial> (never from shapes) as written (no balancing), mesh paths as given (absolute after
+#: `urdf_text`).
 COMPILER = ('<mujoco><compiler discardvisual="false" fusestatic="false" inertiafromgeom="false" '
             f'balanceinertia="false" boundinertia="{BOUND_INERTIA:g}" strippath="false"/></mujoco>')
 
