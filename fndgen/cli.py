@@ -8,7 +8,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from . import controllers
+from . import controllers, scenario
 from .errors import FndgenError
 
 
@@ -111,13 +111,30 @@ def _simulate(args) -> int:
         bad = [c for c in names if c not in known]
         if bad:
             raise FndgenError(f"unknown controller {', '.join(bad)} (known: {', '.join(known)}, all)")
+    if args.video is not None and args.video.suffix.lower() not in (".gif", ".mp4"):
+        raise FndgenError(f"--video {args.video}: must end in .gif or .mp4")
     ctrl = Controller(args.build_dir)
     out = args.output or Path("sim") / sc.name
     writable_folder(out)
-    results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None)
+    if args.video is not None:
+        from .render import check
+
+        check()
+    if args.plant is not None or args.mujoco_integrator is not None:
+        sc = sc.with_(plant=args.plant or sc.plant, plant_integrator=args.mujoco_integrator or sc.plant_integrator)
+    plant = None
+    if sc.plant == "mujoco":
+        from .mujoco_plant import scenario_plant
+
+        plant = scenario_plant(ctrl, sc, args.urdf, mesh_dir=args.mesh_dir)
+    results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None, plant=plant)
     print(report.write_simulation(ctrl, results, out, sc.name, sc.description))
+    if args.video is not None:
+        from .render import video
+
+        video(args.video, sim.find_urdf(sc, args.urdf), ctrl.manifest, results, mesh_dir=args.mesh_dir)
     if not args.quiet:
-        print(f"fndgen: wrote {out}", file=sys.stderr)
+        print(f"fndgen: wrote {out}" + (f" and {args.video}" if args.video is not None else ""), file=sys.stderr)
     return 0
 
 
@@ -164,6 +181,13 @@ def parser() -> argparse.ArgumentParser:
                         f"list, else {', '.join(controllers.TABLE_I)})")
     m.add_argument("-o", "--output", type=Path, help="output folder (default: sim/<scenario name>)")
     m.add_argument("--urdf", type=Path, help="plant URDF (default: robot.urdf of the scenario)")
+    m.add_argument("--plant", choices=scenario.PLANTS,
+                   help="the simulated robot: numeric Pinocchio + RK4 or MuJoCo (docs/mujoco.md); default: the "
+                        "scenario's plant, else pinocchio")
+    m.add_argument("--mujoco-integrator", choices=scenario.MUJOCO_INTEGRATORS,
+                   help="MuJoCo's integrator (step control_period / substeps); default: the scenario's, else rk4")
+    m.add_argument("--video", type=Path, help="also draw the runs side by side (MuJoCo, offscreen) into a .gif or .mp4")
+    m.add_argument("--mesh-dir", type=Path, help="where the URDF's package:// meshes are (default: beside the URDF)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     m.set_defaults(run=_simulate)
     r = sub.add_parser("paper", help="reproduce the paper's Sims #1-#3 (planar6) and the Section VI experiments "

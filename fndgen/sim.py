@@ -60,7 +60,12 @@ def find_urdf(sc: Scenario, urdf=None) -> Path:
 
 
 def scenario_plant(ctrl, sc: Scenario, urdf=None) -> PinocchioPlant:
-    """The rigid plant of `sc`: the URDF's model, or its model-error variant (scenario `model_error`)."""
+    """The rigid plant of `sc`: the URDF's model, or its model-error variant (scenario `model_error`);
+    MuJoCo's for scenario `plant: mujoco` (fndgen.mujoco_plant)."""
+    if sc.plant == "mujoco":
+        from .mujoco_plant import scenario_plant as mujoco_scenario_plant
+
+        return mujoco_scenario_plant(ctrl, sc, urdf)
     return plants.build(find_urdf(sc, urdf), ctrl.manifest, sc.model_error, sc.where)
 
 
@@ -465,10 +470,12 @@ def _estop(dq, tau, st: Setup, ctrl) -> str:
     return ""
 
 
-def run_all(ctrl, sc: Scenario, controllers=None, urdf=None, progress=None, **kw) -> dict[str, SimResult]:
-    """Run several controllers (default: the scenario's list, else the five of Table I) on one plant."""
+def run_all(ctrl, sc: Scenario, controllers=None, urdf=None, progress=None, plant=None,
+            **kw) -> dict[str, SimResult]:
+    """Run several controllers (default: the scenario's list, else the five of Table I) on one plant
+    (default `scenario_plant`; e.g. a `fndgen.mujoco_plant.MuJoCoPlant`)."""
     names = controllers or sc.controllers or ctrl.CONTROLLERS
-    rigid = scenario_plant(ctrl, sc, urdf)
+    rigid = plant or scenario_plant(ctrl, sc, urdf)
     setup = resolve(ctrl, sc)
     return {c: simulate(ctrl, sc, c, plant=rigid, setup=setup, progress=progress, **kw) for c in names}
 
