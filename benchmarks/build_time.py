@@ -39,15 +39,10 @@ def say(msg: str) -> None:
     print(f"build_time: {msg}", file=sys.stderr, flush=True)
 
 
-def files(robot: str):
-    suite = robot_data.suite()
-    return robot_data.suite_files(robot) if robot in suite else robot_files(robot)
-
-
 def time_build(robot: str, scratch: Path, optimisation: str | None = None) -> tuple[float, float]:
     out = scratch / robot
     t0 = time.perf_counter()
-    manifest = pipeline.build(*files(robot), out, compile=False, quiet=True)
+    manifest = pipeline.build(*robot_files(robot), out, compile=False, quiet=True)
     t1 = time.perf_counter()
     codegen.compile_library(out, manifest, optimisation=optimisation)
     t2 = time.perf_counter()

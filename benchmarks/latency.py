@@ -14,7 +14,7 @@ The process (and the harness it starts) is pinned to one core when `os.sched_set
 works; the builds run before the pinning so their compiles can use every core.
 Prints a Markdown table on stdout; progress goes to stderr.
 
-    python benchmarks/latency.py [--robots planar6 lwr7 upper17] [--calls 100000]
+    python benchmarks/latency.py [--robots planar6 lwr7 upper17 panda ...] [--calls 100000]
                                  [--ctypes-calls 20000] [--ref-calls 2000] [--build-root DIR]
 """
 
@@ -43,7 +43,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
 
 import fndgen  # noqa: E402
-from fndgen import codegen, spec as spec_mod  # noqa: E402
+from fndgen import codegen, robot_data, spec as spec_mod  # noqa: E402
 from reference import Reference  # noqa: E402
 
 #: The CMake target's flags plus -march=native (the generated C links no libpinocchio, so it may).
@@ -55,6 +55,9 @@ def say(msg: str) -> None:
 
 
 def robot_files(robot: str) -> tuple[Path, Path]:
+    """A shipped robot's URDF and tasks, or a suite robot's (robots/suite.yaml, URDF from example-robot-data)."""
+    if robot in robot_data.suite():
+        return robot_data.suite_files(robot)
     d = ROOT / "robots" / robot
     return d / f"{robot}.urdf", d / "tasks.yaml"
 
