@@ -14,11 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from . import controllers
+from . import controllers, yaml_lines
 from .errors import FndgenError
-from .spec import _LineLoader, _Map      # the tasks file's YAML loader: mappings remember their key lines
+from .yaml_lines import Map
 
 HOLDS = ("zoh", "continuous")
 PLANTS = ("pinocchio", "mujoco")
@@ -39,7 +38,7 @@ class _Where:
 
     def __call__(self, doc=None, key=None) -> str:
         line = None
-        if isinstance(doc, _Map):
+        if isinstance(doc, Map):
             line = doc.key_lines.get(key, doc.line) if key is not None else doc.line
         return f"{self.file}:{line}" if line else self.file
 
@@ -223,21 +222,7 @@ class Scenario:
     @classmethod
     def load(cls, path) -> "Scenario":
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as e:
-            raise FndgenError(f"{path}: cannot read scenario ({e.strerror})") from None
-        loader = _LineLoader(text)
-        loader.name = str(path)
-        try:
-            doc = loader.get_single_data()
-        except yaml.YAMLError as e:
-            mark = getattr(e, "problem_mark", None)
-            where = f":{mark.line + 1}" if mark is not None else ""
-            problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-            raise FndgenError(f"{path}{where}: malformed YAML ({problem})") from None
-        finally:
-            loader.dispose()
+        doc = yaml_lines.read(path, "scenario")
         return cls.from_dict(doc, path)
 
     @classmethod

@@ -14,9 +14,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from . import yaml_lines
 from .errors import FndgenError
+from .yaml_lines import Map
 
 AXES = ("x", "y", "z")
 EULER = ("euler_xyz", "euler_zyx")
@@ -138,53 +139,9 @@ class RobotSpec:
         }
 
 
-# ----------------------------------------------------------------------------- YAML with lines
-class _LineLoader(yaml.SafeLoader):
-    """SafeLoader whose mappings remember the line of each key (1-based)."""
-
-
-class _Map(dict):
-    line = 0
-    key_lines: dict
-
-
-def _construct_mapping(loader, node, deep=False):
-    loader.flatten_mapping(node)
-    out = _Map()
-    out.line = node.start_mark.line + 1
-    out.key_lines = {}
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        if not isinstance(key, (str, int, float)):
-            raise FndgenError(f"{loader.name}:{key_node.start_mark.line + 1}: a key must be a name, got {key!r}")
-        if key in out:
-            raise FndgenError(f"{loader.name}:{key_node.start_mark.line + 1}: duplicate key '{key}'")
-        out[key] = loader.construct_object(value_node, deep=True)
-        out.key_lines[key] = key_node.start_mark.line + 1
-    return out
-
-
-_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
-def _read_yaml(path: Path) -> _Map:
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise FndgenError(f"{path}: cannot read tasks file ({e.strerror})") from None
-    loader = _LineLoader(text)
-    loader.name = str(path)
-    try:
-        data = loader.get_single_data()
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        line = f":{mark.line + 1}" if mark else ""
-        raise FndgenError(f"{path}{line}: malformed YAML: {e.problem or e.context}") from None
-    except yaml.YAMLError as e:
-        raise FndgenError(f"{path}: malformed YAML: {e}") from None
-    finally:
-        loader.dispose()
-    if not isinstance(data, _Map):
+def _read_yaml(path: Path) -> Map:
+    data = yaml_lines.read(path, "tasks file")
+    if not isinstance(data, Map):
         raise FndgenError(f"{path}: expected a mapping with a 'tasks' list at the top level")
     return data
 
@@ -192,7 +149,7 @@ def _read_yaml(path: Path) -> _Map:
 class _Where:
     """Formats `file:line:` prefixes for errors about one mapping."""
 
-    def __init__(self, path: Path, node: _Map):
+    def __init__(self, path: Path, node: Map):
         self.path, self.node = path, node
 
     def __call__(self, key: str | None = None) -> str:
@@ -230,7 +187,7 @@ def _numbers(raw) -> bool:
     return _is_number(raw) or (isinstance(raw, list) and bool(raw) and all(_numbers(v) for v in raw))
 
 
-def _gain(where: _Where, task: _Map, key: str, dim: int) -> np.ndarray:
+def _gain(where: _Where, task: Map, key: str, dim: int) -> np.ndarray:
     if key not in task:
         where.fail(None, f"task '{task.get('name')}' has no {key} (a scalar, {dim} diagonal values or a {dim}x{dim} matrix)")
     raw = task[key]
@@ -259,7 +216,7 @@ def _gain(where: _Where, task: _Map, key: str, dim: int) -> np.ndarray:
     return m
 
 
-def _damping_ratio(where: _Where, task: _Map, dim: int) -> float | None:
+def _damping_ratio(where: _Where, task: Map, dim: int) -> float | None:
     """ζ of `damping_ratio: ζ` (instead of D): finite, positive, for tasks of dimension ≤ 3."""
     if "damping_ratio" not in task:
         return None
@@ -274,7 +231,7 @@ def _damping_ratio(where: _Where, task: _Map, dim: int) -> float | None:
     return float(z)
 
 
-def _vector(where: _Where, node: _Map, key: str, length: int) -> np.ndarray:
+def _vector(where: _Where, node: Map, key: str, length: int) -> np.ndarray:
     try:
         a = np.asarray(node[key], dtype=float)
     except (TypeError, ValueError):
@@ -308,7 +265,7 @@ def _configuration(model, values: dict[str, float]):
     return q
 
 
-def _axes(w: _Where, raw: _Map, tname: str) -> tuple[str, ...]:
+def _axes(w: _Where, raw: Map, tname: str) -> tuple[str, ...]:
     axes = raw.get("axes", list(AXES))
     if (not isinstance(axes, list) or not axes or any(not isinstance(a, str) or a not in AXES for a in axes)
             or len(set(axes)) != len(axes)):
@@ -316,7 +273,7 @@ def _axes(w: _Where, raw: _Map, tname: str) -> tuple[str, ...]:
     return tuple(axes)
 
 
-def _frame(w: _Where, raw: _Map, key: str, tname: str, model) -> str:
+def _frame(w: _Where, raw: Map, key: str, tname: str, model) -> str:
     frame = raw.get(key)
     if not isinstance(frame, str) or not model.existFrame(frame):
         known_frames = sorted({f.name for f in model.frames if f.name != "universe"})
@@ -346,7 +303,7 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
     gravity = _vector(top, doc, "gravity", 3) if "gravity" in doc else np.array([0.0, 0.0, -9.81])
 
     locked = doc.get("locked_joints") or {}
-    if locked and not isinstance(locked, _Map):
+    if locked and not isinstance(locked, Map):
         top.fail("locked_joints", "'locked_joints' must map joint names to values")
     at = _Where(tasks_path, locked)
     full_names = list(full.names)[1:]
@@ -387,7 +344,7 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
     joint_units = {j: ("m" if t == "prismatic" else "rad") for j, t in zip(joint_names, joint_types)}
     joint_angular = {j: t == "continuous" for j, t in zip(joint_names, joint_types)}
     for raw in raw_tasks:
-        if not isinstance(raw, _Map):
+        if not isinstance(raw, Map):
             top.fail("tasks", "each task must be a mapping with name, type and gains")
         w = _Where(tasks_path, raw)
         tname = raw.get("name")
