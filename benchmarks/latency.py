@@ -206,9 +206,14 @@ def main(argv=None) -> int:
             ctrl, ref, st = ctrls[r], refs[r], states[r]
             n = ctrl.n
             zeros = np.zeros(n)
+
+            def ref_fnd(q, dq, x_d, dx_d, ddx_d):
+                """The reference FND with the tasks file's D, ratio-damped blocks at Ω_ii(q) (docs/damping.md)."""
+                D = ref.ratio_damping(ref.K, ref.quantities(q, dq)["Omega"]) if any(ref.damping_ratios) else ref.D
+                return ref.fnd(q, dq, x_d, dx_d, ddx_d, zeros, zeros, 0, ref.K, D)
+
             # Same controller? compare the compiled C with the reference on the first states.
-            err = max(float(np.max(np.abs(ctrl.fnd(*s) - ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D)))
-                            / max(1.0, float(np.max(np.abs(ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D))))))
+            err = max(float(np.max(np.abs(ctrl.fnd(*s) - ref_fnd(*s))) / max(1.0, float(np.max(np.abs(ref_fnd(*s))))))
                       for s in st[:50])
             say(f"{r}: running the C harness, {args.calls} calls")
             out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{r}.bin")],
@@ -217,7 +222,7 @@ def main(argv=None) -> int:
             say(f"{r}: ctypes, {args.ctypes_calls} calls")
             py_med = median_call_us(ctrl.fnd, st, args.ctypes_calls)
             say(f"{r}: numeric reference, {args.ref_calls} calls")
-            ref_med = median_call_us(lambda *s: ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D), st, args.ref_calls)
+            ref_med = median_call_us(ref_fnd, st, args.ref_calls)
             rows.append((r, n, c_med, c_p99, c_max, py_med, ref_med, err))
 
     print(f"<!-- {cpu_model()}; {pinned}; Python {platform.python_version()}; "
