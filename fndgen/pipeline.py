@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -16,6 +17,7 @@ import numpy as np
 from . import codegen, dynamics, spec as spec_mod, tasks as tasks_mod
 from .errors import FndgenError
 from .laws import LawInputs, TaskSpaceDynamics, entry_points, observer
+from .manifest import Manifest
 
 #: σ_min(J(q0)) below this is reported as a singular reference configuration.
 SINGULAR_THRESHOLD = 1e-6
@@ -99,8 +101,20 @@ def _make_staging_folder(out: Path) -> Path:
     return tmp
 
 
+def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, qp: bool = False) -> Manifest:
+    """Every emitted file of the build into `outdir` (codegen, and with `qp` the embedded QP solver),
+    then manifest.json, written once from both parts."""
+    manifest, ctx = codegen.generate(spec, entries, observer_kernels, outdir)
+    if qp:
+        from . import qp as qp_mod
+
+        manifest = dataclasses.replace(manifest, qp=qp_mod.emit_solver(outdir, spec, ctx, manifest))
+    manifest.write(outdir)
+    return manifest
+
+
 def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False,
-          optimisation: str | None = None) -> dict:
+          optimisation: str | None = None) -> Manifest:
     """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`;
     `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level."""
     out = Path(out)
@@ -113,16 +127,16 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
         if problem:
             raise FndgenError(problem)
         entries = entry_points(ts, LawInputs.symbols(spec.dof))
-        _say(f"generating C ({time.monotonic() - start:.1f} s)", quiet)
-        manifest = codegen.generate(spec, entries, observer.kernels(ts), tmp)
+        _say(f"generating C{' and the embedded OSQP solver' if qp else ''} ({time.monotonic() - start:.1f} s)", quiet)
+        manifest = generate(spec, entries, observer.kernels(ts), tmp, qp=qp)
         if compile:
-            _say(f"compiling {len(manifest['sources'])} C files ({time.monotonic() - start:.1f} s)", quiet)
+            _say(f"compiling {len(manifest.sources)} C files ({time.monotonic() - start:.1f} s)", quiet)
             codegen.compile_library(tmp, manifest, optimisation=optimisation)
-        if qp:
-            from . import qp as qp_mod
+            if qp:
+                from . import qp as qp_mod
 
-            _say(f"emitting the embedded OSQP solver ({time.monotonic() - start:.1f} s)", quiet)
-            manifest = qp_mod.add_to_build(tmp, spec, manifest, compile=compile)
+                _say(f"compiling the embedded OSQP solver ({time.monotonic() - start:.1f} s)", quiet)
+                qp_mod.compile_qp_library(tmp, manifest)
         _swap_in(tmp, out)
     except OSError as e:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -24,6 +24,7 @@ from typing import Protocol
 import numpy as np
 
 from .errors import FndgenError
+from .manifest import Manifest
 
 
 class Plant(Protocol):
@@ -65,7 +66,7 @@ def rk4(accel, q, dq, tau, h, steps):
     return q, dq
 
 
-def _load_model(urdf, manifest: dict):
+def _load_model(urdf, manifest: Manifest):
     import pinocchio as pin
 
     urdf = Path(urdf)
@@ -75,7 +76,7 @@ def _load_model(urdf, manifest: dict):
         model = pin.buildModelFromUrdf(str(urdf))
     except Exception as e:  # pinocchio raises plain exceptions on bad files
         raise FndgenError(f"{urdf}: cannot load URDF ({str(e).splitlines()[0] if str(e) else type(e).__name__})")
-    locked = manifest.get("locked_joints") or {}
+    locked = manifest.locked_joints
     if locked:
         missing = [j for j in locked if not model.existJointName(j)]
         if missing:
@@ -84,9 +85,9 @@ def _load_model(urdf, manifest: dict):
         for j, v in locked.items():
             q_ref[model.joints[model.getJointId(j)].idx_q] = v
         model = pin.buildReducedModel(model, [model.getJointId(j) for j in locked], q_ref)
-    model.gravity.linear = np.array(manifest.get("gravity", [0, 0, -9.81]), float)
+    model.gravity.linear = np.array(manifest.gravity, float)
     names = [model.names[i] for i in range(1, model.njoints)]
-    want = [j["name"] for j in manifest["joints"]]
+    want = [j["name"] for j in manifest.joints]
     shapes = [(model.joints[i].nq, model.joints[i].nv) for i in range(1, model.njoints)]
     odd = [nm for nm, s in zip(names, shapes) if s not in ((1, 1), (2, 1))]
     if names != want or odd:
@@ -98,7 +99,7 @@ def _load_model(urdf, manifest: dict):
 class PinocchioPlant:
     """Numeric Pinocchio rigid-body dynamics of a URDF in the controller's angle coordinates."""
 
-    def __init__(self, urdf, manifest: dict, model=None):
+    def __init__(self, urdf, manifest: Manifest, model=None):
         import pinocchio as pin
 
         self.pin = pin
@@ -159,7 +160,7 @@ def _ratio(a, b) -> float:
     return float(np.linalg.norm(a) / nb) if nb > 0 else float("nan")
 
 
-def perturbed(plant: PinocchioPlant, scale: float, seed: int, manifest: dict) -> PinocchioPlant:
+def perturbed(plant: PinocchioPlant, scale: float, seed: int, manifest: Manifest) -> PinocchioPlant:
     """A copy of `plant` whose bodies (Pinocchio's, fixed links merged) have mass, centre of mass (the
     vector) and rotational inertia about the centre of mass each scaled by its own factor drawn uniformly
     in [1 - scale, 1 + scale]; a positive factor on I_com keeps it a valid inertia."""
@@ -175,7 +176,7 @@ def perturbed(plant: PinocchioPlant, scale: float, seed: int, manifest: dict) ->
     return out
 
 
-def build(urdf, manifest: dict, model_error=None, where: str = "") -> PinocchioPlant:
+def build(urdf, manifest: Manifest, model_error=None, where: str = "") -> PinocchioPlant:
     """The rigid plant of a scenario: the controller's URDF, or a model-error variant of it."""
     if model_error is not None and model_error.plant_urdf is not None:
         try:

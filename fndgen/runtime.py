@@ -8,7 +8,6 @@ exposes every entry point with shape-checked numpy arguments.
 from __future__ import annotations
 
 import ctypes
-import json
 import os
 from pathlib import Path
 
@@ -17,21 +16,18 @@ import numpy as np
 from . import codegen, controllers
 from .bridge_build import cache_root
 from .errors import ControllerStatusError, FndgenError
+from .manifest import EntryPointInfo, Manifest
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
-#: What the runtime reads from a build's manifest.
-_MANIFEST_KEYS = ("name", "dof", "library", "sources", "entry_points", "default_gains", "tasks", "joints", "q0")
-
-
-def _library_path(folder: Path, manifest: dict) -> Path:
-    lib = folder / manifest["library"]
-    sources = [folder / s for s in manifest["sources"]]
+def _library_path(folder: Path, manifest: Manifest) -> Path:
+    lib = folder / manifest.library
+    sources = [folder / s for s in manifest.sources]
     if lib.exists() and all(not s.exists() or lib.stat().st_mtime >= s.stat().st_mtime for s in sources):
         return lib
-    digest = codegen.sources_digest(folder, manifest["sources"])
-    cached = cache_root() / "libs" / f"{manifest['name']}-{digest}" / manifest["library"]
+    digest = codegen.sources_digest(folder, manifest.sources)
+    cached = cache_root() / "libs" / f"{manifest.name}-{digest}" / manifest.library
     if not cached.exists():
         cached.parent.mkdir(parents=True, exist_ok=True)
         codegen.compile_library(folder, manifest, target=cached)
@@ -41,17 +37,17 @@ def _library_path(folder: Path, manifest: dict) -> Path:
 class EntryPoint:
     """One compiled function: inputs (arrays or scalars) -> outputs (numpy arrays)."""
 
-    def __init__(self, lib: ctypes.CDLL, info: dict, status_names: dict | None = None):
-        self.name, self.c_name = info["name"], info["c_name"]
+    def __init__(self, lib: ctypes.CDLL, info: EntryPointInfo, status_names: dict | None = None):
+        self.name, self.c_name = info.name, info.c_name
         self.status_names = status_names or {}
-        self.inputs = [(p["name"], tuple(p["shape"])) for p in info["inputs"]]
-        self.outputs = [(p["name"], tuple(p["shape"])) for p in info["outputs"]]
+        self.inputs = [(p.name, tuple(p.shape)) for p in info.inputs]
+        self.outputs = [(p.name, tuple(p.shape)) for p in info.outputs]
         self._fn = getattr(lib, self.c_name)
         self._fn.restype = ctypes.c_int
         self._fn.argtypes = [ctypes.c_double if shape == (1, 1) else _DOUBLE_P for _, shape in self.inputs] + \
                             [_DOUBLE_P] * len(self.outputs)
         self._batch = None
-        if info.get("batch"):
+        if info.batch:
             self._batch = getattr(lib, self.c_name + "_batch")
             self._batch.restype = ctypes.c_int
             self._batch.argtypes = [ctypes.c_int] + self._fn.argtypes
@@ -156,8 +152,8 @@ class Observer:
     """The generated momentum observer (docs/observer.md): `<robot>_observer_init/_step` on a state
     buffer owned by this object, K_O (per joint, a scalar is broadcast) and dt fixed at construction."""
 
-    def __init__(self, lib: ctypes.CDLL, manifest: dict, K_O, dt: float, status_names: dict):
-        info, n = manifest["observer"], manifest["dof"]
+    def __init__(self, lib: ctypes.CDLL, manifest: Manifest, K_O, dt: float, status_names: dict):
+        info, n = manifest.observer, manifest.dof
         self.n, self.status_names = n, status_names
         self.K_O = np.ascontiguousarray(np.broadcast_to(np.asarray(K_O, dtype=float), (n,)))
         self.dt = float(dt)
@@ -225,44 +221,34 @@ class Controller:
 
     def __init__(self, path):
         self.path = Path(path)
-        manifest_path = self.path / codegen.MANIFEST
         if not self.path.is_dir():
             raise FndgenError(f"{self.path}: no such build folder")
-        try:
-            self.manifest = json.loads(manifest_path.read_text())
-        except OSError:
-            raise FndgenError(f"{self.path}: no {codegen.MANIFEST}; not an fndgen build folder") from None
-        except ValueError as e:
-            raise FndgenError(f"{manifest_path}: not valid JSON ({e})") from None
-        if not isinstance(self.manifest, dict) or self.manifest.get("generator") != codegen.GENERATOR:
-            raise FndgenError(f"{self.path}: {codegen.MANIFEST} was not written by fndgen")
-        missing = [k for k in _MANIFEST_KEYS if k not in self.manifest]
-        if missing:
-            raise FndgenError(f"{manifest_path}: incomplete fndgen manifest (no {', '.join(missing)})")
-        lost = [s for s in self.manifest["sources"] if not (self.path / s).is_file()]
-        if lost and not (self.path / self.manifest["library"]).is_file():
+        self.manifest = Manifest.load(self.path)
+        manifest_path = self.path / codegen.MANIFEST
+        lost = [s for s in self.manifest.sources if not (self.path / s).is_file()]
+        if lost and not (self.path / self.manifest.library).is_file():
             raise FndgenError(f"{self.path}: build folder is incomplete: {', '.join(lost[:3])}"
-                              f"{' ...' if len(lost) > 3 else ''} missing and no {self.manifest['library']}")
+                              f"{' ...' if len(lost) > 3 else ''} missing and no {self.manifest.library}")
         self.library_path = _library_path(self.path, self.manifest)
         try:
             self._lib = ctypes.CDLL(os.fspath(self.library_path))
-            names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.get("status_codes", {}).items()}
-            self.functions = {e["name"]: EntryPoint(self._lib, e, names) for e in self.manifest["entry_points"]}
+            names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.status_codes.items()}
+            self.functions = {e.name: EntryPoint(self._lib, e, names) for e in self.manifest.entry_points}
         except (OSError, AttributeError, KeyError, TypeError) as e:
             raise FndgenError(f"{self.library_path}: does not match {manifest_path} ({e})") from None
-        self.n = self.manifest["dof"]
-        self.K0 = np.array(self.manifest["default_gains"]["K"])
-        self.D0 = np.array(self.manifest["default_gains"]["D"])
-        self.task_slices = [slice(t["start"], t["stop"]) for t in self.manifest["tasks"]]
-        self.task_names = [t["name"] for t in self.manifest["tasks"]]
+        self.n = self.manifest.dof
+        self.K0, self.D0 = self.manifest.gains()
+        self.task_slices = [slice(t["start"], t["stop"]) for t in self.manifest.tasks]
+        self.task_names = [t["name"] for t in self.manifest.tasks]
         self._off_block = np.ones((self.n, self.n), dtype=bool)
         for s in self.task_slices:
             self._off_block[s, s] = False
 
     def __repr__(self):
-        return f"<fndgen.Controller {self.manifest['name']}: {self.n} DOF, tasks {', '.join(self.task_names)}>"
+        return f"<fndgen.Controller {self.manifest.name}: {self.n} DOF, tasks {', '.join(self.task_names)}>"
 
-    def _gains(self, K, D):
+    def gains(self, K=None, D=None) -> tuple[np.ndarray, np.ndarray]:
+        """(K, D) checked as the laws take them: n x n, block-diagonal per task (26)-(27); None: the defaults."""
         gains = []
         for label, G, G0 in (("K", K, self.K0), ("D", D, self.D0)):
             try:
@@ -279,6 +265,24 @@ class Controller:
     def _zeros(self, v):
         return np.zeros(self.n) if v is None else v
 
+    def law_inputs(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None) -> tuple:
+        """(q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D) as the closed-form laws and the QP data
+        take them: float vectors of length n (F_ext, tau_ext default to zero), alpha 0 or 1 (25), K and D
+        checked by `gains`. Values are not checked for finiteness (the C returns a status)."""
+        if alpha not in (0, 1):
+            raise ValueError(f"alpha must be 0 or 1 (25), got {alpha!r}")
+        vectors = []
+        for label, v in (("q", q), ("dq", dq), ("x_d", x_d), ("dx_d", dx_d), ("ddx_d", ddx_d),
+                         ("F_ext", self._zeros(F_ext)), ("tau_ext", self._zeros(tau_ext))):
+            try:
+                a = np.asarray(v, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise ValueError(f"{label} must be {self.n} numbers, got {v!r:.60}") from None
+            if a.shape != (self.n,):
+                raise ValueError(f"{label} must have shape ({self.n},), got {np.shape(v)}")
+            vectors.append(a)
+        return (*vectors, float(alpha), *self.gains(K, D))
+
     def fnd(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None):
         """FND torque τ of (25)."""
         return self._law("fnd", q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
@@ -286,7 +290,7 @@ class Controller:
     def _law(self, name, q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D, extra=()):
         if alpha not in (0, 1):
             raise ValueError(f"alpha must be 0 or 1 (25), got {alpha!r}")
-        K, D = self._gains(K, D)
+        K, D = self.gains(K, D)
         return self.functions[name](q, dq, x_d, dx_d, ddx_d, self._zeros(F_ext), self._zeros(tau_ext), alpha, K, D,
                                     *extra)
 
@@ -298,7 +302,7 @@ class Controller:
         """Ω_d(q_ref) for inverse dynamics #2: given directly, or computed at q_ref (default q0)."""
         if Omega_d_ref is not None:
             return np.asarray(Omega_d_ref, dtype=float)
-        return self.inertia(self.manifest["q0"] if q_ref is None else q_ref)[1]
+        return self.inertia(self.manifest.q0 if q_ref is None else q_ref)[1]
 
     def id2(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None, q_ref=None,
             Omega_d_ref=None):
@@ -308,7 +312,7 @@ class Controller:
 
     def pdplus(self, q, dq, x_d, dx_d, ddx_d, K=None, D=None):
         """Task-space PD+ (Table I)."""
-        K, D = self._gains(K, D)
+        K, D = self.gains(K, D)
         return self.functions["pdplus"](q, dq, x_d, dx_d, ddx_d, K, D)
 
     def nullspace(self, q, dq, x_d, dx_d, ddx_d, F_ext=None, tau_ext=None, alpha=0, K=None, D=None):
@@ -316,25 +320,20 @@ class Controller:
         α(ĴᵀF_ext − τ_ext), so each level feels only its own F_ext,i (docs/nullspace.md)."""
         return self._law("nullspace", q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
 
-    def fnd_qp(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, metric="fnd", F_ext=None,
-               tau_ext=None, alpha=0, K=None, D=None, warm_start=True, **kw):
-        """Torque-limited FND (docs/qp.md) with Python OSQP on the generated QP data: (tau, status)."""
-        from .qp import fnd_qp
+    def qp(self, metric="fnd", solver="auto", **options):
+        """The torque-limited QP (docs/qp.md) with `solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext,
+        tau_ext, alpha, K, D) -> (tau, status)`: metric "fnd" (W = Omega_d) or "identity" (W = I); solver
+        "embedded" (the C of a --qp build), "osqp" (Python OSQP on the compiled QP data) or "auto"
+        (embedded when the build has it). Options: settings, warm_start, polish, joint_limits."""
+        from . import qp
 
-        return fnd_qp(self, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric, F_ext, tau_ext, alpha, K, D,
-                      warm_start, **kw)
-
-    def embedded_qp(self):
-        """The embedded C QP solver of a build made with `--qp` (one instance per build, not re-entrant)."""
-        from .qp import EmbeddedQP
-
-        return EmbeddedQP(self.path, self.manifest)
+        return qp.make(self, metric, solver, **options)
 
     def observer(self, K_O, dt):
         """A momentum observer of τ_ext and F_ext (docs/observer.md) running the generated C."""
-        if "observer" not in self.manifest:
+        if self.manifest.observer is None:
             raise FndgenError(f"{self.path}: this build has no observer; rebuild it with this fndgen")
-        names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest["observer"]["status_codes"].items()}
+        names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.observer["status_codes"].items()}
         return Observer(self._lib, self.manifest, K_O, dt, names)
 
     def dynamics(self, q, dq):
@@ -369,7 +368,7 @@ class Controller:
         (kind "law") with the gains (and id2's Omega_d_ref) checked and converted once: the same C call as
         `controller(name)(...)`, for loops that call it every sample."""
         law = self.controller(name).__name__
-        K, D = self._gains(K, D)
+        K, D = self.gains(K, D)
         ep = self.functions[law]
         fixed = {"K": K, "D": D}
         if law == "id2":
@@ -402,7 +401,7 @@ class Controller:
 
     def storage(self, q, dq, x_d, dx_d, K=None):
         """Per-task summands of V (30)."""
-        K, _ = self._gains(K, None)
+        K, _ = self.gains(K, None)
         return self.functions["storage"](q, dq, x_d, dx_d, K)
 
     def forward_dynamics(self, q, dq, tau):

@@ -18,6 +18,7 @@ import yaml
 
 from . import controllers
 from .errors import FndgenError
+from .manifest import Manifest
 from .spec import _LineLoader, _Map      # the tasks file's YAML loader: mappings remember their key lines
 
 HOLDS = ("zoh", "continuous")
@@ -615,9 +616,9 @@ class Setup:
         return x, dx, ddx
 
 
-def joint_limits(manifest: dict, key: str) -> np.ndarray:
+def joint_limits(manifest: Manifest, key: str) -> np.ndarray:
     """Per-joint URDF `velocity` or `effort` limits; missing, non-finite or <= 0 means none (inf)."""
-    v = np.array([j.get(key) if j.get(key) is not None else math.inf for j in manifest["joints"]], float)
+    v = np.array([j.get(key) if j.get(key) is not None else math.inf for j in manifest.joints], float)
     return np.where(np.isfinite(v) & (v > 0), v, math.inf)
 
 
@@ -651,7 +652,7 @@ def resolve(ctrl, sc: Scenario) -> Setup:
             raise FndgenError(f"{where}: {what} must have {n} entries (or be one number), got {v.size}")
         return v
 
-    q0 = np.array(ctrl.manifest["q0"], float)
+    q0 = np.array(ctrl.manifest.q0, float)
     q_d0 = nvec(sc.q_d0, "reference.q_d0", q0)
     q_init = nvec(sc.q_init, "initial.q", q_d0)
     if sc.q_offset is not None:

@@ -187,7 +187,7 @@ def load_result(npz) -> SimResult:
 
 def _coord_names(ctrl) -> list[str]:
     out = []
-    for t in ctrl.manifest["tasks"]:
+    for t in ctrl.manifest.tasks:
         if t["dim"] == 1:
             out.append(t["name"])
         else:
@@ -343,7 +343,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
              f"diverged at t = {t_div:.3f} s ({reason})" if diverged else "")
     cut = slice(0, k_end)
     return SimResult(controller=controller, scenario=sc.name, task_names=list(ctrl.task_names),
-                     coord_names=_coord_names(ctrl), joint_names=[j["name"] for j in ctrl.manifest["joints"]],
+                     coord_names=_coord_names(ctrl), joint_names=[j["name"] for j in ctrl.manifest.joints],
                      t=t_arr[cut], **{k: v[cut] for k, v in rec.items()}, V=V[cut], S_max=S_max[cut],
                      dissipation=diss[cut], diverged=diverged, t_diverged=t_div, reason=reason,
                      estop=stopped, t_estop=t_stop, estop_reason=stop_reason,
@@ -401,10 +401,11 @@ def limited_law(ctrl, controller: str, tau_min=None, tau_max=None):
             return np.clip(ctrl.fnd(q, dq, x_d, dx_d, ddx_d, K=K, D=D), lo, hi)
 
         return law, "clip", lo, hi, statuses
-    solve, solver = (ctrl.embedded_qp().solve, "embedded C") if "qp" in ctrl.manifest else (ctrl.fnd_qp, "python OSQP")
+    qp = ctrl.qp(metric)
+    solver = {"embedded": "embedded C", "osqp": "python OSQP"}[qp.solver]
 
     def law(q, dq, x_d, dx_d, ddx_d, K=None, D=None):
-        tau, status = solve(q, dq, x_d, dx_d, ddx_d, lo, hi, metric=metric, K=K, D=D)
+        tau, status = qp.solve(q, dq, x_d, dx_d, ddx_d, lo, hi, K=K, D=D)
         statuses.append(status)
         return tau
 
@@ -438,7 +439,7 @@ def _law_at(law, t0, dt, sub, st, ext):
 
 
 def _angle_coordinates(ctrl):
-    idx = [i for t, s in zip(ctrl.manifest["tasks"], ctrl.task_slices)
+    idx = [i for t, s in zip(ctrl.manifest.tasks, ctrl.task_slices)
            for i, angular in zip(range(s.start, s.stop), t["angular"]) if angular]
     return np.array(idx, dtype=int) if idx else None
 
@@ -461,7 +462,7 @@ def _estop(dq, tau, st: Setup, ctrl) -> str:
         over = np.nonzero(np.abs(val) > bound)[0]
         if len(over):
             j = int(over[0])
-            return f"|{what}| of {ctrl.manifest['joints'][j]['name']} = {abs(val[j]):.4g} > {bound[j]:.4g}"
+            return f"|{what}| of {ctrl.manifest.joints[j]['name']} = {abs(val[j]):.4g} > {bound[j]:.4g}"
     return ""
 
 

@@ -61,7 +61,7 @@ def test_ideal_default_is_the_plain_loop(ctrl, tmp_path):
     r = run(ctrl, sc)
     st = scenario.resolve(ctrl, sc)
     model = pin.buildModelFromUrdf(str(URDF))
-    model.gravity.linear = np.array(ctrl.manifest["gravity"], float)
+    model.gravity.linear = np.array(ctrl.manifest.gravity, float)
     data = model.createData()
     q, dq, h = st.q_init.copy(), st.dq_init.copy(), sc.control_period / sc.substeps
     for k in range(len(r.t)):
@@ -145,7 +145,7 @@ def test_second_order_loop_in_the_sim(ctrl, tmp_path):
 
 def test_pure_delay_and_saturation(ctrl, tmp_path):
     """Without a loop the applied torque is the command k samples earlier, clipped at +-scale * effort."""
-    effort = np.array([j["effort"] for j in ctrl.manifest["joints"]])
+    effort = np.array([j["effort"] for j in ctrl.manifest.joints])
     sc = make(tmp_path, actuation={"delay": 3, "saturation": {"scale": 0.02}})     # +-10 N(m): active
     r = run(ctrl, sc)
     shifted = np.vstack([np.repeat(r.tau[:1], 3, axis=0), r.tau[:-3]])
@@ -210,7 +210,7 @@ def test_scaled_model(ctrl, rigid):
         ev = np.linalg.eigvalsh(I)
         assert ev[0] >= 0 and ev[2] <= ev[0] + ev[1] + 1e-12                      # a physical inertia
         model.inertias[i] = pin.Inertia(b.mass * f[i - 1, 0], b.lever * f[i - 1, 1], b.inertia * f[i - 1, 2])
-    q = np.array(ctrl.manifest["q0"])
+    q = np.array(ctrl.manifest.q0)
     M = pin.crba(model, model.createData(), q)
     M = np.triu(M) + np.triu(M, 1).T
     np.testing.assert_allclose(p.mass_matrix(q), M, rtol=1e-13, atol=1e-13)
@@ -330,7 +330,7 @@ def test_emergency_stop(ctrl, tmp_path, which):
     sc = make(tmp_path, emergency_stop={which: bound})
     r = run(ctrl, sc)
     assert r.estop and not r.diverged and len(r.t) == k + 1 and r.t_estop == free.t[k]
-    name = ctrl.manifest["joints"][j]["name"]
+    name = ctrl.manifest.joints[j]["name"]
     assert r.estop_reason.startswith(f"|{'dq' if which == 'velocity' else 'tau'}| of {name} = ")
     np.testing.assert_array_equal(r.q, free.q[:k + 1])
     r.save(tmp_path)
@@ -340,8 +340,8 @@ def test_emergency_stop(ctrl, tmp_path, which):
 
 def test_emergency_stop_defaults_to_urdf_limits(ctrl, tmp_path):
     st = scenario.resolve(ctrl, make(tmp_path, emergency_stop={"velocity_scale": 0.5}))
-    np.testing.assert_array_equal(st.dq_stop, 0.5 * np.array([j["velocity"] for j in ctrl.manifest["joints"]]))
-    np.testing.assert_array_equal(st.tau_stop, [j["effort"] for j in ctrl.manifest["joints"]])
+    np.testing.assert_array_equal(st.dq_stop, 0.5 * np.array([j["velocity"] for j in ctrl.manifest.joints]))
+    np.testing.assert_array_equal(st.tau_stop, [j["effort"] for j in ctrl.manifest.joints])
     assert scenario.resolve(ctrl, make(tmp_path)).dq_stop is None
 
 

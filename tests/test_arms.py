@@ -69,16 +69,16 @@ def test_continuous_joints_and_new_tasks_match_reference(variant, build_root):
 
 def test_manifest_marks_continuous_joints_and_angular_coordinates(build_root):
     ctrl, _ = build(URDF, CONT6 / "relative.yaml", build_root)
-    joints = ctrl.manifest["joints"]
+    joints = ctrl.manifest.joints
     assert [j["type"] for j in joints] == ["continuous", "revolute", "revolute", "continuous", "revolute",
                                            "continuous"]
     assert all(j["lower"] is None and j["upper"] is None for j in joints if j["type"] == "continuous")
     assert all(j["lower"] < j["upper"] for j in joints if j["type"] == "revolute")
-    tasks = {t["name"]: t for t in ctrl.manifest["tasks"]}
+    tasks = {t["name"]: t for t in ctrl.manifest.tasks}
     assert tasks["tool_in_arm"]["relative_to"] == "link2" and tasks["tool_in_arm"]["expressed_in"] == "relative_to"
     assert tasks["tool_in_arm"]["angular"] == [False] * 3 and tasks["tool_in_arm"]["units"] == ["m"] * 3
     assert [tasks[k]["angular"] for k in ("yaw", "shoulder", "flange")] == [[True], [False], [True]]
-    wrist = {t["name"]: t for t in build(URDF, CONT6 / "com.yaml", build_root)[0].manifest["tasks"]}["wrist"]
+    wrist = {t["name"]: t for t in build(URDF, CONT6 / "com.yaml", build_root)[0].manifest.tasks}["wrist"]
     assert wrist["angular"] == [True] * 3 and wrist["coordinates"] == "euler_zyx"
 
 
@@ -138,7 +138,7 @@ def test_locked_continuous_joint(tmp_path):
     tasks.write_text(text.replace(flange, "").replace("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]",
                                                       "locked_joints: {j6: 2.4}\nq0: [0.0, 0.3, 0.8, 0.5, 0.9]"))
     manifest = fndgen.build(URDF, tasks, tmp_path / "out", quiet=True)
-    assert manifest["dof"] == 5 and manifest["locked_joints"] == {"j6": 2.4}
+    assert manifest.dof == 5 and manifest.locked_joints == {"j6": 2.4}
     ctrl, ref = fndgen.load(tmp_path / "out"), Reference(URDF, tasks)
     worst = compare(ctrl, ref, np.random.default_rng(4), 20)
     assert all(v <= TOL for v in worst.values()), worst

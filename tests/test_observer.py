@@ -34,7 +34,7 @@ def closed_loop(ctrl, robot, wrench, duration, K_O=K_O, hold=False, gain_scale=1
     fid = plant.model.getFrameId("tcp")
     n, h = ctrl.n, DT / SUBSTEPS
     decay = np.exp(-K_O * h)
-    q, dq = np.array(ctrl.manifest["q0"]), np.zeros(n)
+    q, dq = np.array(ctrl.manifest.q0), np.zeros(n)
     x0, amp = ctrl.tasks(q, dq)[0], (0.0 if hold else 0.05) * np.ones(n)
     obs = ctrl.observer(K_O=K_O, dt=DT)
     obs.reset(q, dq)
@@ -135,10 +135,10 @@ def test_momentum_terms_are_pinocchios_m_dq_and_ct_dq_minus_g(controller, refere
 
 def test_nonfinite_input_holds_the_estimate_and_keeps_the_state(controller, planar6_constant):
     ctrl, res = controller("planar6"), planar6_constant
-    codes = {k: v["value"] for k, v in ctrl.manifest["observer"]["status_codes"].items()}
+    codes = {k: v["value"] for k, v in ctrl.manifest.observer["status_codes"].items()}
     a, b = ctrl.observer(K_O=K_O, dt=DT), ctrl.observer(K_O=K_O, dt=DT)
     for obs in (a, b):
-        obs.reset(np.array(ctrl.manifest["q0"]), np.zeros(ctrl.n))
+        obs.reset(np.array(ctrl.manifest.q0), np.zeros(ctrl.n))
     for k in range(100):
         step = res["q"][k], res["dq"][k], res["tau"][k]
         last = a.step(*step)
@@ -166,7 +166,7 @@ def test_pure_c_loop_equals_python_bit_for_bit(built, controller, planar6_consta
     the same bits."""
     folder, ctrl, res = built("planar6"), controller("planar6"), planar6_constant
     n, steps = ctrl.n, len(res["t"])
-    q0 = np.array(ctrl.manifest["q0"])
+    q0 = np.array(ctrl.manifest.q0)
     K = np.linspace(20.0, 70.0, n)
     header = np.concatenate([[steps, DT], K, q0, np.zeros(n)])
     samples = np.hstack([res["q"], res["dq"], res["tau"]])

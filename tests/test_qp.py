@@ -1,14 +1,16 @@
-"""Torque-limited FND as a QP (issue 4, docs/qp.md): Python OSQP and the emitted embedded C solver.
+"""Torque-limited FND as a QP (docs/qp.md): Python OSQP and the emitted embedded C solver, both through
+`ctrl.qp(metric, solver)`.
 
-The build folders are made here from the pipeline pieces (spec -> dynamics -> tasks -> laws + the QP entry
-points -> codegen -> QP solver), so the tests run whether or not `fndgen build --qp` is wired up.
-References are independent: numeric Pinocchio + numpy (tests/reference.py), with the QP's KKT system solved
+The build folders are made here from the pipeline pieces (spec -> dynamics -> tasks -> only the laws these
+tests call + the QP entry points -> pipeline.generate with the QP solver), which builds faster than
+`fndgen build --qp`. References are independent: numeric Pinocchio + numpy (tests/reference.py), with the QP's KKT system solved
 densely on the active set.
 """
 
 import json
 import os
 import subprocess
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -16,8 +18,9 @@ import pytest
 from conftest import robot_files
 
 import fndgen
-from fndgen import codegen, qp
+from fndgen import codegen, pipeline, qp
 from fndgen.laws import qp as laws_qp
+from fndgen.manifest import Manifest
 
 SEED = 20240604
 KEEP = ("dynamics", "tasks", "gravity", "fnd", "id1")
@@ -33,10 +36,14 @@ def _build_with_qp(name, out):
     u = LawInputs.symbols(spec.dof)
     # only what these tests call (and `gravity`, the safe output of the guarded laws): faster builds
     entries = [e for e in entry_points(ts, u) if e.name in KEEP or e.name.startswith("qp_")]
-    manifest = codegen.generate(spec, entries, observer.kernels(ts), out)
+    manifest = pipeline.generate(spec, entries, observer.kernels(ts), out, qp=True)
     codegen.compile_library(out, manifest)
-    qp.add_to_build(out, spec, manifest)
+    qp.compile_qp_library(out, manifest)
     return out
+
+
+def _fronts(ctrl, solver):
+    return {metric: ctrl.qp(metric, solver) for metric in laws_qp.METRICS}
 
 
 @pytest.fixture(scope="module")
@@ -47,14 +54,12 @@ def qp_build(tmp_path_factory, reference):
     def get(name):
         if name not in cache:
             out = _build_with_qp(name, root / name)
-            cache[name] = (fndgen.load(out), qp.EmbeddedQP(out), reference(name), out)
+            ctrl = fndgen.load(out)
+            cache[name] = (ctrl, SimpleNamespace(py=_fronts(ctrl, "osqp"), c=_fronts(ctrl, "embedded")),
+                           reference(name), out)
         return cache[name]
 
     return get
-
-
-def _torque(v):
-    return v[0] if isinstance(v, tuple) else v
 
 
 def _scenario(ctrl, ref, rng, perturb_ext=False):
@@ -139,11 +144,12 @@ def test_manifest_and_entry_points(qp_build, robot):
         shapes = {p["name"]: p["shape"] for p in e["outputs"]}
         assert shapes == {"P_x": [pat["P"]["nnz"], 1], "q_lin": [n, 1], "A_x": [pat["A"]["nnz"], 1],
                           "l": [2 * n, 1], "u": [2 * n, 1], "h": [n, 1]}
-    lo, hi = emb.default_tau_limits()
+    lo, hi = emb.c["fnd"].default_tau_limits()
     eff = np.array([j["effort"] for j in man["joints"]])
     np.testing.assert_array_equal(hi, eff)
     np.testing.assert_array_equal(lo, -eff)
     assert (out / man["qp"]["library"]).exists()
+    assert Manifest.load(out).to_json() == man        # the typed manifest holds every key of the file
 
 
 @pytest.mark.parametrize("robot", ["planar6"])
@@ -166,11 +172,11 @@ def test_inactive_bounds_give_the_fnd_law(qp_build, robot):
         q, dq, x_d, dx_d, ddx_d, kw = _scenario(ctrl, ref, rng, perturb_ext=k % 2 == 1)
         inf = np.full(ctrl.n, np.inf)
         for metric, law, tag in (("fnd", ctrl.fnd, "fnd"), ("identity", ctrl.id1, "id1")):
-            tau_law = _torque(law(q, dq, x_d, dx_d, ddx_d, **kw))
-            tau, status = qp.fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, -inf, inf, metric=metric, **kw)
+            tau_law = law(q, dq, x_d, dx_d, ddx_d, **kw)
+            tau, status = emb.py[metric].solve(q, dq, x_d, dx_d, ddx_d, -inf, inf, **kw)
             assert status == qp.SOLVED
             worst[f"py_{tag}"] = max(worst[f"py_{tag}"], _rel(tau, tau_law))
-            tau_c, status_c = emb.solve(q, dq, x_d, dx_d, ddx_d, -inf, inf, metric=metric, **kw)
+            tau_c, status_c = emb.c[metric].solve(q, dq, x_d, dx_d, ddx_d, -inf, inf, **kw)
             assert status_c == qp.SOLVED
             worst[f"c_{tag}"] = max(worst[f"c_{tag}"], _rel(tau_c, tau_law))
     print(f"\n{robot}: max relative |tau_QP - tau_law| over 100 states: {worst}")
@@ -184,17 +190,18 @@ def test_default_limits_inactive_equal_fnd(qp_build, robot):
     rng = np.random.default_rng(SEED + 1)
     lo, hi = qp.default_tau_limits(ctrl.manifest)
     checked = 0
+    warm, cold = ctrl.qp(solver="osqp"), ctrl.qp(solver="osqp", warm_start=False)
     for _ in range(40):
         q, dq, _, _, _, _ = _scenario(ctrl, ref, rng)
         x = ctrl.tasks(q, dq)[0]
         args = (q, 0.1 * dq, x + 0.01, np.zeros(ctrl.n), np.zeros(ctrl.n))
-        tau_law = _torque(ctrl.fnd(*args))
+        tau_law = ctrl.fnd(*args)
         if np.any(tau_law < 0.99 * lo) or np.any(tau_law > 0.99 * hi):
             continue
-        for warm in (True, False):
-            tau, status = qp.fnd_qp(ctrl, *args, warm_start=warm)
+        for front in (warm, cold):
+            tau, status = front.solve(*args)
             assert status == qp.SOLVED and _rel(tau, tau_law) < 1e-6
-        tau_c, status_c = emb.solve(*args)
+        tau_c, status_c = emb.c["fnd"].solve(*args)
         assert status_c == qp.SOLVED and _rel(tau_c, tau_law) < 1e-6
         checked += 1
     assert checked >= 10
@@ -210,11 +217,11 @@ def test_active_bounds_kkt_and_embedded_agree(qp_build, robot):
     active = 0
     for k in range(60):
         q, dq, x_d, dx_d, ddx_d, kw = _scenario(ctrl, ref, rng, perturb_ext=k % 3 == 2)
-        tau_law = _torque(ctrl.fnd(q, dq, x_d, dx_d, ddx_d, **kw))
+        tau_law = ctrl.fnd(q, dq, x_d, dx_d, ddx_d, **kw)
         lim = rng.uniform(0.3, 0.9, size=n) * np.abs(tau_law) + 0.1
         tau_min, tau_max = -lim * rng.uniform(0.5, 1.5, size=n), lim
         metric = ("fnd", "identity")[k % 2]
-        tau, status = qp.fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric=metric, **kw)
+        tau, status = emb.py[metric].solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, **kw)
         assert status == qp.SOLVED
         assert np.all(tau <= tau_max + 1e-6 * np.abs(tau_max)) and np.all(tau >= tau_min - 1e-6 * np.abs(tau_min))
         H, c, M, h = reference_qp(ref, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric, ctrl.K0, ctrl.D0, **kw)
@@ -222,7 +229,7 @@ def test_active_bounds_kkt_and_embedded_agree(qp_build, robot):
         assert signs and feasible, (k, metric)
         active += k_active > 0
         worst_kkt = max(worst_kkt, _rel(tau, tau_ref))
-        tau_c, status_c = emb.solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric=metric, **kw)
+        tau_c, status_c = emb.c[metric].solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, **kw)
         assert status_c == qp.SOLVED
         worst_c = max(worst_c, _rel(tau_c, tau))
     print(f"\n{robot}: {active}/60 with active bounds; max rel |tau - tau_KKT| = {worst_kkt:.2e}, "
@@ -235,30 +242,31 @@ def test_acceleration_bounds_from_joint_limits(qp_build):
     ctrl, emb, ref, _ = qp_build("planar6")
     rng = np.random.default_rng(SEED + 3)
     n, h = ctrl.n, 0.05
-    js = ctrl.manifest["joints"]
-    emb.set_joint_limits(h)
-    try:
-        solved = 0
-        for _ in range(30):
-            q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
-            dq = 0.5 * dq
-            lo, hi = qp.acceleration_bounds(q, dq, h, [j["lower"] for j in js], [j["upper"] for j in js],
-                                            [j["velocity"] for j in js])
-            tau, status = qp.fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, joint_limits={"horizon": h})
-            tau_c, status_c = emb.solve(q, dq, x_d, dx_d, ddx_d)
-            assert status == status_c
-            if status != qp.SOLVED:
-                assert status == qp.INFEASIBLE and np.all(np.isfinite(tau_c))
-                continue
-            solved += 1
-            M, C, g = ctrl.dynamics(q, dq)
-            ddq = np.linalg.solve(M, tau - C @ dq - g)
-            scale = 1 + np.abs(ddq).max()
-            assert np.all(ddq >= lo - 1e-6 * scale) and np.all(ddq <= hi + 1e-6 * scale)
-            assert _rel(tau_c, tau) < 1e-6
-        assert solved >= 10
-    finally:
-        emb.set_joint_limits(0.0)
+    js = ctrl.manifest.joints
+    py, c = (ctrl.qp(solver=s, joint_limits={"horizon": h}) for s in ("osqp", "embedded"))
+    solved = 0
+    for _ in range(30):
+        q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+        dq = 0.5 * dq
+        lo, hi = qp.acceleration_bounds(q, dq, h, [j["lower"] for j in js], [j["upper"] for j in js],
+                                        [j["velocity"] for j in js])
+        tau, status = py.solve(q, dq, x_d, dx_d, ddx_d)
+        tau_c, status_c = c.solve(q, dq, x_d, dx_d, ddx_d)
+        assert status == status_c
+        if status != qp.SOLVED:
+            assert status == qp.INFEASIBLE and np.all(np.isfinite(tau_c))
+            continue
+        solved += 1
+        M, C, g = ctrl.dynamics(q, dq)
+        ddq = np.linalg.solve(M, tau - C @ dq - g)
+        scale = 1 + np.abs(ddq).max()
+        assert np.all(ddq >= lo - 1e-6 * scale) and np.all(ddq <= hi + 1e-6 * scale)
+        assert _rel(tau_c, tau) < 1e-6
+    assert solved >= 10
+    # the other embedded front ends of the build keep their own (absent) joint limits
+    inf = np.full(n, np.inf)
+    tau, status = emb.c["fnd"].solve(q, dq, x_d, dx_d, ddx_d, -inf, inf)
+    assert status == qp.SOLVED and _rel(tau, ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) < 1e-6
 
 
 # ------------------------------------------------------------------------------------ bad input: status
@@ -269,7 +277,7 @@ def test_invalid_and_nonfinite_inputs_give_a_status(qp_build):
     n = ctrl.n
     g = ctrl.dynamics(q, np.zeros(n))[2]
     lo, hi = -np.full(n, 5.0), np.full(n, 5.0)
-    for solve in (lambda *a, **k: qp.fnd_qp(ctrl, *a, **k), emb.solve):
+    for solve in (emb.py["fnd"].solve, emb.c["fnd"].solve):
         # τ_min > τ_max for joint 0: that joint gets 0, the others g clipped
         bad_lo = lo.copy()
         bad_lo[0] = 10.0
@@ -290,52 +298,44 @@ def test_invalid_and_nonfinite_inputs_give_a_status(qp_build):
         # after failures the solver still works (no poisoned warm start)
         inf = np.full(n, np.inf)
         tau, status = solve(q, dq, x_d, dx_d, ddx_d, -inf, inf)
-        assert status == qp.SOLVED and _rel(tau, _torque(ctrl.fnd(q, dq, x_d, dx_d, ddx_d))) < 1e-6
+        assert status == qp.SOLVED and _rel(tau, ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) < 1e-6
 
 
 def test_infeasible_acceleration_bounds_give_a_status(qp_build):
-    ctrl, emb, ref, _ = qp_build("planar6")
+    """Both solvers detect the infeasibility (OSQP's certificate) well within their iteration budget,
+    whatever the warm start left by earlier solves, and return the same safe output."""
+    ctrl, _, ref, _ = qp_build("planar6")
+    rng = np.random.default_rng(SEED + 6)
     n = ctrl.n
-    q = np.array(ctrl.manifest["q0"])
+    q0 = np.array(ctrl.manifest.q0)
     dq = np.full(n, 4.0)            # beyond the velocity limits: the rule asks for large decelerations
-    x = ctrl.tasks(q, dq)[0]
+    x = ctrl.tasks(q0, dq)[0]
     lo, hi = -np.full(n, 1.0), np.full(n, 1.0)
-    g = ctrl.dynamics(q, np.zeros(n))[2]
-    tau, status = qp.fnd_qp(ctrl, q, dq, x, np.zeros(n), np.zeros(n), lo, hi, joint_limits={"horizon": 0.01})
-    assert status == qp.INFEASIBLE
-    np.testing.assert_allclose(tau, np.clip(g, -1, 1))
-    emb.set_joint_limits(0.01)
-    try:
-        tau_c, status_c = emb.solve(q, dq, x, np.zeros(n), np.zeros(n), lo, hi)
-    finally:
-        emb.set_joint_limits(0.0)
-    assert status_c in (qp.INFEASIBLE, qp.MAX_ITER)
-    assert np.all(np.isfinite(tau_c)) and np.all(tau_c <= hi) and np.all(tau_c >= lo)
+    g = ctrl.dynamics(q0, np.zeros(n))[2]
+    for solver, budget in (("osqp", qp.PYTHON_SETTINGS["max_iter"]), ("embedded", qp.EMBEDDED_SETTINGS["max_iter"])):
+        front = ctrl.qp(solver=solver, joint_limits={"horizon": 0.01})
+        for _ in range(5):
+            q, v, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+            front.solve(q, 0.2 * v, x_d, dx_d, ddx_d)        # a warm start from a feasible problem
+            tau, status = front.solve(q0, dq, x, np.zeros(n), np.zeros(n), lo, hi)
+            info = front.last_info()
+            assert status == qp.INFEASIBLE, (solver, status, info)
+            assert info["iterations"] < budget / 10, (solver, info)
+            np.testing.assert_allclose(tau, np.clip(g, -1, 1), rtol=1e-12, atol=1e-12)
 
 
 # --------------------------------------------------------------------------------------------- upper17
-def _upper17_enabled():
-    """upper17 takes minutes to build: run with FNDGEN_QP_UPPER17=1 (or once `fndgen build` emits the QP)."""
-    import fndgen.laws as laws
-
-    return os.environ.get("FNDGEN_QP_UPPER17") == "1" or "qp" in laws.entry_points.__code__.co_names
-
-
-@pytest.mark.skipif(not _upper17_enabled(), reason="upper17 QP build is slow; set FNDGEN_QP_UPPER17=1")
-def test_upper17_python_qp_is_fnd(controller, reference, qp_build):
-    import fndgen.laws as laws
-
-    if "qp" in laws.entry_points.__code__.co_names:   # integrated: the session build has the QP data
-        ctrl, ref = controller("upper17"), reference("upper17")
-    else:
-        ctrl, _, ref, _ = qp_build("upper17")
+def test_upper17_python_qp_is_fnd(controller, reference):
+    """The session's upper17 build has the QP-data entry points: Python OSQP on them is the FND law."""
+    ctrl, ref = controller("upper17"), reference("upper17")
+    front = ctrl.qp(solver="osqp")
     rng = np.random.default_rng(SEED + 5)
     inf = np.full(ctrl.n, np.inf)
     worst = 0.0
     for _ in range(100):
         q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
-        tau, status = qp.fnd_qp(ctrl, q, dq, x_d, dx_d, ddx_d, -inf, inf)
+        tau, status = front.solve(q, dq, x_d, dx_d, ddx_d, -inf, inf)
         assert status == qp.SOLVED
-        worst = max(worst, _rel(tau, _torque(ctrl.fnd(q, dq, x_d, dx_d, ddx_d))))
+        worst = max(worst, _rel(tau, ctrl.fnd(q, dq, x_d, dx_d, ddx_d)))
     print(f"\nupper17: max relative |tau_QP - tau_FND| = {worst:.2e}")
     assert worst < 1e-6

@@ -76,7 +76,7 @@ def python_closed_loop(ctrl, K, D, duration, substeps):
     """The same loop as examples/closed_loop.c, through the Python callables: ZOH at 1 kHz, the
     simulator's RK4 on the generated forward dynamics."""
     dt, n = 1e-3, ctrl.n
-    q, dq = np.array(ctrl.manifest["q0"]), np.zeros(n)
+    q, dq = np.array(ctrl.manifest.q0), np.zeros(n)
     x0 = ctrl.tasks(q, dq)[0]
     x_d, z = x0 - np.array(SIM2_ERR0), np.zeros(n)
     rows = []
@@ -193,8 +193,8 @@ def test_fuzz_and_example_clean_under_valgrind(built, tmp_path):
 
 def test_nonfinite_and_singular_inputs_give_status_and_safe_torque(controller):
     ctrl = controller("planar6")
-    codes = {k: v["value"] for k, v in ctrl.manifest["status_codes"].items()}
-    q0, z = np.array(ctrl.manifest["q0"]), np.zeros(6)
+    codes = {k: v["value"] for k, v in ctrl.manifest.status_codes.items()}
+    q0, z = np.array(ctrl.manifest.q0), np.zeros(6)
     x = ctrl.tasks(q0, z)[0]
     g = ctrl.functions["gravity"](q0)
     for law in ("fnd", "id1", "id2", "pdplus", "nullspace"):

@@ -98,7 +98,7 @@ def test_locked_joints_build_the_reduced_model(tmp_path):
     reduced = tmp_path / "tasks.yaml"
     reduced.write_text(text)
     manifest = fndgen.build(urdf, reduced, tmp_path / "out", quiet=True)
-    assert manifest["dof"] == 5 and manifest["locked_joints"] == {"j6": 0.3}
+    assert manifest.dof == 5 and manifest.locked_joints == {"j6": 0.3}
     ctrl, ref = fndgen.load(tmp_path / "out"), Reference(urdf, reduced)
     rng = np.random.default_rng(11)
     for _ in range(20):

@@ -139,7 +139,7 @@ def test_sim2_initial_errors(ctrl, sim2):
     x0 = ctrl.tasks(st.q_init, st.dq_init)[0]
     want = [-0.17, -0.24, np.radians(34), np.radians(-12), -0.28, np.radians(-25)]
     np.testing.assert_allclose(x0 - st.reference(0.0)[0], want, atol=1e-12)
-    np.testing.assert_allclose(st.q_init, ctrl.manifest["q0"])
+    np.testing.assert_allclose(st.q_init, ctrl.manifest.q0)
     assert st.K[0, 0] == 150 and st.D[5, 5] == 2.5
 
 
