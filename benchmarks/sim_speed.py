@@ -39,8 +39,8 @@ FULL = {
 
 def scenario_for(ctrl, robot: str, duration: float, full: bool) -> scenario.Scenario:
     m = ctrl.manifest
-    first = m["tasks"][0]
-    frame = next((t["frame"] for t in m["tasks"] if t.get("frame")), None)
+    first = m.tasks[0]
+    frame = next((t["frame"] for t in m.tasks if t.get("frame")), None)
     doc = {"name": f"{robot}_{'full' if full else 'ideal'}", "duration": duration,
            "robot": {"urdf": str(ROOT / "robots" / robot / f"{robot}.urdf")},
            "reference": {"terms": [{"task": first["name"], "a": 0.05, "omega": 3.0}]}}

@@ -269,9 +269,7 @@ def test_qp_demo_runs_and_fnd_qp_disturbs_least(qp_ctrl, plant, tmp_path):
 
 
 def test_qp_controller_python_fallback_matches_embedded(ctrl, qp_ctrl, plant):
-    """A build without --qp runs the QP controllers on Python OSQP (ctrl.fnd_qp); same torques."""
-    if "qp_fnd_data" not in ctrl.functions:
-        pytest.skip("plain build has no QP-data kernels")
+    """A build without --qp runs the QP controllers on Python OSQP (ctrl.qp(solver="osqp")); same torques."""
     sc = scenario.Scenario.load(QP_STEP).with_(duration=0.1)
     a = sim.simulate(ctrl, sc, "fnd_qp", plant=plant, progress=False)
     b = sim.simulate(qp_ctrl, sc, "fnd_qp", plant=plant, progress=False)
