@@ -51,7 +51,7 @@ def scenario_for(ctrl, robot: str, duration: float, full: bool) -> scenario.Scen
         doc["disturbance"] = {
             "wrenches": [{"frame": frame, "force": [0.0, 0.0, -10.0],
                           "profile": {"type": "smooth_step", "t0": 0.2, "duration": 0.3}}] if frame else [],
-            "joint_torques": [{"joint": m["joints"][0]["name"], "torque": 1.0,
+            "joint_torques": [{"joint": m.joints[0]["name"], "torque": 1.0,
                                "profile": {"type": "sine", "frequency": 0.5}}]}
     return scenario.Scenario.from_dict(doc, ROOT / "benchmarks" / f"{doc['name']}.yaml")
 

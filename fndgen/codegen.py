@@ -18,7 +18,8 @@ import casadi as ca
 from . import __version__, render, toolchain
 from .laws import EntryPoint
 from .laws.observer import ObserverKernels
-from .manifest import FILE as MANIFEST, GENERATOR, EntryPointInfo, Manifest, Port
+# MANIFEST and GENERATOR are re-exported for the pipeline and the runtime.
+from .manifest import FILE as MANIFEST, GENERATOR, EntryPointInfo, Manifest, Port  # noqa: F401
 from .spec import RobotSpec
 
 #: Options of the generated kernels: double precision, one shared CSE pass per function.

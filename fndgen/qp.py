@@ -170,7 +170,7 @@ def _vec(v, n, name):
     return a
 
 
-def _check_options(ctrl, metric):
+def _check_metric(metric):
     if metric not in METRICS:
         raise ValueError(f"unknown QP metric {metric!r} (known: {', '.join(METRICS)})")
 
@@ -185,7 +185,7 @@ class OsqpQP:
     solver = "osqp"
 
     def __init__(self, ctrl, metric="fnd", settings=None, warm_start=True, polish=True, joint_limits=None):
-        _check_options(ctrl, metric)
+        _check_metric(metric)
         self.ctrl, self.metric, self.n = ctrl, metric, ctrl.n
         self.warm_start, self.polish = bool(warm_start), bool(polish)
         self.settings = {**PYTHON_SETTINGS, **(settings or {})}
@@ -365,7 +365,7 @@ class EmbeddedQP:
     solver = "embedded"
 
     def __init__(self, ctrl, metric="fnd", settings=None, warm_start=True, polish=True, joint_limits=None):
-        _check_options(ctrl, metric)
+        _check_metric(metric)
         info = ctrl.manifest.qp
         if info is None:
             raise FndgenError(f"{ctrl.path}: the build has no QP solver (fndgen build --qp)")

@@ -3,8 +3,8 @@
 
 The build folders are made here from the pipeline pieces (spec -> dynamics -> tasks -> only the laws these
 tests call + the QP entry points -> pipeline.generate with the QP solver), which builds faster than
-`fndgen build --qp`. References are independent: numeric Pinocchio + numpy (tests/reference.py), with the QP's KKT system solved
-densely on the active set.
+`fndgen build --qp`. References are independent: numeric Pinocchio + numpy (tests/reference.py), with the
+QP's KKT system solved densely on the active set.
 """
 
 import json
