@@ -91,16 +91,16 @@ def urdf_text(urdf, mesh_dir=None) -> str:
     return re.sub(r"(<robot\b[^>]*>)", lambda m: m.group(1) + COMPILER, text, count=1)
 
 
-def load_model(urdf, manifest: dict, mesh_dir=None):
+def load_model(urdf, manifest, mesh_dir=None):
     """MuJoCo model of `urdf` for the build `manifest`: joints checked against the build's by name, gravity
     of the build, limits, contacts, armature, damping and friction loss off."""
     mujoco = _mujoco()
     urdf = Path(urdf)
     if not urdf.is_file():
         raise FndgenError(f"{urdf}: URDF not found")
-    if manifest.get("locked_joints"):
+    if manifest.locked_joints:
         raise FndgenError(f"the MuJoCo plant does not model locked joints (the build locks "
-                          f"{', '.join(manifest['locked_joints'])})")
+                          f"{', '.join(manifest.locked_joints)})")
     try:
         model = mujoco.MjModel.from_xml_string(urdf_text(urdf, mesh_dir))
     except ValueError as e:
@@ -112,10 +112,10 @@ def load_model(urdf, manifest: dict, mesh_dir=None):
         raise FndgenError(f"{urdf}: MuJoCo made joint(s) {', '.join(free)} with more than one degree of freedom "
                           f"(fixed base, 1-DOF joints only)")
     names = {model.joint(i).name for i in range(model.njnt)}
-    want = [j["name"] for j in manifest["joints"]]
+    want = [j["name"] for j in manifest.joints]
     if names != set(want):
         raise FndgenError(f"{urdf}: MuJoCo's joints {sorted(names)} do not match the build's {want}")
-    model.opt.gravity[:] = manifest.get("gravity", [0.0, 0.0, -9.81])
+    model.opt.gravity[:] = manifest.gravity
     dis = mujoco.mjtDisableBit
     for bit in (dis.mjDSBL_CONTACT, dis.mjDSBL_LIMIT, dis.mjDSBL_FRICTIONLOSS, dis.mjDSBL_EQUALITY,
                 dis.mjDSBL_SPRING, dis.mjDSBL_DAMPER):
@@ -130,7 +130,7 @@ def load_model(urdf, manifest: dict, mesh_dir=None):
 class MuJoCoPlant:
     """MuJoCo's rigid body of a URDF in the controller's joint order (plant interface of fndgen.plant)."""
 
-    def __init__(self, urdf, manifest: dict, integrator: str = "rk4", mesh_dir=None, model=None):
+    def __init__(self, urdf, manifest, integrator: str = "rk4", mesh_dir=None, model=None):
         self.mujoco = _mujoco()
         if integrator not in INTEGRATORS:
             raise FndgenError(f"unknown MuJoCo integrator {integrator!r} (known: {', '.join(INTEGRATORS)})")
@@ -139,7 +139,7 @@ class MuJoCoPlant:
         self.model.opt.integrator = int(getattr(self.mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}"))
         self.integrator = integrator
         self.data = self.mujoco.MjData(self.model)
-        self.joint_names = [j["name"] for j in manifest["joints"]]
+        self.joint_names = [j["name"] for j in manifest.joints]
         self.n = len(self.joint_names)
         joints = [self.model.joint(name) for name in self.joint_names]
         self.qadr = np.array([int(j.qposadr[0]) for j in joints], int)

@@ -28,7 +28,7 @@ class RenderError(FndgenError):
     """MuJoCo's offscreen renderer cannot start here (no EGL / OpenGL)."""
 
 
-def scene(urdf, manifest: dict, mesh_dir=None):
+def scene(urdf, manifest, mesh_dir=None):
     """(model, data, joint qpos addresses in the build's order) of the render scene, before the camera."""
     mujoco = _mujoco()
     try:
@@ -41,7 +41,7 @@ def scene(urdf, manifest: dict, mesh_dir=None):
     spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
     spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
     model = spec.compile()
-    names = [j["name"] for j in manifest["joints"]]
+    names = [j["name"] for j in manifest.joints]
     try:
         qadr = np.array([int(model.joint(n).qposadr[0]) for n in names], int)
     except KeyError as e:
@@ -100,7 +100,7 @@ def camera(origins: np.ndarray, points: np.ndarray, up: np.ndarray, aspect: floa
     return centre - f * dist, x, y, planar
 
 
-def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int = 300, fps: float = 20.0,
+def tile_frames(urdf, manifest, runs: dict, width: int = 360, height: int = 300, fps: float = 20.0,
                 mesh_dir=None, labels: bool = True):
     """Frames (H x W*k x 3 uint8) of the runs `runs` = {controller: SimResult} side by side, one per
     1/fps s of simulated time (the last state held for a run that ended early), with a label per tile."""
@@ -114,7 +114,7 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
     picks = {c: np.minimum(np.searchsorted(r.t, times - 1e-12), len(r.t) - 1) for c, r in runs.items()}
     sample = np.concatenate([r.q[p] for r, p in ((runs[c], picks[c]) for c in runs)])
     origins, points = _positions(model, data, qadr, sample)
-    g = np.asarray(manifest.get("gravity", [0, 0, -9.81]), float)
+    g = np.asarray(manifest.gravity, float)
     up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 0.0, 1.0])
     pos, x, y, planar = camera(origins, points, up, width / height)
     spec.worldbody.add_camera(name="fndgen_view", pos=pos, xyaxes=np.concatenate([x, y]), fovy=FOVY)
@@ -156,13 +156,13 @@ def tile_frames(urdf, manifest: dict, runs: dict, width: int = 360, height: int 
             yield np.concatenate(tiles, axis=1)
 
 
-def _targets(spec, model, manifest: dict, size: float) -> list:
+def _targets(spec, model, manifest, size: float) -> list:
     """A translucent sphere (mocap body) per position task at its reference x_d, the coordinates the task
     leaves free taken from its frame; [(frame body id, task slice, axes)]. Frames MuJoCo has no body of are
     left without a marker."""
     mujoco = _mujoco()
     out = []
-    for t in manifest["tasks"]:
+    for t in manifest.tasks:
         if t["type"] != "position":
             continue
         bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, t["frame"])
@@ -246,7 +246,7 @@ def write_video(path, frames, fps: float = 20.0) -> Path:
     return path
 
 
-def video(path, urdf, manifest: dict, runs: dict, fps: float = 20.0, width: int = 360, height: int = 300,
+def video(path, urdf, manifest, runs: dict, fps: float = 20.0, width: int = 360, height: int = 300,
           mesh_dir=None) -> Path:
     """`write_video(path, tile_frames(...))`: the runs side by side."""
     if Path(path).suffix.lower() not in FORMATS:

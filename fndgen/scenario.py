@@ -17,6 +17,7 @@ import numpy as np
 
 from . import controllers, yaml_lines
 from .errors import FndgenError
+from .manifest import Manifest
 from .yaml_lines import Map
 
 HOLDS = ("zoh", "continuous")
@@ -620,9 +621,9 @@ class Setup:
         return x, dx, ddx
 
 
-def joint_limits(manifest: dict, key: str) -> np.ndarray:
+def joint_limits(manifest: Manifest, key: str) -> np.ndarray:
     """Per-joint URDF `velocity` or `effort` limits; missing, non-finite or <= 0 means none (inf)."""
-    v = np.array([j.get(key) if j.get(key) is not None else math.inf for j in manifest["joints"]], float)
+    v = np.array([j.get(key) if j.get(key) is not None else math.inf for j in manifest.joints], float)
     return np.where(np.isfinite(v) & (v > 0), v, math.inf)
 
 
@@ -656,7 +657,7 @@ def resolve(ctrl, sc: Scenario) -> Setup:
             raise FndgenError(f"{where}: {what} must have {n} entries (or be one number), got {v.size}")
         return v
 
-    q0 = np.array(ctrl.manifest["q0"], float)
+    q0 = np.array(ctrl.manifest.q0, float)
     q_d0 = nvec(sc.q_d0, "reference.q_d0", q0)
     q_init = nvec(sc.q_init, "initial.q", q_d0)
     if sc.q_offset is not None:

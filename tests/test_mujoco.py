@@ -6,6 +6,7 @@ M(q), C q̇ + g, g within ~1e-13 of the generated C on all shipped robots; plana
 MuJoCo's inertia floor BOUND_INERTIA per body, at most 6e-14 in M.
 """
 
+import dataclasses
 import os
 import re
 import struct
@@ -55,7 +56,7 @@ def test_joints_are_mapped_by_name(planar6):
     """A manifest listing the joints in another order gets M in that order (P M P^T)."""
     urdf = robot_files("planar6")[0]
     perm = [3, 0, 5, 1, 4, 2]
-    shuffled = dict(planar6.manifest, joints=[planar6.manifest["joints"][i] for i in perm])
+    shuffled = dataclasses.replace(planar6.manifest, joints=[planar6.manifest.joints[i] for i in perm])
     a = mujoco_plant.MuJoCoPlant(urdf, planar6.manifest)
     b = mujoco_plant.MuJoCoPlant(urdf, shuffled)
     q = np.random.default_rng(2).uniform(-1, 1, 6)
@@ -87,7 +88,7 @@ def _free(p, q0, dq0, h):
 
 def test_free_motion_agrees_to_the_integrators_error(planar6):
     urdf = robot_files("planar6")[0]
-    q0, dq0 = np.array(planar6.manifest["q0"]), np.array([0.2, -0.5, 0.5, 0.3, -0.2, 0.4])
+    q0, dq0 = np.array(planar6.manifest.q0), np.array([0.2, -0.5, 0.5, 0.3, -0.2, 0.4])
     pin_plant = plants.PinocchioPlant(urdf, planar6.manifest)
     ref, ref_half = _free(pin_plant, q0, dq0, 1e-4), _free(pin_plant, q0, dq0, 5e-5)
     rk4_self = np.max(np.abs(ref[0] - ref_half[0]))

@@ -139,7 +139,7 @@ def test_sim2_initial_errors(ctrl, sim2):
     x0 = ctrl.tasks(st.q_init, st.dq_init)[0]
     want = [-0.17, -0.24, np.radians(34), np.radians(-12), -0.28, np.radians(-25)]
     np.testing.assert_allclose(x0 - st.reference(0.0)[0], want, atol=1e-12)
-    np.testing.assert_allclose(st.q_init, ctrl.manifest["q0"])
+    np.testing.assert_allclose(st.q_init, ctrl.manifest.q0)
     assert st.K[0, 0] == 150 and st.D[5, 5] == 2.5
 
 
@@ -269,9 +269,7 @@ def test_qp_demo_runs_and_fnd_qp_disturbs_least(qp_ctrl, plant, tmp_path):
 
 
 def test_qp_controller_python_fallback_matches_embedded(ctrl, qp_ctrl, plant):
-    """A build without --qp runs the QP controllers on Python OSQP (ctrl.fnd_qp); same torques."""
-    if "qp_fnd_data" not in ctrl.functions:
-        pytest.skip("plain build has no QP-data kernels")
+    """A build without --qp runs the QP controllers on Python OSQP (ctrl.qp(solver="osqp")); same torques."""
     sc = scenario.Scenario.load(QP_STEP).with_(duration=0.1)
     a = sim.simulate(ctrl, sc, "fnd_qp", plant=plant, progress=False)
     b = sim.simulate(qp_ctrl, sc, "fnd_qp", plant=plant, progress=False)
