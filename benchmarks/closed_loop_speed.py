@@ -28,7 +28,7 @@ from fndgen import closed_loop as cl, scenario, sim  # noqa: E402
 
 
 def scenario_for(ctrl, robot: str, duration: float) -> scenario.Scenario:
-    first = ctrl.manifest["tasks"][0]
+    first = ctrl.manifest.tasks[0]
     doc = {"name": f"{robot}_bench", "duration": duration,
            "robot": {"urdf": str(ROOT / "robots" / robot / f"{robot}.urdf")},
            "reference": {"terms": [{"task": first["name"], "a": 0.05, "omega": 3.0}]},

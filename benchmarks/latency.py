@@ -14,7 +14,7 @@ The process (and the harness it starts) is pinned to one core when `os.sched_set
 works; the builds run before the pinning so their compiles can use every core.
 Prints a Markdown table on stdout; progress goes to stderr.
 
-    python benchmarks/latency.py [--robots planar6 lwr7 upper17] [--calls 100000]
+    python benchmarks/latency.py [--robots planar6 lwr7 upper17 panda ...] [--calls 100000]
                                  [--ctypes-calls 20000] [--ref-calls 2000] [--build-root DIR]
 """
 
@@ -43,7 +43,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
 
 import fndgen  # noqa: E402
-from fndgen import codegen, spec as spec_mod  # noqa: E402
+from fndgen import codegen, robot_data, spec as spec_mod  # noqa: E402
 from reference import Reference  # noqa: E402
 
 #: The CMake target's flags plus -march=native (the generated C links no libpinocchio, so it may).
@@ -55,6 +55,9 @@ def say(msg: str) -> None:
 
 
 def robot_files(robot: str) -> tuple[Path, Path]:
+    """A shipped robot's URDF and tasks, or a suite robot's (robots/suite.yaml, URDF from example-robot-data)."""
+    if robot in robot_data.suite():
+        return robot_data.suite_files(robot)
     d = ROOT / "robots" / robot
     return d / f"{robot}.urdf", d / "tasks.yaml"
 
@@ -203,9 +206,14 @@ def main(argv=None) -> int:
             ctrl, ref, st = ctrls[r], refs[r], states[r]
             n = ctrl.n
             zeros = np.zeros(n)
+
+            def ref_fnd(q, dq, x_d, dx_d, ddx_d):
+                """The reference FND with the tasks file's D, ratio-damped blocks at Ω_ii(q) (docs/damping.md)."""
+                D = ref.ratio_damping(ref.K, ref.quantities(q, dq)["Omega"]) if any(ref.damping_ratios) else ref.D
+                return ref.fnd(q, dq, x_d, dx_d, ddx_d, zeros, zeros, 0, ref.K, D)
+
             # Same controller? compare the compiled C with the reference on the first states.
-            err = max(float(np.max(np.abs(ctrl.fnd(*s) - ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D)))
-                            / max(1.0, float(np.max(np.abs(ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D))))))
+            err = max(float(np.max(np.abs(ctrl.fnd(*s) - ref_fnd(*s))) / max(1.0, float(np.max(np.abs(ref_fnd(*s))))))
                       for s in st[:50])
             say(f"{r}: running the C harness, {args.calls} calls")
             out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{r}.bin")],
@@ -214,7 +222,7 @@ def main(argv=None) -> int:
             say(f"{r}: ctypes, {args.ctypes_calls} calls")
             py_med = median_call_us(ctrl.fnd, st, args.ctypes_calls)
             say(f"{r}: numeric reference, {args.ref_calls} calls")
-            ref_med = median_call_us(lambda *s: ref.fnd(*s, zeros, zeros, 0, ref.K, ref.D), st, args.ref_calls)
+            ref_med = median_call_us(ref_fnd, st, args.ref_calls)
             rows.append((r, n, c_med, c_p99, c_max, py_med, ref_med, err))
 
     print(f"<!-- {cpu_model()}; {pinned}; Python {platform.python_version()}; "

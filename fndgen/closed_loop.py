@@ -1,7 +1,7 @@
 """Closed loops in C, many at once: the loop of `fndgen.sim` without Python in it.
 
 `templates/closed_loop_batch.c.in` is rendered for a build and compiled with the build's generated
-sources (manifest["sources"]) into a cached shared library. Each run is a Table I law (alpha = 0, ZOH
+sources (manifest.sources) into a cached shared library. Each run is a Table I law (alpha = 0, ZOH
 at the scenario's control period) on the build's own `forward_dynamics` (Pinocchio's aba, generated),
 RK4 with the scenario's substeps, and the actuation chain of `fndgen.plant` (delay, saturation, first or
 second order torque loop, viscous + Coulomb friction); measurement noise is drawn in Python exactly as
@@ -10,7 +10,7 @@ second order torque loop, viscous + Coulomb friction); measurement noise is draw
 Not in the C path (`encode` refuses such scenarios): model error (the plant *is* the build's model;
 a perturbed plant would need its own build, so maps here are for the ideal rigid body under actuation
 effects), external disturbances, the observer and F_ext feedback, torque-limited controllers and
-`hold: continuous`.
+`hold: continuous` and `plant: mujoco`.
 
 `ClosedLoop(build).run(params)` runs rows of `encode(...)` and returns one `Summary` per run;
 `run_parallel` spreads rows over local worker processes or a Dask cluster (`scheduler=`).
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import codegen, controllers, toolchain
+from . import codegen, controllers, templating, toolchain
 from .bridge_build import cache_root
 from .errors import FndgenError
 from .progress import Progress
@@ -69,38 +69,32 @@ def _layout(n: int, nt: int):
     return out
 
 
-def render(manifest: dict) -> str:
-    n, tasks = manifest["dof"], manifest["tasks"]
-    layout = _layout(n, len(tasks))
-    defines = [f"#define {k} {off}" for k, (off, _) in layout.items()]
-    defines += [f"#define STATE_{s.upper()} {i}" for i, s in enumerate(STATES)]
-    defines += [f"#define R_{k} {v}" for k, v in (("ESTOP_DQ", 1), ("ESTOP_TAU", 2), ("NONFINITE_STATE", 3),
-                                                 ("NONFINITE_TORQUE", 4), ("DQ_LIMIT", 5), ("ERROR_LIMIT", 6),
-                                                 ("CONTROLLER", 7))]
-    angular = [int(a) for t in tasks for a in t["angular"]]
-    values = {"robot": manifest["name"], "ROBOT": manifest["name"].upper(), "LAYOUT": "\n".join(defines),
-              "MAX_DELAY": MAX_DELAY, "MAX_TERMS": MAX_TERMS, "DQ_LIMIT": repr(float(DQ_LIMIT)),
-              "ERROR_LIMIT": repr(float(ERROR_LIMIT)),
-              "TASK_STOP": "{" + ", ".join(str(t["stop"]) for t in tasks) + "}",
-              "ANGULAR": "{" + ", ".join(map(str, angular)) + "}"}
-    text = (codegen.TEMPLATES / TEMPLATE).read_text()
-    for key, value in values.items():
-        text = text.replace(f"@{key}@", str(value))
-    return text
+def render(manifest) -> str:
+    """The batch loop's C for a build (templates/closed_loop_batch.c.in)."""
+    n, tasks = manifest.dof, manifest.tasks
+    layout = [(k, off) for k, (off, _) in _layout(n, len(tasks)).items()]
+    layout += [(f"STATE_{s.upper()}", i) for i, s in enumerate(STATES)]
+    layout += [(f"R_{k}", v) for k, v in (("ESTOP_DQ", 1), ("ESTOP_TAU", 2), ("NONFINITE_STATE", 3),
+                                          ("NONFINITE_TORQUE", 4), ("DQ_LIMIT", 5), ("ERROR_LIMIT", 6),
+                                          ("CONTROLLER", 7))]
+    return templating.render(TEMPLATE, {
+        "robot": manifest.name, "ROBOT": manifest.name.upper(), "layout": layout, "max_delay": MAX_DELAY,
+        "max_terms": MAX_TERMS, "dq_limit": repr(float(DQ_LIMIT)), "error_limit": repr(float(ERROR_LIMIT)),
+        "task_stop": [t["stop"] for t in tasks], "angular": [int(a) for t in tasks for a in t["angular"]]})
 
 
-def library(folder: Path, manifest: dict) -> Path:
+def library(folder: Path, manifest) -> Path:
     """The cached shared library of the build's sources plus the rendered batch loop (compiled once per
     sources digest, template and flags)."""
-    text, name = render(manifest), manifest["name"]
+    text, name = render(manifest), manifest.name
     hot = {f"{name}_{e}.c" for e in (*LAWS, "tasks", "storage", "forward_dynamics")} | {f"{name}.c"}
 
     def flag(s):
         size = (folder / s).stat().st_size
         return "-O1" if s in hot and size < HOT_SOURCE_BYTES else codegen.optimisation_flag(folder / s)
 
-    flags = [(s, [*codegen.C_FLAGS, flag(s)]) for s in manifest["sources"]]
-    key = codegen.sources_digest(folder, manifest["sources"]) + text + repr(flags) + repr(LOOP_FLAGS)
+    flags = [(s, [*codegen.C_FLAGS, flag(s)]) for s in manifest.sources]
+    key = codegen.sources_digest(folder, manifest.sources) + text + repr(flags) + repr(LOOP_FLAGS)
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     target = cache_root() / "libs" / f"{name}-closed-loop-{digest}" / f"lib{name}_closed_loop.so"
     if target.exists():
@@ -125,7 +119,8 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
     unsupported = [what for what, present in (
         ("model_error", sc.model_error is not None and (sc.model_error.plant_urdf is not None or sc.model_error.scale > 0)),
         ("disturbance", sc.disturbance is not None and (sc.disturbance.wrenches or sc.disturbance.joint_torques)),
-        ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous")) if present]
+        ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous"),
+        (f"plant: {sc.plant}", sc.plant != "pinocchio")) if present]
     if unsupported:
         raise FndgenError(f"{where}: the C closed loop does not model {', '.join(unsupported)} (its plant is the "
                           f"build's own aba); remove it or use fndgen simulate")
@@ -252,17 +247,17 @@ class ClosedLoop:
 
         self.ctrl = build if hasattr(build, "manifest") else Controller(build)
         m = self.ctrl.manifest
-        self.n, self.nt = m["dof"], len(m["tasks"])
-        self.joint_names = [j["name"] for j in m["joints"]]
+        self.n, self.nt = m.dof, len(m.tasks)
+        self.joint_names = [j["name"] for j in m.joints]
         self.path = library(self.ctrl.path, m)
         self._lib = ctypes.CDLL(os.fspath(self.path))
-        self._fn = getattr(self._lib, f"{m['name']}_closed_loop_batch")
+        self._fn = getattr(self._lib, f"{m.name}_closed_loop_batch")
         self._fn.restype = ctypes.c_int
         self._fn.argtypes = [ctypes.c_int, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P]
         lay = _layout(self.n, self.nt)
         self.param_size, self.summary_size = lay["P_SIZE"][0], lay["S_SIZE"][0]
         for what, want in (("param", self.param_size), ("summary", self.summary_size)):
-            got = getattr(self._lib, f"{m['name']}_closed_loop_{what}_size")
+            got = getattr(self._lib, f"{m.name}_closed_loop_{what}_size")
             got.restype = ctypes.c_int
             if got() != want:
                 raise FndgenError(f"{self.path}: {what} layout {got()} != {want}; stale closed-loop library")

@@ -82,6 +82,9 @@ def base_scenario(sc: Scenario, duration: float | None):
     loop = sc.actuation.torque_loop if sc.actuation is not None else None
     kind, damping = (loop.kind, loop.damping) if loop is not None else ("second_order", 0.7)
     changes = {k: None for k in dropped}
+    if sc.plant != "pinocchio":
+        dropped.append(f"plant: {sc.plant}")
+        changes["plant"] = "pinocchio"
     if sc.emergency_stop is None:
         changes["emergency_stop"] = EStop()
     if sc.hold != "zoh":
@@ -127,7 +130,7 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
         states = summary[:, lay["S_STATE"][0]].astype(int)
         reasons = Counter()
         for row, p in zip(summary, jobs[i][0]):
-            s = cl.decode(row, p, ctrl.n, len(ctrl.task_names), [j["name"] for j in ctrl.manifest["joints"]])
+            s = cl.decode(row, p, ctrl.n, len(ctrl.task_names), [j["name"] for j in ctrl.manifest.joints])
             if not s.stable:
                 reasons[s.reason.split(" = ")[0]] += 1
         t_end = summary[:, lay["S_T_END"][0]]
@@ -147,7 +150,7 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
     finished = [done[i] for i in sorted(done)]
     act = base.actuation
     return {
-        "schema": SCHEMA, "build": ctrl.manifest["name"], "scenario": sc.name,
+        "schema": SCHEMA, "build": ctrl.manifest.name, "scenario": sc.name,
         "scenario_file": sc.path.name if sc.path else None, "duration": base.duration,
         "control_period": base.control_period, "substeps": base.substeps,
         "torque_loop": {"type": kind, "damping": damping if kind == "second_order" else None},

@@ -14,13 +14,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from . import controllers
+from . import controllers, yaml_lines
 from .errors import FndgenError
-from .spec import _LineLoader, _Map      # the tasks file's YAML loader: mappings remember their key lines
+from .manifest import Manifest
+from .yaml_lines import Map
 
 HOLDS = ("zoh", "continuous")
+PLANTS = ("pinocchio", "mujoco")
+MUJOCO_INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
 LOOP_TYPES = ("first_order", "second_order")
 PROFILES = {"constant": (), "ramp": ("t0", "duration"), "smooth_step": ("t0", "duration"),
             "sine": ("frequency", "phase", "t0")}
@@ -37,7 +39,7 @@ class _Where:
 
     def __call__(self, doc=None, key=None) -> str:
         line = None
-        if isinstance(doc, _Map):
+        if isinstance(doc, Map):
             line = doc.key_lines.get(key, doc.line) if key is not None else doc.line
         return f"{self.file}:{line}" if line else self.file
 
@@ -209,6 +211,8 @@ class Scenario:
     disturbance: Disturbance | None = None
     emergency_stop: EStop | None = None
     observer: ObserverSpec | None = None
+    plant: str = "pinocchio"                     # "pinocchio" or "mujoco" (fndgen.mujoco_plant)
+    plant_integrator: str = "rk4"                # MuJoCo's integrator for plant "mujoco"
     description: str = ""
     path: Path | None = None
 
@@ -219,21 +223,7 @@ class Scenario:
     @classmethod
     def load(cls, path) -> "Scenario":
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as e:
-            raise FndgenError(f"{path}: cannot read scenario ({e.strerror})") from None
-        loader = _LineLoader(text)
-        loader.name = str(path)
-        try:
-            doc = loader.get_single_data()
-        except yaml.YAMLError as e:
-            mark = getattr(e, "problem_mark", None)
-            where = f":{mark.line + 1}" if mark is not None else ""
-            problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-            raise FndgenError(f"{path}{where}: malformed YAML ({problem})") from None
-        finally:
-            loader.dispose()
+        doc = yaml_lines.read(path, "scenario")
         return cls.from_dict(doc, path)
 
     @classmethod
@@ -256,7 +246,7 @@ def step_variant(sc: Scenario, task: str, offset) -> Scenario:
 class _Parser:
     TOP = {"name", "description", "robot", "duration", "control_period", "substeps", "initial", "reference",
            "gains", "controllers", "wrap_angles", "hold", "torque_limits", "actuation", "friction", "noise",
-           "model_error", "disturbance", "emergency_stop", "observer"}
+           "model_error", "disturbance", "emergency_stop", "observer", "plant"}
 
     def __init__(self, path):
         self.path = Path(path) if path is not None else None
@@ -361,7 +351,8 @@ class _Parser:
             **init, **ref, gains=self.gains(doc), controllers=self.controllers(doc), wrap_angles=wrap_angles,
             hold=hold, tau_min=tau_min, tau_max=tau_max, actuation=self.actuation(doc), friction=self.friction(doc),
             noise=self.noise(doc), model_error=self.model_error(doc), disturbance=self.disturbance(doc),
-            emergency_stop=self.emergency_stop(doc), observer=self.observer(doc), description=str(doc.get("description") or ""),
+            emergency_stop=self.emergency_stop(doc), observer=self.observer(doc), **self.plant(doc),
+            description=str(doc.get("description") or ""),
             path=self.path)
         if hold == "continuous" and (sc.noise is not None or (sc.actuation is not None and sc.actuation != Actuation())):
             self.fail(doc, "hold", "hold: continuous evaluates the law at every RK4 stage and cannot be combined "
@@ -432,6 +423,21 @@ class _Parser:
             self.fail(doc, "controllers", f"unknown controller(s) {', '.join(map(str, bad))} "
                                           f"(known: {', '.join(controllers.REGISTRY)})")
         return ctrls
+
+    def plant(self, doc) -> dict:
+        """`plant: pinocchio | mujoco` or `plant: {engine: mujoco, integrator: rk4 | euler | implicit | implicitfast}`."""
+        p = doc.get("plant")
+        if p is None:
+            return {}
+        p = {"engine": p} if isinstance(p, str) else self.mapping(doc, "plant", {"engine", "integrator"}, "plant")
+        engine, integrator = p.get("engine", "pinocchio"), p.get("integrator", "rk4")
+        where = (doc, "plant") if isinstance(doc["plant"], str) else (p, "engine")
+        if engine not in PLANTS:
+            self.fail(*where, f"plant must be one of {', '.join(PLANTS)}, got {engine!r}")
+        if integrator not in MUJOCO_INTEGRATORS or (integrator != "rk4" and engine != "mujoco"):
+            self.fail(p, "integrator", f"plant integrator must be one of {', '.join(MUJOCO_INTEGRATORS)} for MuJoCo "
+                                       f"(the Pinocchio plant is RK4), got {integrator!r}")
+        return {"plant": engine, "plant_integrator": integrator}
 
     def torque_limits(self, doc):
         lim = doc.get("torque_limits")
@@ -615,9 +621,9 @@ class Setup:
         return x, dx, ddx
 
 
-def joint_limits(manifest: dict, key: str) -> np.ndarray:
+def joint_limits(manifest: Manifest, key: str) -> np.ndarray:
     """Per-joint URDF `velocity` or `effort` limits; missing, non-finite or <= 0 means none (inf)."""
-    v = np.array([j.get(key) if j.get(key) is not None else math.inf for j in manifest["joints"]], float)
+    v = np.array([j.get(key) if j.get(key) is not None else math.inf for j in manifest.joints], float)
     return np.where(np.isfinite(v) & (v > 0), v, math.inf)
 
 
@@ -651,7 +657,7 @@ def resolve(ctrl, sc: Scenario) -> Setup:
             raise FndgenError(f"{where}: {what} must have {n} entries (or be one number), got {v.size}")
         return v
 
-    q0 = np.array(ctrl.manifest["q0"], float)
+    q0 = np.array(ctrl.manifest.q0, float)
     q_d0 = nvec(sc.q_d0, "reference.q_d0", q0)
     q_init = nvec(sc.q_init, "initial.q", q_d0)
     if sc.q_offset is not None:
