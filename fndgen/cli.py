@@ -154,9 +154,13 @@ def _robustness(args) -> int:
     ctrl = Controller(args.build_dir)
     client = closed_loop._dask_client(args.scheduler) if args.scheduler else None
     bar = closed_loop.progress_bar(f"robustness {sc.name}", False if args.quiet else None)
-    result = robustness.sweep(ctrl, sc, bandwidths, scales, delay_list, names, runs=args.runs_per_cell,
-                              seed=args.seed, spread=args.initial_spread, duration=args.duration,
-                              workers=args.workers, scheduler=client, progress=bar)
+    try:
+        result = robustness.sweep(ctrl, sc, bandwidths, scales, delay_list, names, runs=args.runs_per_cell,
+                                  seed=args.seed, spread=args.initial_spread, duration=args.duration,
+                                  workers=args.workers, scheduler=client, progress=bar)
+    finally:
+        if client is not None:
+            client.close()
     if result["not_modelled"] and not args.quiet:
         print(f"fndgen: note: the C closed loop does not model {', '.join(result['not_modelled'])} of "
               f"{sc.where}; the map is for the build's own model", file=sys.stderr)
