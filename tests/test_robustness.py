@@ -140,3 +140,17 @@ def test_ctrl_c_on_the_process_group_keeps_finished_cells(ctrl, built, tmp_path)
     time.sleep(0.5)
     with pytest.raises(ProcessLookupError):
         os.killpg(proc.pid, 0)                        # the group is empty: no worker survived
+
+
+def test_scheduler_address_gives_the_local_map(built, tmp_path, capsys):
+    """`--scheduler tcp://...` (a loopback LocalCluster, one worker thread) writes the same cells as the
+    local pool."""
+    distributed = pytest.importorskip("dask.distributed", reason="dask.distributed not installed (fndgen[cluster])")
+    args = ["robustness", str(built("planar6")), "--scenario", str(SIM2), "--bandwidth", "10:80:2", "--gain-scale",
+            "1:1:1", "--runs-per-cell", "3", "--duration", "0.3", "--delay", "1", "-q"]
+    assert cli.main([*args, "--json", str(tmp_path / "local.json")]) == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        assert cli.main([*args, "--scheduler", cluster.scheduler_address, "--json", str(tmp_path / "dask.json")]) == 0
+    local, remote = (json.loads((tmp_path / f).read_text()) for f in ("local.json", "dask.json"))
+    assert remote["workers"] == "dask" and local["cells"] == remote["cells"] and len(local["cells"]) == 10
