@@ -144,3 +144,21 @@ def test_unreachable_scheduler_is_one_line(ctrl, tmp_path):
     pytest.importorskip("dask.distributed", reason="dask.distributed not installed (fndgen[cluster])")
     with pytest.raises(FndgenError, match="cannot reach the Dask scheduler"):
         cl._dask_client("tcp://127.0.0.1:9", timeout=2)
+
+
+def test_batch_source_strict_warnings_libm_only_no_writable_statics(ctrl, tmp_path):
+    """The rendered loop compiles with -Wall -Wextra -Wpedantic -Werror and needs nothing but libm and the
+    build's entry points: no heap, no stdio, no mutable global state."""
+    import subprocess
+
+    src = tmp_path / "loop.c"
+    src.write_text(cl.render(ctrl.manifest))
+    obj = tmp_path / "loop.o"
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O0", f"-I{ctrl.path}", "-c",
+                    str(src), "-o", str(obj)], check=True, capture_output=True)
+    nm = lambda *a: subprocess.run(["nm", *a, str(obj)], check=True, capture_output=True, text=True).stdout  # noqa: E731
+    undefined = {ln.split()[-1] for ln in nm("-u").splitlines() if ln.strip()}
+    name = ctrl.manifest.name
+    assert {u for u in undefined if not u.startswith(name + "_")} <= {"cos", "sin", "sincos", "tanh", "nearbyint", "sqrt"}
+    defined = [ln.split() for ln in nm("--defined-only").splitlines() if ln.strip()]
+    assert not [d for d in defined if len(d) == 3 and d[1] in "dDbBgGsS"]
