@@ -18,6 +18,7 @@ import numpy as np
 from . import controllers, yaml_lines
 from .errors import FndgenError
 from .manifest import Manifest
+from .spec import gain_block
 from .yaml_lines import Map
 
 HOLDS = ("zoh", "continuous")
@@ -684,14 +685,8 @@ def resolve(ctrl, sc: Scenario) -> Setup:
         for G, key in ((K, "K"), (D, "D")):
             if key not in g:
                 continue
-            a = np.asarray(g[key], float)
-            if a.ndim == 0:
-                block = float(a) * np.eye(m)
-            elif a.shape == (m,):
-                block = np.diag(a)
-            elif a.shape == (m, m):
-                block = a
-            else:
+            block = gain_block(np.asarray(g[key], float), m)
+            if block is None:
                 raise FndgenError(f"{where}: gains.{name}.{key} must be a scalar, {m} diagonal values or {m}x{m}")
             G[s, s] = block
     x_origin = ctrl.tasks(q_d0, np.zeros(n))[0].copy()

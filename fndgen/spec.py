@@ -187,6 +187,18 @@ def _numbers(raw) -> bool:
     return _is_number(raw) or (isinstance(raw, list) and bool(raw) and all(_numbers(v) for v in raw))
 
 
+def gain_block(a: np.ndarray, dim: int) -> np.ndarray | None:
+    """The dim x dim block of a gain given as a scalar (times I), dim diagonal values or a dim x dim matrix
+    ((26)-(27)); None for any other shape."""
+    if a.ndim == 0:
+        return float(a) * np.eye(dim)
+    if a.shape == (dim,):
+        return np.diag(a)
+    if a.shape == (dim, dim):
+        return a
+    return None
+
+
 def _gain(where: _Where, task: Map, key: str, dim: int) -> np.ndarray:
     if key not in task:
         where.fail(None, f"task '{task.get('name')}' has no {key} (a scalar, {dim} diagonal values or a {dim}x{dim} matrix)")
@@ -199,13 +211,8 @@ def _gain(where: _Where, task: Map, key: str, dim: int) -> np.ndarray:
         where.fail(key, f"{key} of task '{task.get('name')}' must be numbers, got {raw!r}")
     if not np.all(np.isfinite(a)):
         where.fail(key, f"{key} of task '{task.get('name')}' must be finite, got {raw!r}")
-    if a.ndim == 0:
-        m = float(a) * np.eye(dim)
-    elif a.shape == (dim,):
-        m = np.diag(a)
-    elif a.shape == (dim, dim):
-        m = a
-    else:
+    m = gain_block(a, dim)
+    if m is None:
         where.fail(key, f"{key} of task '{task.get('name')}' has shape {a.shape}; expected a scalar, {dim} values or {dim}x{dim}")
     if not np.allclose(m, m.T, rtol=0, atol=1e-12 * max(1.0, np.abs(m).max())):
         where.fail(key, f"{key} of task '{task.get('name')}' is not symmetric positive definite (not symmetric)")
