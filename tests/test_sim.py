@@ -214,7 +214,7 @@ def test_cli_simulate(built, tmp_path):
     assert (tmp_path / "o" / "summary.md").is_file()
 
 
-# ------------------------------------------------------------------------ torque limits (issue 4, docs/qp.md)
+# ------------------------------------------------------------------------ torque limits (docs/qp.md)
 QP_STEP = SCENARIOS / "qp_step.yaml"
 
 

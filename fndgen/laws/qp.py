@@ -1,7 +1,7 @@
-"""Torque-limited FND as a QP (issue 4, docs/qp.md): the data of OSQP's problem
+"""Torque-limited FND as a QP (docs/qp.md): the data of OSQP's problem
 min ½zᵀPz + qᵀz  s.t.  l ≤ Az ≤ u, as CasADi SX.
 
-The QP of the issue in z = (q̈, τ) with the dynamics (1) as equality M q̈ + h = τ, h = Cq̇ + g − ατ_ext,
+The QP in z = (q̈, τ) with the dynamics (1) as equality M q̈ + h = τ, h = Cq̇ + g − ατ_ext,
 is solved with τ eliminated exactly (z = q̈; τ = Mq̈ + h afterwards), see docs/qp.md for why:
 
     P = JᵀWJ        q = JᵀW(J̇q̇ − a*)

@@ -1,4 +1,4 @@
-# Issue 4 demo (docs/qp.md, "Demo: a T1 step under torque limits"): the Sim #2 step in task T1 only,
+# Torque-limit demo (docs/qp.md, "Demo: a T1 step under torque limits"): the Sim #2 step in task T1 only,
 # x~_T1(0) = (-0.17 m, -0.24 m), all other tasks start at zero error; Table II Sim #2 gains; 4 s.
 # Compares the FND-QP (W = Omega_d), the identity-metric QP (W = I) and the FND law with tau clipped.
 #
@@ -11,7 +11,7 @@
 # i.e. 60 % of the peak on J1, J4, J5, J6, and 100 % / 85 % on J2 / J3. Plain 0.6 peak_j cannot hold the
 # goal pose (0.6 peak_2 = 8.69 Nm < g_2 = 9.63 Nm): every controller then lets the arm fall (docs/qp.md).
 name: qp_step
-description: "Issue 4: T1 step (Sim #2, T1 only) under torque limits max(0.6 peak FND, 1.5 g(goal)); FND-QP vs identity QP vs clipped FND"
+description: "Torque limits: T1 step (Sim #2, T1 only) under torque limits max(0.6 peak FND, 1.5 g(goal)); FND-QP vs identity QP vs clipped FND"
 robot:
   urdf: ../planar6.urdf
   tasks: ../tasks.yaml
