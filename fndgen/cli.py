@@ -132,7 +132,7 @@ def _simulate(args) -> int:
     if args.video is not None:
         from .render import video
 
-        video(args.video, sim.find_urdf(sc, args.urdf), ctrl.manifest, results, mesh_dir=args.mesh_dir)
+        video(args.video, scenario.find_urdf(sc, args.urdf), ctrl.manifest, results, mesh_dir=args.mesh_dir)
     if not args.quiet:
         print(f"fndgen: wrote {out}" + (f" and {args.video}" if args.video is not None else ""), file=sys.stderr)
     return 0

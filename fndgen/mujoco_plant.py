@@ -206,7 +206,7 @@ class MuJoCoPlant:
 def scenario_plant(ctrl, sc, urdf=None, integrator: str | None = None, mesh_dir=None) -> MuJoCoPlant:
     """The MuJoCo plant of scenario `sc`: its URDF (or model_error.plant_urdf), integrator `integrator`
     (default the scenario's plant.integrator); per-body scaled model error is a Pinocchio-plant feature."""
-    from .sim import find_urdf
+    from .scenario import find_urdf
 
     me = sc.model_error
     if me is not None and me.plant_urdf is None and me.scale > 0:

@@ -236,6 +236,15 @@ class Scenario:
         return dataclasses.replace(self, **changes)
 
 
+def find_urdf(sc: Scenario, urdf=None) -> Path:
+    """The plant's URDF: `urdf` if given, else the scenario's robot.urdf."""
+    if urdf is not None:
+        return Path(urdf)
+    if sc.urdf is None:
+        raise FndgenError(f"{sc.where}: scenario names no robot.urdf (or pass --urdf)")
+    return sc.urdf
+
+
 def step_variant(sc: Scenario, task: str, offset) -> Scenario:
     """`sc` with the reference replaced by a constant step in `task` only (all other tasks start at zero
     error, at rest in q_d(0))."""

@@ -42,21 +42,13 @@ from . import controllers, plant as plants
 from .errors import FndgenError
 from .plant import ActuatedPlant, Actuator, PinocchioPlant
 from .progress import Progress
-from .scenario import HOLDS, Scenario, Setup, resolve
+from .scenario import HOLDS, Scenario, Setup, find_urdf, resolve
 
 #: Divergence thresholds on |dq| (rad/s | m/s) and on |x~| (rad | m).
 DQ_LIMIT = 1e3
 ERROR_LIMIT = 1e3
 
 RECORDS = ("full", "lean")
-
-
-def find_urdf(sc: Scenario, urdf=None) -> Path:
-    if urdf is not None:
-        return Path(urdf)
-    if sc.urdf is None:
-        raise FndgenError(f"{sc.where}: scenario names no robot.urdf (or pass --urdf)")
-    return sc.urdf
 
 
 def scenario_plant(ctrl, sc: Scenario, urdf=None) -> PinocchioPlant:

@@ -31,7 +31,7 @@ def sim2():
 
 @pytest.fixture(scope="module")
 def plant(ctrl, sim2):
-    return plants.PinocchioPlant(sim.find_urdf(sim2), ctrl.manifest)
+    return plants.PinocchioPlant(scenario.find_urdf(sim2), ctrl.manifest)
 
 
 def cross_errors(r, task):
