@@ -84,10 +84,9 @@ def scaling_sweep(ctrl: Controller, samples: int = 100_000, seed: int = 0, thres
 
 def plot_scaling(result: dict, png_path) -> None:
     """Fig. 11's three panels: valid configurations, max and median |element| against the threshold."""
-    import matplotlib
+    from .presentation import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     t = result["thresholds"]
     fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)

@@ -18,6 +18,7 @@ import numpy as np
 
 from . import scenario, sim
 from .errors import FndgenError
+from .presentation import cell, ordered, pyplot, short, stacked
 
 EXP1, EXP2 = "exp1_tracking", "exp2_interaction"
 EXP1_TASKS = {"table_iv": "tasks.yaml", "ratio": "tasks_ratio.yaml"}
@@ -29,29 +30,14 @@ EXP2_PANELS = ("T1", "T6", "T2", "T5")
 LOADED_FORCE = 1e-9
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _colors(names) -> dict:
-    cycle = _plt().rcParams["axes.prop_cycle"].by_key()["color"]
+    cycle = pyplot().rcParams["axes.prop_cycle"].by_key()["color"]
     return {c: cycle[i % len(cycle)] for i, c in enumerate(names)}
 
 
 def ended(r) -> str:
-    """'completed', 'e-stop at t = … s (reason)' or 'diverged at t = … s (reason)', '|' escaped for tables."""
-    if r.estop:
-        text = f"e-stop at t = {r.t_estop:.3f} s ({r.estop_reason})"
-    elif r.diverged:
-        text = f"diverged at t = {r.t_diverged:.3f} s ({r.reason})"
-    else:
-        text = "completed"
-    return text.replace("|", "\\|")
+    """How run r ended, for a table cell: 'completed' or its stop note (e-stop / divergence, when, why)."""
+    return cell(r.stop_note or "completed")
 
 
 # ============================================================================ Exp. #2 metric
@@ -78,31 +64,15 @@ def interaction_errors(ctrl, r, K: np.ndarray, F: np.ndarray | None = None) -> t
 def plot_errors(results: dict, png, title: str) -> None:
     """Fig. 13 layout: per-task Euclidean error norms, one panel per task, one colour per controller; a cross
     marks an emergency stop."""
-    plt = _plt()
-    rs = list(results.values())
-    names, colors = rs[0].task_names, _colors(results)
-    fig, axes = plt.subplots(len(names), 1, figsize=(7.5, 1.35 * len(names) + 0.9), sharex=True)
-    for i, ax in enumerate(axes):
-        for c, r in results.items():
-            y = r.task_error(i)
-            ax.plot(r.t, y, color=colors[c], lw=1.1, label=r.label)
-            if r.ended_early and len(r.t):
-                ax.plot(r.t[-1], y[-1], "x", color=colors[c], ms=7, mew=2)
-        ax.set_ylabel(f"‖x̃_{names[i]}‖", fontsize=8)
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=7, ncol=len(rs), loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    names = ordered(results)[0].task_names
+    stacked(results, png, lambda r, i: r.task_error(i), [f"‖x̃_{n}‖" for n in names], title, 1.35, mark_stops=True)
 
 
 def plot_interaction(ctrl, results: dict, metrics: dict, png, title: str) -> None:
     """Fig. 14 layout: the external force at the right TCP and torque at the right shoulder with their
     observer estimates, then the deviation from K_i⁻¹F_ext,i (loaded tasks) or the error (unloaded tasks,
     shaded) for the tasks of EXP2_PANELS."""
-    plt = _plt()
+    plt = pyplot()
     colors = _colors(results)
     names = ctrl.task_names
     estimated = [c for c, r in results.items() if r.F_ext_fed is not None]
@@ -137,10 +107,6 @@ def plot_interaction(ctrl, results: dict, metrics: dict, png, title: str) -> Non
 
 
 # ============================================================================ tables
-def _g(v) -> str:
-    return "–" if v is None or not np.isfinite(v) else f"{v:.3g}"
-
-
 def exp1_table(results: dict) -> str:
     """Per controller: how the run ended, max ‖x̃_i‖ per task over the run, and RMS over the tasks."""
     names = next(iter(results.values())).task_names
@@ -148,7 +114,7 @@ def exp1_table(results: dict) -> str:
              "|---|---|" + "---:|" * len(names)]
     for c, r in results.items():
         lines.append(f"| {r.label} | {ended(r)} | "
-                     + " | ".join(_g(np.max(r.task_error(i))) if len(r.t) else "–" for i in range(len(names))) + " |")
+                     + " | ".join(short(np.max(r.task_error(i))) if len(r.t) else "–" for i in range(len(names))) + " |")
     return "\n".join(lines)
 
 
@@ -159,7 +125,7 @@ def exp2_table(ctrl, results: dict, metrics: dict) -> str:
     lines = ["| controller | run | " + " | ".join(head) + " |", "|---|---|" + "---:|" * len(names)]
     for c, r in results.items():
         dev, _ = metrics["errors"][c]
-        cells = [f"{_g(math.sqrt(np.mean(dev[:, i] ** 2)))} ({_g(np.max(dev[:, i]))})" for i in range(len(names))]
+        cells = [f"{short(math.sqrt(np.mean(dev[:, i] ** 2)))} ({short(np.max(dev[:, i]))})" for i in range(len(names))]
         lines.append(f"| {r.label} | {ended(r)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -171,8 +137,8 @@ def observer_table(results: dict, F_true: np.ndarray) -> str:
         if r.F_ext_fed is None:
             continue
         err = np.linalg.norm(r.F_ext_fed - F_true[:len(r.t)], axis=1)
-        lines.append(f"| {r.label} | {_g(np.max(err))} | {_g(math.sqrt(np.mean(err ** 2)))} | "
-                     f"{_g(np.max(np.linalg.norm(F_true, axis=1)))} |")
+        lines.append(f"| {r.label} | {short(np.max(err))} | {short(math.sqrt(np.mean(err ** 2)))} | "
+                     f"{short(np.max(np.linalg.norm(F_true, axis=1)))} |")
     return "\n".join(lines)
 
 

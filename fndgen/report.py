@@ -17,19 +17,7 @@ from . import robot_data, scenario, sim
 from .controllers import LABELS, TABLE_I as ORDER
 from .errors import FndgenError
 from .metrics import settling_times
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _ordered(results: dict) -> list:
-    return [results[c] for c in ORDER if c in results] + [r for c, r in results.items() if c not in ORDER]
+from .presentation import cell, ordered, pyplot, short, stacked
 
 
 def _force_unit(joint: dict) -> str:
@@ -37,46 +25,27 @@ def _force_unit(joint: dict) -> str:
 
 
 # ============================================================================ figures
-def _stacked(results: dict, png, series, ylabels: list[str], title: str, row_height: float) -> None:
-    """One subplot per row (task, coordinate or joint), one line per controller; series(r, i) -> y."""
-    plt = _plt()
-    rs = _ordered(results)
-    fig, axes = plt.subplots(len(ylabels), 1, figsize=(7, row_height * len(ylabels) + 0.8), sharex=True)
-    axes = np.atleast_1d(axes)
-    for i, (ax, ylabel) in enumerate(zip(axes, ylabels)):
-        for r in rs:
-            ax.plot(r.t, series(r, i), label=r.label)
-        ax.set_ylabel(ylabel)
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=7, ncol=len(rs))
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-
-
 def plot_storage(results: dict, png, title: str = "") -> None:
     """Per-task storage V_i of (30): one subplot per task, one line per controller (Figs. 6, 9)."""
-    tasks = _ordered(results)[0].task_names
-    _stacked(results, png, lambda r, i: r.V[:, i], [f"V_{name} [J]" for name in tasks],
+    tasks = ordered(results)[0].task_names
+    stacked(results, png, lambda r, i: r.V[:, i], [f"V_{name} [J]" for name in tasks],
              title or "Storage functions per task (30)", 1.8)
 
 
 def plot_errors(results: dict, png, units=None, title: str = "") -> None:
     """Task errors x~ = x - x_d per coordinate, one line per controller (Fig. 7)."""
-    coords = _ordered(results)[0].coord_names
+    coords = ordered(results)[0].coord_names
     units = units or [""] * len(coords)
-    _stacked(results, png, lambda r, i: r.e[:, i],
+    stacked(results, png, lambda r, i: r.e[:, i],
              [f"{name} error [{u}]" if u else f"{name} error" for name, u in zip(coords, units)],
              title or "Task-space errors", 1.6)
 
 
 def plot_scaling_time(results: dict, png, title: str = "") -> None:
     """max |element| of the n x n feedback scaling matrix over time (Figs. 8, 10)."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    for r in _ordered(results):
+    for r in ordered(results):
         ax.plot(r.t, r.S_max, label=r.label)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("max |S_jk|")
@@ -90,9 +59,9 @@ def plot_scaling_time(results: dict, png, title: str = "") -> None:
 
 def plot_torques(results: dict, png, joints=None, title: str = "") -> None:
     """Commanded joint forces/torques, one subplot per joint."""
-    names = _ordered(results)[0].joint_names
+    names = ordered(results)[0].joint_names
     joints = joints or [{} for _ in names]
-    _stacked(results, png, lambda r, j: r.tau[:, j],
+    stacked(results, png, lambda r, j: r.tau[:, j],
              [f"τ_{name} [{_force_unit(joint)}]" for name, joint in zip(names, joints)],
              title or "Commanded joint forces and torques", 1.6)
 
@@ -102,32 +71,25 @@ def _fmt(v: float, digits: int = 1) -> str:
     return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}f}"
 
 
-def _g(v: float) -> str:
-    return "–" if v is None or not np.isfinite(v) else f"{v:.3g}"
-
-
 def torque_table(results: dict, joints: list[dict]) -> str:
     """Table III layout: one row per controller, max |τ_j| per joint."""
     head = [f"J{j + 1} [{_force_unit(jt)}]" for j, jt in enumerate(joints)]
     lines = ["| Controller | " + " | ".join(head) + " | note |", "|---|" + "---:|" * len(head) + "---|"]
-    for r in _ordered(results):
-        note = (f"e-stop at t = {r.t_estop:.3f} s ({r.estop_reason})" if r.estop else
-                f"diverged at t = {r.t_diverged:.3f} s ({r.reason})" if r.diverged else "")
-        note = note.replace("|", "\\|")              # a reason like "|dq| > 1e3" inside a table cell
-        lines.append(f"| {r.label} | " + " | ".join(_fmt(v) for v in r.max_abs_tau()) + f" | {note} |")
+    for r in ordered(results):
+        lines.append(f"| {r.label} | " + " | ".join(_fmt(v) for v in r.max_abs_tau()) + f" | {cell(r.stop_note)} |")
     return "\n".join(lines)
 
 
 def scaling_table(results: dict) -> str:
     """max over time of max |S_jk|, and its value at t = 0."""
     lines = ["| Controller | max \\|S_jk\\| at t = 0 | max \\|S_jk\\| over the run |", "|---|---:|---:|"]
-    for r in _ordered(results):
+    for r in ordered(results):
         lines.append(f"| {r.label} | {_fmt(r.S_max[0], 3)} | {_fmt(np.nanmax(r.S_max), 3)} |")
     return "\n".join(lines)
 
 
 def settling_table(results: dict, fraction: float = 0.01) -> str:
-    rs = _ordered(results)
+    rs = ordered(results)
     names = rs[0].task_names
     lines = ["| Controller | " + " | ".join(f"{n} [s]" for n in names) + " |", "|---|" + "---:|" * len(names)]
     for r in rs:
@@ -137,7 +99,7 @@ def settling_table(results: dict, fraction: float = 0.01) -> str:
 
 def error_table(results: dict) -> str:
     """Per task: max |x~_i| over the run and at the end."""
-    rs = _ordered(results)
+    rs = ordered(results)
     names = rs[0].task_names
     lines = ["| Controller | " + " | ".join(f"{n} max / final" for n in names) + " |",
              "|---|" + "---:|" * len(names)]
@@ -145,7 +107,7 @@ def error_table(results: dict) -> str:
         cells = []
         for i in range(len(names)):
             e = r.task_error(i)
-            cells.append(f"{_g(np.max(e))} / {_g(e[-1])}")
+            cells.append(f"{short(np.max(e))} / {short(e[-1])}")
         lines.append(f"| {r.label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -224,9 +186,9 @@ def coupling_summary(coupling: dict, names: list[str]) -> str:
             continue
         M = coupling[c]
         up, down = _upward(M), _downward(M)
-        lines.append(f"| {LABELS[c]} | " + " | ".join(_g(np.nanmax(M[i])) if np.any(np.isfinite(M[i])) else "–"
+        lines.append(f"| {LABELS[c]} | " + " | ".join(short(np.nanmax(M[i])) if np.any(np.isfinite(M[i])) else "–"
                                                         for i in range(len(names)))
-                     + f" | {_g(up)} | {_g(down)} |")
+                     + f" | {short(up)} | {short(down)} |")
     return "\n".join(lines)
 
 
@@ -245,7 +207,7 @@ def _downward(M):
 def _matrix_table(M, names) -> str:
     lines = ["| step in \\ error of | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
     for i, n in enumerate(names):
-        lines.append(f"| {n} | " + " | ".join("–" if np.isnan(M[i, j]) else _g(M[i, j]) for j in range(len(names)))
+        lines.append(f"| {n} | " + " | ".join("–" if np.isnan(M[i, j]) else short(M[i, j]) for j in range(len(names)))
                      + " |")
     return "\n".join(lines)
 
@@ -335,8 +297,8 @@ def _sweep_table(sweep: dict) -> str:
              "|---:|---:|" + "---:|" * (2 * len(CONTROLLERS))]
     for i, t in enumerate(sweep["thresholds"]):
         lines.append(f"| {t:g} | {sweep['valid'][i]} | "
-                     + " | ".join(_g(sweep["max"][c][i]) for c in CONTROLLERS) + " | "
-                     + " | ".join(_g(sweep["median"][c][i]) for c in CONTROLLERS) + " |")
+                     + " | ".join(short(sweep["max"][c][i]) for c in CONTROLLERS) + " | "
+                     + " | ".join(short(sweep["median"][c][i]) for c in CONTROLLERS) + " |")
     return "\n".join(lines)
 
 
@@ -413,17 +375,17 @@ def _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samp
     L += ["## Comparison (from the numbers above)", ""]
     L += [f"- **Decoupling.** With the continuous-time law, a step in {names[0]} or {names[-1]} leaves every other "
           f"task below 1e-6 for: {', '.join(LABELS[c] for c in dec_ct) or 'none'} (max cross-task error "
-          + ", ".join(f"{LABELS[c]} {_g(cross_ct[c])}" for c in dec_ct) + ")."
+          + ", ".join(f"{LABELS[c]} {short(cross_ct[c])}" for c in dec_ct) + ")."
           + (f" {', '.join(LABELS[c] for c in top_down)}: steps disturb only lower-priority tasks "
-             f"(max in higher-priority tasks " + ", ".join(_g(up_ct[c]) for c in top_down)
-             + ", in lower-priority tasks " + ", ".join(_g(down_ct[c]) for c in top_down) + ")." if top_down else "")
+             f"(max in higher-priority tasks " + ", ".join(short(up_ct[c]) for c in top_down)
+             + ", in lower-priority tasks " + ", ".join(short(down_ct[c]) for c in top_down) + ")." if top_down else "")
           + (f" Coupled in both directions: {', '.join(LABELS[c] for c in coupled)} (max cross-task error "
-             + ", ".join(_g(cross_ct[c]) for c in coupled) + ")." if coupled else ""),
+             + ", ".join(short(cross_ct[c]) for c in coupled) + ")." if coupled else ""),
           f"- **Sampling.** With the 1 kHz zero-order hold the decoupled laws show small residual cross-task errors "
-          "(max over all one-task steps: " + ", ".join(f"{LABELS[c]} {_g(cross[c])}" for c in ORDER)
-          + f"; the smallest step is {_g(step_mag)}). For the steps rerun with the continuous-time law "
+          "(max over all one-task steps: " + ", ".join(f"{LABELS[c]} {short(cross[c])}" for c in ORDER)
+          + f"; the smallest step is {short(step_mag)}). For the steps rerun with the continuous-time law "
           f"({names[0]}, {names[-1]}) they drop to "
-          + ", ".join(f"{LABELS[c]} {_g(cross_ct[c])}" for c in dec_ct)
+          + ", ".join(f"{LABELS[c]} {short(cross_ct[c])}" for c in dec_ct)
           + ", so they come from the sampling, not from the law.",
           f"- **Feedback scaling (Sims #1, #2).** max over time of max |S_jk|: Sim #1: {_rank(smax['sim1_tracking'])}; "
           f"Sim #2: {_rank(smax['sim2_regulation'])}.",

@@ -205,17 +205,16 @@ def _edges(v: np.ndarray) -> np.ndarray:
 
 def plot(result: dict, path) -> None:
     """One heat map (share stable) per controller side by side, one row per delay, shared log axes."""
-    import matplotlib
+    from .presentation import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     names, dl = result["controllers"], result["delay"]
     bw, gs = np.array(result["bandwidth_hz"]), np.array(result["gain_scale"])
     ex, ey = _edges(bw), _edges(gs)
     fig, axes = plt.subplots(len(dl), len(names), figsize=(3.0 * len(names) + 1.2, 2.7 * len(dl) + 0.6),
                              sharex=True, sharey=True, squeeze=False, layout="constrained")
-    cmap = matplotlib.colormaps["RdYlGn"].with_extremes(bad="0.85")
+    cmap = plt.colormaps["RdYlGn"].with_extremes(bad="0.85")
     mesh = None
     for i, d in enumerate(dl):
         for j, name in enumerate(names):

@@ -116,6 +116,15 @@ class SimResult:
     def ended_early(self) -> bool:
         return self.diverged or self.estop
 
+    @property
+    def stop_note(self) -> str:
+        """'e-stop at t = … s (reason)', 'diverged at t = … s (reason)', or '' for a run that completed."""
+        if self.estop:
+            return f"e-stop at t = {self.t_estop:.3f} s ({self.estop_reason})"
+        if self.diverged:
+            return f"diverged at t = {self.t_diverged:.3f} s ({self.reason})"
+        return ""
+
     def task_slices(self) -> list[slice]:
         out, start = [], 0
         for name in self.task_names:
