@@ -47,8 +47,11 @@ TEMPLATE = "closed_loop_batch.c.in"
 LAWS = {"fnd": 0, "id1": 1, "id2": 2, "pdplus": 3, "nullspace": 4}
 LOOPS = {None: 0, "first_order": 1, "second_order": 2}
 STATES = ("ok", "estop", "diverged")
-REASONS = {1: "estop_dq", 2: "estop_tau", 3: "non-finite state", 4: "non-finite torque", 5: f"|dq| > {DQ_LIMIT:g}",
-           6: f"|x error| > {ERROR_LIMIT:g}", 7: "controller status"}
+#: Stop reasons: the C constant R_<NAME> = code, and the text of the ones `decode` does not spell out.
+REASONS = {code: (name, text) for code, (name, text) in enumerate((
+    ("ESTOP_DQ", "estop_dq"), ("ESTOP_TAU", "estop_tau"), ("NONFINITE_STATE", "non-finite state"),
+    ("NONFINITE_TORQUE", "non-finite torque"), ("DQ_LIMIT", f"|dq| > {DQ_LIMIT:g}"),
+    ("ERROR_LIMIT", f"|x error| > {ERROR_LIMIT:g}"), ("CONTROLLER", "controller status")), start=1)}
 
 
 def _layout(n: int, nt: int):
@@ -75,9 +78,7 @@ def render(manifest) -> str:
     n, tasks = manifest.dof, manifest.tasks
     layout = [(k, off) for k, (off, _) in _layout(n, len(tasks)).items()]
     layout += [(f"STATE_{s.upper()}", i) for i, s in enumerate(STATES)]
-    layout += [(f"R_{k}", v) for k, v in (("ESTOP_DQ", 1), ("ESTOP_TAU", 2), ("NONFINITE_STATE", 3),
-                                          ("NONFINITE_TORQUE", 4), ("DQ_LIMIT", 5), ("ERROR_LIMIT", 6),
-                                          ("CONTROLLER", 7))]
+    layout += [(f"R_{name}", code) for code, (name, _) in REASONS.items()]
     return templating.render(TEMPLATE, {
         "robot": manifest.name, "ROBOT": manifest.name.upper(), "layout": layout, "max_delay": MAX_DELAY,
         "max_terms": MAX_TERMS, "dq_limit": repr(float(DQ_LIMIT)), "error_limit": repr(float(ERROR_LIMIT)),
@@ -232,7 +233,7 @@ def decode(row: np.ndarray, params: np.ndarray, n: int, nt: int, joint_names: li
     elif code == 7:
         reason = f"controller error: status {idx}"
     elif code:
-        reason = REASONS[code]
+        reason = REASONS[code][1]
     return Summary(state, reason, num("T_END"), int(num("ROWS")), vec("TAU_MAX"), vec("ERR_MAX"), vec("V_FINAL"),
                    vec("E_FINAL"), vec("Q_FINAL"), vec("DQ_FINAL"), bool(params[lay["P_ESTOP"][0]]))
 
