@@ -19,6 +19,7 @@ import scipy.linalg
 
 from . import pipeline, spec as spec_mod
 from .errors import FndgenError
+from .laws.damping import damping_block
 
 #: σ_min(J(q0)) below this draws a warning and a nearby configuration above it.
 WELL_CONDITIONED = 0.05
@@ -33,24 +34,14 @@ CONTROL_PERIOD, MAX_POLE_PERIOD = 1e-3, 0.5
 LIMIT_MARGIN = 0.02
 
 
-def _euler_tasks(spec) -> list[tuple[str, slice]]:
-    return [(t.name, s) for t, s in zip(spec.tasks, spec.task_slices())
-            if t.coordinates and t.coordinates.startswith("euler")]
-
-
 def _inertia_unit(unit: str) -> str:
     return {"m": "kg", "rad": "kg m^2"}.get(unit, f"N/({unit}/s^2)")
 
 
-def _sqrtm_spd(A: np.ndarray) -> np.ndarray:
-    w, V = np.linalg.eigh(0.5 * (A + A.T))
-    return V @ np.diag(np.sqrt(w)) @ V.T
-
-
 def ratio_damping(zeta: float, inertia: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """D = ζ(Λ^½K^½ + K^½Λ^½) of a task damped by ratio (laws/damping.py), numerically."""
-    L_half, K_half = _sqrtm_spd(inertia), _sqrtm_spd(K)
-    return zeta * (L_half @ K_half + K_half @ L_half)
+    """D = ζ(Λ^½K^½ + K^½Λ^½) of a task damped by ratio: the generated laws' own formula
+    (laws/damping.py), evaluated at the numbers."""
+    return np.array(ca.evalf(damping_block(zeta, ca.SX(inertia), ca.SX(K))))
 
 
 def closed_loop_block(Omega: np.ndarray, K: np.ndarray, D: np.ndarray, zeta: float = SUGGESTED_ZETA) -> dict:
@@ -94,7 +85,7 @@ class _Evaluator:
 
 
 def _pitch_ok(spec, x: np.ndarray) -> bool:
-    return all(abs(x[s][1]) <= MAX_PITCH for _, s in _euler_tasks(spec))
+    return all(abs(x[i]) <= MAX_PITCH for _, i in spec.euler_pitches())
 
 
 def _finite_bounds(spec, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -206,8 +197,8 @@ def analyse(spec, ts, problem: str | None) -> dict:
                             + (f"damping_ratio: {SUGGESTED_ZETA}" if ratio else f"D: {_yaml_matrix(shaped['D'])}"))
 
     euler = []
-    for name, s in _euler_tasks(spec):
-        pitch = float(x[s][1])
+    for name, i in spec.euler_pitches():
+        pitch = float(x[i])
         if not np.isfinite(pitch):
             euler.append({"task": name, "pitch": None, "margin": None})
             continue
