@@ -34,6 +34,13 @@ def _library_path(folder: Path, manifest: Manifest) -> Path:
     return cached
 
 
+def raise_for_status(status: int, what: str, status_names: dict, outs=None) -> None:
+    """ControllerStatusError naming `what` and the meaning of a non-zero `status` (the safe output in `outs`)."""
+    if status != 0:
+        raise ControllerStatusError(f"{what} returned status {status} ({status_names.get(status, 'error')})",
+                                    status, outs)
+
+
 class EntryPoint:
     """One compiled function: inputs (arrays or scalars) -> outputs (numpy arrays)."""
 
@@ -70,9 +77,7 @@ class EntryPoint:
 
     def __call__(self, *args):
         outs, status = self.call_with_status(*args)
-        if status != 0:
-            meaning = self.status_names.get(status, "error")
-            raise ControllerStatusError(f"{self.c_name} returned status {status} ({meaning})", status, outs)
+        raise_for_status(status, self.c_name, self.status_names, outs)
         return outs
 
     def call_with_status(self, *args):
@@ -95,7 +100,7 @@ class EntryPoint:
         slots = [self._prepare(name, shape, fixed[name]) if name in fixed else None for name, shape in self.inputs]
         free = [(i, name, shape) for i, (name, shape) in enumerate(self.inputs) if name not in fixed]
         out_shapes = [shape if shape[1] != 1 else shape[0] for _, shape in self.outputs]
-        fn, prepare, status_names = self._fn, self._prepare, self.status_names
+        fn, prepare, status_names, c_name = self._fn, self._prepare, self.status_names, self.c_name
 
         def call(*args):
             if len(args) != len(free):
@@ -108,9 +113,7 @@ class EntryPoint:
             outs = [np.zeros(shape, order="F") for shape in out_shapes]
             status = fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
             res = outs[0] if len(outs) == 1 else tuple(outs)
-            if status != 0:
-                raise ControllerStatusError(f"{self.c_name} returned status {status} "
-                                            f"({status_names.get(status, 'error')})", status, res)
+            raise_for_status(status, c_name, status_names, res)
             return res
 
         call.keep = slots
@@ -180,9 +183,7 @@ class Observer:
         return arr
 
     def _check(self, status, what, outs=None):
-        if status != 0:
-            meaning = self.status_names.get(status, "error")
-            raise ControllerStatusError(f"{what} returned status {status} ({meaning})", status, outs)
+        raise_for_status(status, what, self.status_names, outs)
 
     def reset(self, q, dq):
         """Start at the sample (q, q̇) with r = 0."""
