@@ -49,7 +49,7 @@ def task_forces(ctrl, r) -> np.ndarray:
 
 def interaction_errors(ctrl, r, K: np.ndarray, F: np.ndarray | None = None) -> tuple[np.ndarray, list[bool]]:
     """(steps × tasks, loaded flags): ‖x̃_i − K_ii⁻¹F_ext,i‖ for the tasks the true F_ext loads at some time,
-    ‖x̃_i‖ for the others (Fig. 14's metric)."""
+    ‖x̃_i‖ for the others (Fig. 14's metric); F: run r's `task_forces`, if already computed."""
     F = task_forces(ctrl, r) if F is None else F
     out, loaded = np.zeros((len(r.t), len(ctrl.task_slices))), []
     for i, s in enumerate(ctrl.task_slices):
@@ -108,7 +108,7 @@ def plot_interaction(ctrl, results: dict, metrics: dict, png, title: str) -> Non
 
 # ============================================================================ tables
 def exp1_table(results: dict) -> str:
-    """Per controller: how the run ended, max ‖x̃_i‖ per task over the run, and RMS over the tasks."""
+    """Per controller: how the run ended and max ‖x̃_i‖ per task over the run."""
     names = next(iter(results.values())).task_names
     lines = ["| controller | run | " + " | ".join(f"max ‖x̃_{n}‖" for n in names) + " |",
              "|---|---|" + "---:|" * len(names)]
@@ -130,15 +130,15 @@ def exp2_table(ctrl, results: dict, metrics: dict) -> str:
     return "\n".join(lines)
 
 
-def observer_table(results: dict, F_true: np.ndarray) -> str:
+def observer_table(results: dict, forces: dict) -> str:
     """Observer estimate against the applied F_ext: max and RMS error per controller run that used it."""
     lines = ["| run | max ‖F̂_ext − F_ext‖ | RMS ‖F̂_ext − F_ext‖ | max ‖F_ext‖ |", "|---|---:|---:|---:|"]
     for c, r in results.items():
         if r.F_ext_fed is None:
             continue
-        err = np.linalg.norm(r.F_ext_fed - F_true[:len(r.t)], axis=1)
+        err = np.linalg.norm(r.F_ext_fed - forces[c], axis=1)
         lines.append(f"| {r.label} | {short(np.max(err))} | {short(math.sqrt(np.mean(err ** 2)))} | "
-                     f"{short(np.max(np.linalg.norm(F_true, axis=1)))} |")
+                     f"{short(np.max(np.linalg.norm(forces[c], axis=1)))} |")
     return "\n".join(lines)
 
 
@@ -150,10 +150,11 @@ def run_exp1(ctrl, sc: scenario.Scenario, progress=False) -> dict:
 def run_exp2(ctrl, sc: scenario.Scenario, progress=False) -> tuple[dict, dict]:
     results = sim.run_all(ctrl, sc, sc.controllers, progress=progress, record="lean")
     K = scenario.resolve(ctrl, sc).K
-    longest = max(results.values(), key=lambda r: len(r.t))
-    F_true = task_forces(ctrl, longest)
-    errors = {c: interaction_errors(ctrl, r, K, F_true[:len(r.t)]) for c, r in results.items()}
-    return results, {"t": longest.t, "F_true": F_true, "errors": errors, "loaded": errors[longest.controller][1]}
+    forces = {c: task_forces(ctrl, r) for c, r in results.items()}
+    errors = {c: interaction_errors(ctrl, r, K, forces[c]) for c, r in results.items()}
+    longest = max(results, key=lambda c: len(results[c].t))
+    return results, {"t": results[longest].t, "F_true": forces[longest], "forces": forces, "errors": errors,
+                     "loaded": errors[longest][1]}
 
 
 def section(out, robot_dir: Path, build, say=print, progress=False) -> str:
@@ -211,5 +212,5 @@ def _markdown(sc1, sc2, exp1, ctrl, exp2, metrics) -> str:
               "RMS (max) over the run of ‖x̃_i − K_ii⁻¹F_ext,i‖ for the loaded tasks and of ‖x̃_i‖ for the others "
               "(true F_ext = J⁻ᵀτ_ext of the applied disturbance):", "", exp2_table(ctrl, exp2, metrics), "",
               "Observer estimate (fed to the controllers with F_ext feedback) against the applied forces:", "",
-              observer_table(exp2, metrics["F_true"]), ""]
+              observer_table(exp2, metrics["forces"]), ""]
     return "\n".join(lines)

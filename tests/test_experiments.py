@@ -52,7 +52,7 @@ def test_upper17_experiments_run_with_the_actuation_set(controller, name):
         results, metrics = experiments.run_exp2(ctrl, sc)
         fed = [r for r in results.values() if r.F_ext_fed is not None]
         assert fed and all(np.all(np.isfinite(r.F_ext_fed)) for r in fed)
-        assert not np.allclose(fed[0].F_ext_fed, metrics["F_true"][:len(fed[0].t)])
+        assert not np.allclose(fed[0].F_ext_fed, metrics["forces"][fed[0].controller])
         table = experiments.exp2_table(ctrl, results, metrics)
     else:
         results = experiments.run_exp1(ctrl, sc)
