@@ -633,7 +633,7 @@ class Setup:
 
 def joint_limits(manifest: Manifest, key: str) -> np.ndarray:
     """Per-joint URDF `velocity` or `effort` limits; missing, non-finite or <= 0 means none (inf)."""
-    v = np.array([j.get(key) if j.get(key) is not None else math.inf for j in manifest.joints], float)
+    v = manifest.joint_limits(key, math.inf)
     return np.where(np.isfinite(v) & (v > 0), v, math.inf)
 
 
