@@ -245,9 +245,14 @@ class ActuatedPlant:
         return z[:self.n] if self.nz else tau_ref
 
     def friction(self, dq) -> np.ndarray:
+        """τ_f(q̇) = −(b q̇ + c tanh(q̇ / v_s)) of the plant (zero without friction)."""
+        return self.with_friction(np.zeros(self.n), dq)
+
+    def with_friction(self, tau, dq) -> np.ndarray:
+        """τ + τ_f(q̇): the torque the rigid body gets from the applied τ."""
         if self.viscous is None:
-            return np.zeros(self.n)
-        return -(self.viscous * dq + self.coulomb * np.tanh(dq * self.inv_v_s))
+            return tau
+        return tau - self.viscous * dq - self.coulomb * np.tanh(dq * self.inv_v_s)
 
     def external(self, t: float, q) -> np.ndarray:
         """True tau_ext(t, q) of the disturbance."""
@@ -266,9 +271,7 @@ class ActuatedPlant:
         q, dq, z = y[:n], y[n:2 * n], y[2 * n:]
         if callable(tau_ref):
             tau_ref = tau_ref(q, dq)
-        tau = z[:n] if self.nz else tau_ref
-        if self.viscous is not None:
-            tau = tau - self.viscous * dq - self.coulomb * np.tanh(dq * self.inv_v_s)
+        tau = self.with_friction(z[:n] if self.nz else tau_ref, dq)
         if self.disturbed:
             tau = tau + self.external(t, q)
         ddq = self.rigid.accel(q, dq, tau)
