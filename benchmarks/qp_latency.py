@@ -1,17 +1,26 @@
 #!/usr/bin/env python3
 """Per-call latency of the embedded C QP controller `<robot>_fnd_qp` next to the closed-form `<robot>_fnd`,
-measured in C in one process (benchmarks/qp_harness.c), bounds inactive and active (docs/qp.md, "Latency").
+measured in C in one process (benchmarks/qp_harness.c), on what a control loop sees and on a worst case
+(docs/qp.md, "Latency").
 
 For each robot this builds the controller with `fndgen.build(..., qp=True)` (or reuses a current `--qp` build
 under --build-root), compiles qp_harness.c with the build's C and the embedded OSQP sources (gcc -std=c99 -O3,
-no -march=native), draws random states within the joint limits (`latency.random_states`, the same as
-benchmarks/latency.py) and runs the harness pinned to one core. Bounds per state (set outside the timing):
-inactive tau_max = -tau_min = 2|tau_FND| + 1 (the QP returns tau_FND), active 0.5|tau_FND| (every joint bound
-binds). Consecutive calls use unrelated random states, so the warm start helps little: closer to a worst
-case than to a control loop, where consecutive states are 1 ms apart.
+no -march=native) and runs it pinned to one core on three state sets:
 
-    python benchmarks/qp_latency.py [--robots planar6 lwr7] [--calls 20000] [--states 1000] [--build-root DIR]
-Prints a Markdown table on stdout; progress on stderr.
+* trajectory: the consecutive states (q, dq, x_d, dx_d, ddx_d) of the closed-loop `fnd_qp` run of the robot's
+  torque-limit scenario (TRAJECTORIES), with its gains and torque limits, in order: every call is warm started
+  from the previous step's solution, as in the loop; the solver is reset at the start of each pass;
+* random, bounds active: unrelated random states within the joint limits (`latency.random_states`, as
+  benchmarks/latency.py), tau_max = -tau_min = 0.5 |tau_FND| (every joint binds), default gains: the worst case;
+* random, bounds inactive: the same states, tau_max = -tau_min = 2 |tau_FND| + 1 (the QP returns tau_FND).
+
+With --daqp-src DIR (the csrc/ folder of DAQP's source distribution, `pip download daqp --no-binary :all:`)
+the harness also solves each QP with DAQP, a dense dual active-set solver, on the same QP data (see
+qp_harness.c). `--harness-args` passes settings to the harness (e.g. eps=1e-5 check=5 budget_us=300).
+
+    python benchmarks/qp_latency.py [--robots planar6 lwr7 upper17] [--passes 5] [--calls 20000]
+                                    [--build-root DIR] [--daqp-src DIR] [--harness-args k=v ...]
+Prints one Markdown table on stdout; progress on stderr.
 """
 
 from __future__ import annotations
@@ -25,96 +34,176 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import latency  # noqa: E402  (benchmarks/latency.py: robot files, states, pinning, CPU model)
-from fndgen import codegen  # noqa: E402
+import fndgen  # noqa: E402
+from fndgen import codegen, scenario, sim  # noqa: E402
 
 HARNESS = HERE / "qp_harness.c"
-ROBOTS = ("planar6", "lwr7")
+HARNESS_DAQP = HERE / "qp_harness_daqp.c"
+ROBOTS = ("planar6", "lwr7", "upper17")
+#: The closed-loop torque-limit scenario per robot (robots/<robot>/scenarios/).
+TRAJECTORIES = {"planar6": "qp_step.yaml", "lwr7": "qp_step.yaml", "upper17": "qp_tracking.yaml"}
 CFLAGS = latency.CFLAGS
+DAQP_SOURCES = ("daqp.c", "auxiliary.c", "factorization.c", "utils.c", "api.c", "daqp_prox.c", "bnb.c",
+                "hierarchical.c", "avi.c", "eq_elim.c", "presolve.c")
 
 
 def say(msg: str) -> None:
     print(f"qp_latency: {msg}", file=sys.stderr, flush=True)
 
 
-def compile_harness(folder: Path, exe: Path) -> None:
-    """qp_harness.c + the build's C + the QP sources; the timed paths (`<robot>.c`, `<robot>_fnd.c`, the QP-data
-    kernel, OSQP, `<robot>_qp.c`) at -O3, kernels that are only linked at -O0."""
+def compile_harness(folder: Path, exe: Path, daqp: Path | None = None) -> None:
+    """qp_harness.c + the build's C + the QP sources (+ DAQP's); the timed paths (`<robot>.c`, `<robot>_fnd.c`,
+    the QP-data kernel, OSQP, `<robot>_qp.c`, DAQP) at -O3, kernels that are only linked at -O0."""
     m = json.loads((folder / codegen.MANIFEST).read_text())
     name, n, info = m["name"], m["dof"], m["qp"]
     cc = os.environ.get("CC", "gcc")
-    defs = [f'-DROBOT_HEADER="{name}.h"', f'-DQP_HEADER="{name}_qp.h"', f"-DFND={name}_fnd",
-            f"-DFNDQP={name}_fnd_qp", f"-DNDOF={n}", f"-DDEFAULT_GAINS={name}_default_gains",
-            f"-DSETTINGS={name}_qp_set_settings"]
+    defs = [f'-DROBOT_HEADER="{name}.h"', f'-DQP_HEADER="{name}_qp.h"', f"-DROBOT={name}", f"-DNDOF={n}"]
     inc = [f"-I{folder / i}" for i in info["includes"]]
-    sources = list(dict.fromkeys(m["sources"] + info["kernel_sources"] + info["sources"]))
+    harness_inc = [f"-I{folder / d}" for d in (".", "qp", "qp/osqp", "qp/osqp/inc/public")]
+    sources = [folder / s for s in dict.fromkeys(m["sources"] + info["kernel_sources"] + info["sources"])]
     timed = {f"{name}.c", f"{name}_fnd.c", f"{name}_qp_fnd_data.c", f"{name}_gravity.c"} | set(info["sources"])
+    timed = {folder / s for s in timed}
     objdir = exe.with_name(exe.name + ".obj")
     objdir.mkdir(exist_ok=True)
-    obj = {s: objdir / (s.replace("/", "__")[:-2] + ".o") for s in sources}
-    jobs = [[cc, *CFLAGS, *defs, *inc, "-c", str(HARNESS), "-o", str(objdir / "harness.o")]]
+    jobs = []
+    if daqp is not None:
+        defs.append("-DWITH_DAQP")
+        extra = [daqp / "src" / s for s in DAQP_SOURCES]
+        for i, s in enumerate([HARNESS_DAQP, *extra]):
+            jobs.append([cc, *CFLAGS, *defs, f"-I{daqp / 'include'}", f"-I{folder}", "-c", str(s), "-o",
+                         str(objdir / f"daqp{i}_{s.stem}.o")])
+    obj = {s: objdir / f"{i}_{s.stem}.o" for i, s in enumerate(sources)}
+    jobs.append([cc, *CFLAGS, *defs, *harness_inc, "-c", str(HARNESS), "-o", str(objdir / "harness.o")])
     for s in sources:
         opt = CFLAGS if s in timed else ["-std=c99", "-O0"]
-        jobs.append([cc, *opt, *inc, "-c", str(folder / s), "-o", str(obj[s])])
+        jobs.append([cc, *opt, *inc, "-c", str(s), "-o", str(obj[s])])
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         for _ in pool.map(lambda c: subprocess.run(c, check=True), jobs):
             pass
-    subprocess.run([cc, str(objdir / "harness.o"), *map(str, obj.values()), "-o", str(exe), "-lm"], check=True)
+    objects = sorted(map(str, objdir.glob("*.o")))
+    subprocess.run([cc, *objects, "-o", str(exe), "-lm"], check=True)
 
 
-def run_harness(exe: Path, calls: int, states: Path, warm_start: int = 1) -> dict:
-    p = subprocess.run([str(exe), str(calls), str(states), str(warm_start)], capture_output=True, text=True,
-                       check=True)
+def trajectory(ctrl, robot: str):
+    """(records, K, D, bound-active fraction) of the closed-loop fnd_qp run of the robot's torque-limit scenario."""
+    sc = scenario.Scenario.load(latency.ROOT / "robots" / robot / "scenarios" / TRAJECTORIES[robot])
+    res = sim.simulate(ctrl, sc, "fnd_qp", progress=False, record="lean")
+    if res.diverged:
+        raise SystemExit(f"{robot}: the fnd_qp run of {sc.name} diverged ({res.reason})")
+    st = scenario.resolve(ctrl, sc)
+    refs = [st.reference(t) for t in res.t]
+    k = len(res.t)
+    lo, hi = np.broadcast_to(res.tau_min, (k, ctrl.n)), np.broadcast_to(res.tau_max, (k, ctrl.n))
+    rec = np.stack([res.q, res.dq, *(np.array([r[i] for r in refs]) for i in range(3)), lo, hi], axis=1)
+    return rec, st.K, st.D, float(np.mean(res.at_limit().any(axis=1))), sc.name
+
+
+def random_cases(ctrl, robot: str, count: int, seed: int):
+    """(active, inactive) records on the random states, and the default gains."""
+    from reference import Reference  # tests/reference.py, on the path through latency.py
+
+    states = latency.random_states(Reference(*latency.robot_files(robot)), count, seed)
+    K, D = ctrl.gains()
+    tau = np.array([ctrl.fnd(*s, K=K, D=D) for s in states])
+    act, inact = 0.5 * np.abs(tau), 2 * np.abs(tau) + 1
+    return (np.concatenate([states, -act[:, None], act[:, None]], axis=1),
+            np.concatenate([states, -inact[:, None], inact[:, None]], axis=1), K, D)
+
+
+def write_case(folder: Path, tag: str, rec, K, D) -> tuple[Path, Path]:
+    s, g = folder / f"{tag}.states", folder / f"{tag}.gains"
+    np.ascontiguousarray(rec, float).tofile(s)
+    np.concatenate([np.asarray(K, float).reshape(-1, order="F"), np.asarray(D, float).reshape(-1, order="F")]).tofile(g)
+    return s, g
+
+
+def run_harness(exe: Path, calls: int, files, extra=()) -> dict:
+    p = subprocess.run([str(exe), str(calls), *map(str, files), *extra], capture_output=True, text=True)
+    if p.returncode:
+        raise SystemExit(f"{exe.name} failed ({p.returncode}): {p.stderr.strip()}")
     out = {}
     for line in p.stdout.splitlines():
-        name, med, p99, mx, solved = line.split()
-        out[name] = dict(median=float(med), p99=float(p99), max=float(mx), solved=float(solved))
+        kv = dict(item.split("=", 1) for item in line.split())
+        case = kv.pop("case")
+        out[case] = {k: float(v) for k, v in kv.items()}
     return out
 
 
 fmt = latency.fmt
 
 
+def table(results: dict, daqp: bool) -> str:
+    head = ["robot", "states", "calls", "bound active", "`fnd` median / p99 µs", "`fnd_qp` median / p99 / max µs",
+            "p99 / max, calls at a bound µs", "OSQP iterations median / p99 / max", "solved"]
+    if daqp:
+        head += ["DAQP median / p99 / max µs", "DAQP iterations median / p99 / max", "DAQP solved",
+                 "max rel. τ diff."]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * (len(head) - 3)]
+    for (robot, case), (calls, d) in results.items():
+        f, q = d["fnd"], d["fnd_qp"]
+        row = [robot, case, str(calls), f"{100 * q['active']:.1f} %", f"{fmt(f['median'])} / {fmt(f['p99'])}",
+               f"{fmt(q['median'])} / {fmt(q['p99'])} / {fmt(q['max'])}",
+               "–" if q["active"] == 0 else f"{fmt(q['active_p99'])} / {fmt(q['active_max'])}",
+               f"{q['it_med']:.0f} / {q['it_p99']:.0f} / {q['it_max']:.0f}", f"{100 * q['solved']:.2f} %"]
+        if daqp:
+            a = d["daqp"]
+            row += [f"{fmt(a['median'])} / {fmt(a['p99'])} / {fmt(a['max'])}",
+                    f"{a['it_med']:.0f} / {a['it_p99']:.0f} / {a['it_max']:.0f}", f"{100 * a['solved']:.2f} %",
+                    f"{a['rel_err_max']:.1e}"]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", nargs="+", default=list(ROBOTS), metavar="ROBOT")
-    ap.add_argument("--calls", type=int, default=20_000, help="timed calls per case (default 20000)")
-    ap.add_argument("--states", type=int, default=1000, help="random states the calls cycle through")
+    ap.add_argument("--calls", type=int, default=20_000, help="timed calls per random case (default 20000)")
+    ap.add_argument("--passes", type=int, default=5, help="passes over each trajectory (default 5)")
+    ap.add_argument("--states", type=int, default=1000, help="random states the random cases cycle through")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--build-root", type=Path, help="folder holding (or receiving) <robot>/ --qp builds")
+    ap.add_argument("--daqp-src", type=Path, help="DAQP's csrc/ folder: also time DAQP on the same QPs")
+    ap.add_argument("--harness-args", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="harness settings: warm, polish, eps, check, arho, maxiter, budget_us")
     args = ap.parse_args(argv)
-    from reference import Reference  # tests/reference.py, on the path through latency.py
+    if args.daqp_src is not None and not (args.daqp_src / "src" / "daqp.c").is_file():
+        ap.error(f"--daqp-src {args.daqp_src}: no src/daqp.c there")
 
-    res = {}
+    results, notes = {}, []
     with tempfile.TemporaryDirectory(prefix="fndgen-qp-latency-") as scratch:
         scratch = Path(scratch)
-        exes, files = {}, {}
+        jobs = []
         for r in args.robots:
             folder = latency.build_dir(r, args.build_root, scratch, qp=True)
-            exes[r] = scratch / f"qp_harness_{r}"
+            exe = scratch / f"qp_harness_{r}"
             say(f"{r}: compiling the harness ({' '.join(CFLAGS)})")
-            compile_harness(folder, exes[r])
-            say(f"{r}: drawing {args.states} random states")
-            files[r] = scratch / f"states_{r}.bin"
-            latency.random_states(Reference(*latency.robot_files(r)), args.states, args.seed).tofile(files[r])
+            compile_harness(folder, exe, args.daqp_src)
+            ctrl = fndgen.load(folder)
+            say(f"{r}: closed-loop run of {TRAJECTORIES[r]}")
+            rec, K, D, frac, scname = trajectory(ctrl, r)
+            notes.append(f"{r}: {scname}, {len(rec)} steps, the run's torque at a bound in {100 * frac:.1f} % "
+                         "of the steps")
+            jobs.append((r, "trajectory", exe, args.passes * len(rec), write_case(scratch, f"{r}_traj", rec, K, D)))
+            say(f"{r}: {args.states} random states")
+            act, inact, K, D = random_cases(ctrl, r, args.states, args.seed)
+            jobs.append((r, "random, bounds active", exe, args.calls, write_case(scratch, f"{r}_act", act, K, D)))
+            jobs.append((r, "random, bounds inactive", exe, args.calls, write_case(scratch, f"{r}_in", inact, K, D)))
         pinned = latency.pin_to_one_core()
         say(pinned)
-        for r in args.robots:
-            say(f"{r}: timing {args.calls} calls per case")
-            res[r] = run_harness(exes[r], args.calls, files[r])
-    print(f"CPU: {latency.cpu_model()}, {pinned}; gcc {' '.join(CFLAGS)}; {args.calls} calls per case over "
-          f"{args.states} random states (seed {args.seed}), warm start on, active-set polish on.\n")
-    print("| robot | `<robot>_fnd` median / p99 µs | `fnd_qp`, bounds inactive: median / p99 µs | solved | "
-          "`fnd_qp`, bounds active: median / p99 µs | solved | QP / FND (median, inactive / active) |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
-    for r, d in res.items():
-        f, a, b = d["fnd"], d["fnd_qp_inactive"], d["fnd_qp_active"]
-        print(f"| {r} | {fmt(f['median'])} / {fmt(f['p99'])} | {fmt(a['median'])} / {fmt(a['p99'])} | "
-              f"{100 * a['solved']:.1f} % | {fmt(b['median'])} / {fmt(b['p99'])} | {100 * b['solved']:.1f} % | "
-              f"{a['median'] / f['median']:.0f}× / {b['median'] / f['median']:.0f}× |")
+        for r, case, exe, calls, files in jobs:
+            say(f"{r}: timing {case} ({calls} calls)")
+            results[(r, case)] = (calls, run_harness(exe, calls, files, args.harness_args))
+    print(f"CPU: {latency.cpu_model()}, {pinned}; gcc {' '.join(CFLAGS)}; warm start and active-set polish on "
+          f"unless set otherwise; harness settings: {' '.join(args.harness_args) or 'the build defaults'}.")
+    print("Trajectories: " + "; ".join(notes) + f"; {args.passes} passes each. Random: {args.calls} calls over "
+          f"{args.states} states (seed {args.seed}).\n")
+    print(table(results, args.daqp_src is not None))
     return 0
 
 

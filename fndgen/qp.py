@@ -19,6 +19,7 @@ Status codes (C and Python alike), with the torque returned in each case:
   4 INVALID_BOUNDS    safe output (τ_min > τ_max or NaN in a bound)
   5 NONFINITE         safe output (NaN/inf in an input, or non-finite QP data, e.g. singular J)
   6 SOLVER_ERROR      safe output (OSQP rejected the update)
+  7 BUDGET            the wall-time budget (embedded C, opt-in) ended ADMM: last iterate, clipped
 Safe output: gravity compensation g(q) clipped to [τ_min, τ_max]; a joint whose g is not finite gets 0
 clipped to its bounds; a joint with an invalid bound pair gets 0.
 """
@@ -39,9 +40,9 @@ from .errors import FndgenError
 from .manifest import Manifest, QPSolver
 from .laws.qp import METRICS, OSQP_INFTY, dense as laws_dense, patterns as qp_pattern, qp_patterns
 
-SOLVED, SOLVED_INACCURATE, MAX_ITER, INFEASIBLE, INVALID_BOUNDS, NONFINITE, SOLVER_ERROR = range(7)
+SOLVED, SOLVED_INACCURATE, MAX_ITER, INFEASIBLE, INVALID_BOUNDS, NONFINITE, SOLVER_ERROR, BUDGET = range(8)
 STATUS_NAMES = ("solved", "solved_inaccurate", "max_iter", "infeasible", "invalid_bounds", "nonfinite",
-                "solver_error")
+                "solver_error", "budget")
 QP_DIR = "qp"
 QP_INFO = "qp.json"
 
@@ -387,6 +388,11 @@ class EmbeddedQP:
         self._settings.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_int]
         self._info = getattr(self._lib, f"{name}_qp_last_info")
         self._defaults = getattr(self._lib, f"{name}_qp_default_tau_limits")
+        self._budget = getattr(self._lib, f"{name}_qp_set_budget")
+        self._budget.restype, self._budget.argtypes = ctypes.c_int, [ctypes.c_double]
+        self._reset = getattr(self._lib, f"{name}_qp_reset")
+        self._reset.restype, self._reset.argtypes = None, []
+        self.budget = 0.0
         s = {**info.settings, **(settings or {})}
         self._options = (float(s["eps_abs"]), float(s["eps_rel"]), int(s["max_iter"]), int(bool(warm_start)),
                          int(bool(polish)))
@@ -399,6 +405,7 @@ class EmbeddedQP:
         if _configured.get(self._key) is not self:
             self._settings(*self._options)
             self._limits(*self._joint_limits)
+            self._budget(self.budget)
             _configured[self._key] = self
 
     def default_tau_limits(self):
@@ -415,6 +422,18 @@ class EmbeddedQP:
         ptrs = [ctypes.cast(None, _D) if a is None else a.ctypes.data_as(_D) for a in arrs]
         self._joint_limits, self._joint_limit_arrays = (float(horizon), *ptrs), arrs
         _configured.pop(self._key, None)
+
+    def set_budget(self, seconds: float) -> None:
+        """Wall-time budget per solve in seconds (0: none); when it ends ADMM, status BUDGET (docs/qp.md)."""
+        seconds = float(seconds)
+        if np.isnan(seconds) or seconds < 0:
+            raise ValueError(f"QP time budget must be a number >= 0, got {seconds!r}")
+        self.budget = seconds
+        _configured.pop(self._key, None)
+
+    def reset(self) -> None:
+        """Forget the warm start (shared by every front end of the build)."""
+        self._reset()
 
     def last_info(self) -> dict:
         it, st, pol = ctypes.c_int(), ctypes.c_int(), ctypes.c_int()
