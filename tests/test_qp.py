@@ -324,6 +324,61 @@ def test_infeasible_acceleration_bounds_give_a_status(qp_build):
             np.testing.assert_allclose(tau, np.clip(g, -1, 1), rtol=1e-12, atol=1e-12)
 
 
+def test_time_budget_gives_a_finite_torque_within_bounds(qp_build):
+    """A wall-time budget shorter than one ADMM chunk ends the solve with status BUDGET and the last iterate's
+    torque, finite and within the bounds; with the polish on, a solve that still ends SOLVED is the KKT
+    optimum of the dense reference; budget 0 restores the unbudgeted solve."""
+    ctrl, emb, ref, _ = qp_build("planar6")
+    rng = np.random.default_rng(SEED + 7)
+    n = ctrl.n
+    chunk = 25  # ADMM iterations between clock reads (templates/qp.c.in)
+    raw, polished = ctrl.qp("fnd", "embedded", polish=False), ctrl.qp("fnd", "embedded")
+    for front in (raw, polished):
+        front.set_budget(1e-9)
+    statuses = {True: [], False: []}
+    for _ in range(40):
+        q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+        lim = 0.5 * np.abs(ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) + 0.1
+        for front, with_polish in ((raw, False), (polished, True)):
+            front.reset()
+            tau, status = front.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
+            info = front.last_info()
+            assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= lim), status
+            assert status in (qp.SOLVED, qp.BUDGET), status
+            assert info["iterations"] <= chunk
+            statuses[with_polish].append(status)
+            if status == qp.SOLVED and with_polish:
+                H, c, M, h = reference_qp(ref, q, dq, x_d, dx_d, ddx_d, -lim, lim, "fnd", ctrl.K0, ctrl.D0)
+                tau_ref, signs, feasible, _ = kkt_solve(H, c, M, h, -lim, lim, tau)
+                assert signs and feasible and _rel(tau, tau_ref) < 1e-6
+    print(f"\nbudget 1 ns: BUDGET in {statuses[False].count(qp.BUDGET)}/40 without polish, "
+          f"{statuses[True].count(qp.BUDGET)}/40 with it")
+    assert statuses[False].count(qp.BUDGET) >= 20
+    assert statuses[True].count(qp.BUDGET) < statuses[False].count(qp.BUDGET)
+    polished.set_budget(0.0)
+    tau, status = polished.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
+    assert status == qp.SOLVED and polished.last_info()["iterations"] > 0
+    with pytest.raises(ValueError, match="budget"):
+        polished.set_budget(float("nan"))
+
+
+def test_reset_makes_the_next_solve_a_cold_start(qp_build):
+    ctrl, emb, ref, _ = qp_build("planar6")
+    rng = np.random.default_rng(SEED + 8)
+    warm, cold = ctrl.qp("fnd", "embedded"), ctrl.qp("fnd", "embedded", warm_start=False)
+    q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+    lim = 0.5 * np.abs(ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) + 0.1
+    warm.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
+    warm.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
+    it_warm = warm.last_info()["iterations"]
+    warm.reset()
+    tau, _ = warm.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
+    it_reset = warm.last_info()["iterations"]
+    tau_cold, _ = cold.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
+    assert it_warm < it_reset == cold.last_info()["iterations"]
+    np.testing.assert_array_equal(tau, tau_cold)
+
+
 # --------------------------------------------------------------------------------------------- upper17
 def test_upper17_python_qp_is_fnd(controller, reference):
     """The session's upper17 build has the QP-data entry points: Python OSQP on them is the FND law."""
