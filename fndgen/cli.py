@@ -75,7 +75,8 @@ def _build(args) -> int:
     from .pipeline import build
 
     out = args.output or Path("generated") / Path(args.urdf).stem
-    build(args.urdf, args.tasks, out, compile=not args.no_compile, quiet=args.quiet, qp=args.qp)
+    build(args.urdf, args.tasks, out, compile=not args.no_compile, quiet=args.quiet,
+          qp=args.qp or args.qp_solver is not None, qp_solver=args.qp_solver or "osqp")
     return 0
 
 
@@ -197,6 +198,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--no-compile", action="store_true", help="write the C sources only")
     b.add_argument("--qp", action="store_true",
                    help="also emit the torque-limited FND QP with an embedded OSQP solver (lib<name>_qp.so)")
+    b.add_argument("--qp-solver", choices=("osqp", "daqp"),
+                   help="the embedded QP solver (implies --qp): osqp (default) or daqp, a dense active-set "
+                        "solver with a caller-owned workspace (docs/qp.md)")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     b.set_defaults(run=_build)
     c = sub.add_parser("check", help="validate a URDF and tasks.yaml and report J(q0), task inertias and "

@@ -57,6 +57,8 @@ class QPSolver:
     settings: dict
     osqp_version: str
     status_names: list[str]
+    backend: str = "osqp"          # "osqp" (static workspace) or "daqp" (caller-owned workspace)
+    solver_version: str = ""       # of the backend (OSQP: = osqp_version)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)

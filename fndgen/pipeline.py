@@ -101,25 +101,31 @@ def _make_staging_folder(out: Path) -> Path:
     return tmp
 
 
-def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, qp: bool = False) -> Manifest:
-    """Every emitted file of the build into `outdir` (codegen, and with `qp` the embedded QP solver),
-    then manifest.json, written once from both parts."""
+def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, qp: bool = False,
+             qp_solver: str = "osqp") -> Manifest:
+    """Every emitted file of the build into `outdir` (codegen, and with `qp` the embedded QP solver,
+    `qp_solver` "osqp" or "daqp"), then manifest.json, written once from both parts."""
     manifest, ctx = codegen.generate(spec, entries, observer_kernels, outdir)
     if qp:
         from . import qp as qp_mod
 
-        manifest = dataclasses.replace(manifest, qp=qp_mod.emit_solver(outdir, spec, ctx, manifest))
+        manifest = dataclasses.replace(manifest, qp=qp_mod.emit_solver(outdir, spec, ctx, manifest,
+                                                                       backend=qp_solver))
     manifest.write(outdir)
     return manifest
 
 
 def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False,
-          optimisation: str | None = None) -> Manifest:
+          optimisation: str | None = None, qp_solver: str = "osqp") -> Manifest:
     """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`;
-    `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level."""
+    `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level; `qp_solver` names the
+    embedded QP solver of a `qp` build ("osqp", the default, or "daqp"; docs/qp.md)."""
     out = Path(out)
     start = time.monotonic()
     check_output_folder(out)
+    from .qp import check_backend
+
+    check_backend(qp_solver)
     spec = spec_mod.load(urdf, tasks_file)
     tmp = _make_staging_folder(out)
     try:
@@ -127,15 +133,16 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
         if problem:
             raise FndgenError(problem)
         entries = entry_points(ts, LawInputs.symbols(spec.dof))
-        _say(f"generating C{' and the embedded OSQP solver' if qp else ''} ({time.monotonic() - start:.1f} s)", quiet)
-        manifest = generate(spec, entries, observer.kernels(ts), tmp, qp=qp)
+        what = f" and the embedded {qp_solver.upper()} solver" if qp else ""
+        _say(f"generating C{what} ({time.monotonic() - start:.1f} s)", quiet)
+        manifest = generate(spec, entries, observer.kernels(ts), tmp, qp=qp, qp_solver=qp_solver)
         if compile:
             _say(f"compiling {len(manifest.sources)} C files ({time.monotonic() - start:.1f} s)", quiet)
             codegen.compile_library(tmp, manifest, optimisation=optimisation)
             if qp:
                 from . import qp as qp_mod
 
-                _say(f"compiling the embedded OSQP solver ({time.monotonic() - start:.1f} s)", quiet)
+                _say(f"compiling the embedded {qp_solver.upper()} solver ({time.monotonic() - start:.1f} s)", quiet)
                 qp_mod.compile_qp_library(tmp, manifest)
         _swap_in(tmp, out)
     except OSError as e:

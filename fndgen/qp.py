@@ -45,6 +45,13 @@ STATUS_NAMES = ("solved", "solved_inaccurate", "max_iter", "infeasible", "invali
                 "solver_error", "budget")
 QP_DIR = "qp"
 QP_INFO = "qp.json"
+#: The embedded solvers of `fndgen build --qp --qp-solver NAME` (docs/qp.md); OSQP is the default.
+BACKENDS = ("osqp", "daqp")
+#: DAQP's C sources, vendored (fndgen/vendor/daqp/README.md).
+DAQP_VENDOR = Path(__file__).resolve().parent / "vendor" / "daqp"
+DAQP_VERSION = "0.11.0"
+#: The emitted DAQP wrapper's defaults (templates/qp_daqp.c.in).
+DAQP_SETTINGS = dict(max_iter=1000, warm_starting=True)
 
 #: OSQP settings of the emitted solver (the Python path uses PYTHON_SETTINGS). Tight: the result should
 #: be the FND law when no bound is active; the C active-set polish (docs/qp.md) makes it exact.
@@ -281,16 +288,33 @@ def _joint_limit_defaults(manifest: Manifest) -> dict:
             "dq_max": [j["velocity"] if np.isfinite(j["velocity"]) and 0 < j["velocity"] < big else big for j in js]}
 
 
-def emit_solver(outdir, spec, ctx: dict, manifest: Manifest, settings: dict | None = None) -> QPSolver:
-    """Write the embedded solver into `<outdir>/qp/` (OSQP's generated code, then qp.*.in rendered from
-    `ctx`, the controller templates' context, with the QP's part added); return the manifest's QP part."""
-    import osqp  # noqa: F401  (fail early with a clear import error)
+def check_backend(name: str) -> None:
+    if name not in BACKENDS:
+        raise FndgenError(f"unknown QP solver {name!r} (known: {', '.join(BACKENDS)})")
 
+
+def _work_sizes(manifest: Manifest, patterns: dict) -> dict:
+    try:
+        return {key: manifest.entry(entry).work for key, entry in patterns["entry_points"].items()}
+    except FndgenError as e:
+        raise FndgenError(f"{e} (add fndgen.laws.qp.entry_points to the laws)") from None
+
+
+def emit_solver(outdir, spec, ctx: dict, manifest: Manifest, settings: dict | None = None,
+                backend: str = "osqp") -> QPSolver:
+    """Write the embedded solver into `<outdir>/qp/` and return the manifest's QP part. OSQP: its generated
+    code, then qp.*.in; DAQP: the vendored sources, then qp_daqp.*.in; both rendered from `ctx`, the
+    controller templates' context, with the QP's part added."""
+    check_backend(backend)
     outdir = Path(outdir)
     qpdir = outdir / QP_DIR
     if qpdir.exists():
         shutil.rmtree(qpdir)
     patterns = qp_patterns(spec)
+    if backend == "daqp":
+        return _emit_daqp(outdir, spec, ctx, manifest, patterns)
+    import osqp  # noqa: F401  (fail early with a clear import error)
+
     pattern = patterns["pattern"]
     opts = {**EMBEDDED_SETTINGS, **(settings or {})}
     solver = _osqp_setup(pattern, opts)
@@ -302,10 +326,7 @@ def emit_solver(outdir, spec, ctx: dict, manifest: Manifest, settings: dict | No
         (qpdir / "osqp" / junk).unlink(missing_ok=True)
     for f in (qpdir / "osqp").glob(f"{prefix}workspace.*"):  # reproducible output: no timestamp
         f.write_text(_DATE.sub(r"\1.", f.read_text()))
-    try:
-        work = {key: manifest.entry(entry).work for key, entry in patterns["entry_points"].items()}
-    except FndgenError as e:
-        raise FndgenError(f"{e} (add fndgen.laws.qp.entry_points to the laws)") from None
+    work = _work_sizes(manifest, patterns)
     osqp_sources = sorted(str(p.relative_to(outdir)) for p in (qpdir / "osqp" / "src").glob("*.c"))
     info = QPSolver(
         **patterns,
@@ -314,11 +335,34 @@ def emit_solver(outdir, spec, ctx: dict, manifest: Manifest, settings: dict | No
         includes=[f"{QP_DIR}/osqp/inc/public", f"{QP_DIR}/osqp/inc/private", f"{QP_DIR}/osqp", QP_DIR, "."],
         library=qp_library_name(name), header=f"{QP_DIR}/{name}_qp.h",
         settings={k: v for k, v in opts.items() if k != "verbose"},
-        osqp_version=_osqp_version(), status_names=list(STATUS_NAMES))
+        osqp_version=_osqp_version(), status_names=list(STATUS_NAMES), backend="osqp",
+        solver_version=_osqp_version())
     qctx = {**ctx, "qp": {**info.to_json(), **_joint_limit_defaults(manifest), "work": work,
                           "infty": OSQP_INFTY, "rho0": float(opts.get("rho", 0.1))}}
     templating.write(qpdir / f"{name}_qp.h", "qp.h.in", qctx)
     templating.write(qpdir / f"{name}_qp.c", "qp.c.in", qctx)
+    templating.write(qpdir / "CMakeLists.txt", "qp_CMakeLists.txt.in", qctx)
+    (qpdir / QP_INFO).write_text(json.dumps(info.to_json(), indent=2) + "\n")
+    return info
+
+
+def _emit_daqp(outdir: Path, spec, ctx: dict, manifest: Manifest, patterns: dict) -> QPSolver:
+    """`<outdir>/qp/daqp/` (the vendored DAQP core) and `<name>_qp.c/.h` from qp_daqp.*.in."""
+    qpdir = outdir / QP_DIR
+    shutil.copytree(DAQP_VENDOR, qpdir / "daqp")
+    name = spec.name
+    daqp_sources = sorted(str(p.relative_to(outdir)) for p in (qpdir / "daqp" / "src").glob("*.c"))
+    info = QPSolver(
+        **patterns,
+        sources=daqp_sources + [f"{QP_DIR}/{name}_qp.c"],
+        kernel_sources=[f"{name}_qp_fnd_data.c", f"{name}_qp_identity_data.c", f"{name}_gravity.c"],
+        includes=[f"{QP_DIR}/daqp/include", QP_DIR, "."],
+        library=qp_library_name(name), header=f"{QP_DIR}/{name}_qp.h", settings=dict(DAQP_SETTINGS),
+        osqp_version="", status_names=list(STATUS_NAMES[:BUDGET]), backend="daqp", solver_version=DAQP_VERSION)
+    qctx = {**ctx, "qp": {**info.to_json(), **_joint_limit_defaults(manifest), "work": _work_sizes(manifest, patterns),
+                          "infty": OSQP_INFTY}}
+    templating.write(qpdir / f"{name}_qp.h", "qp_daqp.h.in", qctx)
+    templating.write(qpdir / f"{name}_qp.c", "qp_daqp.c.in", qctx)
     templating.write(qpdir / "CMakeLists.txt", "qp_CMakeLists.txt.in", qctx)
     (qpdir / QP_INFO).write_text(json.dumps(info.to_json(), indent=2) + "\n")
     return info
@@ -460,6 +504,86 @@ class EmbeddedQP:
         return tau, status.value
 
 
+class EmbeddedDaqpQP:
+    """The emitted DAQP solver of a `--qp-solver daqp` build through ctypes (`ctrl.qp(..., solver="embedded")`
+    on such a build). Each object owns its `<name>_qp_workspace` (re-entrant C: no state is shared between
+    objects). `settings` takes max_iter (DAQP's iteration limit, the hard budget); `polish` has no effect
+    (DAQP returns an active-set solution). Status MAX_ITER returns the unconstrained optimum (the law)
+    clipped to the bounds."""
+
+    solver = "embedded"
+
+    def __init__(self, ctrl, metric="fnd", settings=None, warm_start=True, polish=True, joint_limits=None):
+        _check_metric(metric)
+        info = ctrl.manifest.qp
+        unknown = set(settings or {}) - {"max_iter"}
+        if unknown:
+            raise ValueError(f"the embedded DAQP solver takes the setting max_iter, not {sorted(unknown)}")
+        self.ctrl, self.metric, self.n = ctrl, metric, ctrl.n
+        name = ctrl.manifest.name
+        lib = ctrl.path / info.library
+        if not lib.exists():
+            compile_qp_library(ctrl.path, ctrl.manifest)
+        self._lib = ctypes.CDLL(os.fspath(lib))
+        size = getattr(self._lib, f"{name}_qp_workspace_size")
+        size.restype = ctypes.c_size_t
+        self._work = (ctypes.c_double * (size() // 8 + 1))()      # 8-byte aligned, caller-owned
+        self._w = ctypes.cast(self._work, ctypes.c_void_p)
+        getattr(self._lib, f"{name}_qp_init")(self._w)
+        self._solve = getattr(self._lib, f"{name}_{metric}_qp")
+        self._solve.restype = ctypes.c_int
+        self._solve.argtypes = [ctypes.c_void_p] + [_D] * 7 + [ctypes.c_double] + [_D] * 5 + [ctypes.POINTER(ctypes.c_int)]
+        self._limits = getattr(self._lib, f"{name}_qp_set_joint_limits")
+        self._limits.restype, self._limits.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_double, _D, _D, _D]
+        self._settings = getattr(self._lib, f"{name}_qp_set_settings")
+        self._settings.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int]
+        self._info = getattr(self._lib, f"{name}_qp_last_info")
+        self._reset = getattr(self._lib, f"{name}_qp_reset")
+        self._reset.argtypes = [ctypes.c_void_p]
+        self._settings(self._w, int({**info.settings, **(settings or {})}["max_iter"]), int(bool(warm_start)))
+        self.set_joint_limits(**(joint_limits or {"horizon": 0.0}))
+        defaults = getattr(self._lib, f"{name}_qp_default_tau_limits")
+        self.tau_min0, self.tau_max0 = np.zeros(self.n), np.zeros(self.n)
+        defaults(self.tau_min0.ctypes.data_as(_D), self.tau_max0.ctypes.data_as(_D))
+
+    def set_joint_limits(self, horizon, q_min=None, q_max=None, dq_max=None):
+        """q̈ bounds from joint limits over `horizon` (≤ 0: off); None takes the URDF's."""
+        arrs = [None if a is None else np.ascontiguousarray(_vec(a, self.n, k))
+                for k, a in (("q_min", q_min), ("q_max", q_max), ("dq_max", dq_max))]
+        if np.isnan(float(horizon)):
+            raise ValueError(f"joint-limit horizon must be a number, got {horizon!r}")
+        ptrs = [ctypes.cast(None, _D) if a is None else a.ctypes.data_as(_D) for a in arrs]
+        self._limits(self._w, float(horizon), *ptrs)
+
+    def set_budget(self, seconds: float) -> None:
+        raise ValueError("the embedded DAQP solver has an iteration budget only (settings={'max_iter': ...})")
+
+    def reset(self) -> None:
+        """Forget the warm start of this object's workspace."""
+        self._reset(self._w)
+
+    def last_info(self) -> dict:
+        it, flag = ctypes.c_int(), ctypes.c_int()
+        self._info(self._w, ctypes.byref(it), ctypes.byref(flag))
+        return dict(iterations=it.value, exitflag=flag.value, polished=False)
+
+    def solve(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, F_ext=None, tau_ext=None, alpha=0,
+              K=None, D=None):
+        """(τ, status) of `<robot>_<metric>_qp`; a finite output within the bounds on every status."""
+        n = self.n
+        q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D = self.ctrl.law_inputs(
+            q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
+        bounds = [self.tau_min0 if tau_min is None else _vec(tau_min, n, "tau_min"),
+                  self.tau_max0 if tau_max is None else _vec(tau_max, n, "tau_max")]
+        keep = [np.ascontiguousarray(v) for v in (q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext)]
+        keep += [np.asfortranarray(G).reshape(-1, order="F").copy() for G in (K, D)]
+        keep += [np.ascontiguousarray(b) for b in bounds]
+        ptrs = [a.ctypes.data_as(_D) for a in keep]
+        tau, status = np.zeros(n), ctypes.c_int(-1)
+        self._solve(self._w, *ptrs[:7], float(alpha), *ptrs[7:], tau.ctypes.data_as(_D), ctypes.byref(status))
+        return tau, status.value
+
+
 SOLVERS = {"embedded": EmbeddedQP, "osqp": OsqpQP}
 
 
@@ -470,4 +594,6 @@ def make(ctrl, metric="fnd", solver="auto", **options):
         solver = "embedded" if ctrl.manifest.qp is not None else "osqp"
     if solver not in SOLVERS:
         raise ValueError(f"unknown QP solver {solver!r} (known: auto, {', '.join(SOLVERS)})")
+    if solver == "embedded" and ctrl.manifest.qp is not None and ctrl.manifest.qp.backend == "daqp":
+        return EmbeddedDaqpQP(ctrl, metric, **options)
     return SOLVERS[solver](ctrl, metric, **options)
