@@ -26,7 +26,7 @@ SEED = 20240604
 KEEP = ("dynamics", "tasks", "gravity", "fnd", "id1")
 
 
-def _build_with_qp(name, out):
+def _build_with_qp(name, out, qp_solver="osqp"):
     from fndgen import dynamics, spec as spec_mod, tasks as tasks_mod
     from fndgen.laws import LawInputs, TaskSpaceDynamics, entry_points, observer
 
@@ -36,7 +36,7 @@ def _build_with_qp(name, out):
     u = LawInputs.symbols(spec.dof)
     # only what these tests call (and `gravity`, the safe output of the guarded laws): faster builds
     entries = [e for e in entry_points(ts, u) if e.name in KEEP or e.name.startswith("qp_")]
-    manifest = pipeline.generate(spec, entries, observer.kernels(ts), out, qp=True)
+    manifest = pipeline.generate(spec, entries, observer.kernels(ts), out, qp=True, qp_solver=qp_solver)
     codegen.compile_library(out, manifest)
     qp.compile_qp_library(out, manifest)
     return out
@@ -377,6 +377,130 @@ def test_reset_makes_the_next_solve_a_cold_start(qp_build):
     tau_cold, _ = cold.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
     assert it_warm < it_reset == cold.last_info()["iterations"]
     np.testing.assert_array_equal(tau, tau_cold)
+
+
+# ------------------------------------------------------------------------------------ DAQP backend
+@pytest.fixture(scope="module")
+def daqp_build(tmp_path_factory, reference):
+    root = tmp_path_factory.mktemp("daqp_builds")
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            out = _build_with_qp(name, root / name, "daqp")
+            cache[name] = (fndgen.load(out), reference(name), out)
+        return cache[name]
+
+    return get
+
+
+def test_daqp_wrapper_compiles_cleanly_and_has_no_static_state(daqp_build):
+    ctrl, _, out = daqp_build("planar6")
+    assert ctrl.manifest.qp.backend == "daqp" and isinstance(ctrl.qp(), qp.EmbeddedDaqpQP)
+    cc = os.environ.get("CC", "gcc")
+    inc = [f"-I{out / i}" for i in ctrl.manifest.qp.includes]
+    obj = out / "wrapper.o"
+    subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c", *inc,
+                    str(out / qp.QP_DIR / "planar6_qp.c"), "-o", str(obj)], check=True)
+    # writable static data (nm: b/B bss, d/D data) would make the solver non-re-entrant
+    syms = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
+    assert not [ln for ln in syms if ln.split()[-2:-1] and ln.split()[-2] in "bBdD"], syms
+
+
+@pytest.mark.parametrize("robot", ["planar6", "lwr7"])
+def test_daqp_is_the_kkt_optimum_and_the_law_when_inactive(daqp_build, robot):
+    ctrl, ref, _ = daqp_build(robot)
+    rng = np.random.default_rng(SEED + 9)
+    n = ctrl.n
+    fronts = {m: ctrl.qp(m) for m in laws_qp.METRICS}
+    inf = np.full(n, np.inf)
+    worst_kkt = worst_law = 0.0
+    active = 0
+    for k in range(60):
+        q, dq, x_d, dx_d, ddx_d, kw = _scenario(ctrl, ref, rng, perturb_ext=k % 3 == 2)
+        metric = ("fnd", "identity")[k % 2]
+        law = (ctrl.fnd if metric == "fnd" else ctrl.id1)(q, dq, x_d, dx_d, ddx_d, **kw)
+        tau, status = fronts[metric].solve(q, dq, x_d, dx_d, ddx_d, -inf, inf, **kw)
+        assert status == qp.SOLVED
+        worst_law = max(worst_law, _rel(tau, law))
+        lim = rng.uniform(0.3, 0.9, size=n) * np.abs(law) + 0.1
+        tau_min, tau_max = -lim * rng.uniform(0.5, 1.5, size=n), lim
+        tau, status = fronts[metric].solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, **kw)
+        assert status == qp.SOLVED and np.all(tau <= tau_max) and np.all(tau >= tau_min)
+        H, c, M, h = reference_qp(ref, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric, ctrl.K0, ctrl.D0, **kw)
+        tau_ref, signs, feasible, k_active = kkt_solve(H, c, M, h, tau_min, tau_max, tau)
+        assert signs and feasible, (k, metric)
+        active += k_active > 0
+        worst_kkt = max(worst_kkt, _rel(tau, tau_ref))
+    print(f"\n{robot} DAQP: {active}/60 with active bounds; max rel |tau - tau_KKT| = {worst_kkt:.2e}, "
+          f"inactive |tau - law| = {worst_law:.2e}")
+    assert active >= 50 and worst_kkt < 1e-8 and worst_law < 1e-9
+
+
+def test_daqp_workspaces_are_independent(daqp_build):
+    """Two front ends (two caller-owned workspaces) solving different problems interleaved give bit for bit
+    what each gives alone: no state is shared."""
+    ctrl, ref, _ = daqp_build("planar6")
+    rng = np.random.default_rng(SEED + 10)
+    problems = []
+    for _ in range(2):
+        q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+        lim = 0.5 * np.abs(ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) + 0.1
+        steps = [(q + 1e-3 * k * dq, dq, x_d, dx_d, ddx_d, -lim, lim) for k in range(20)]
+        problems.append(steps)
+
+    def run(front, steps):
+        out = []
+        for p in steps:
+            tau, status = front.solve(*p)
+            out.append((tau, status, front.last_info()["iterations"]))
+        return out
+
+    alone = [run(ctrl.qp("fnd"), steps) for steps in problems]
+    a, b = ctrl.qp("fnd"), ctrl.qp("fnd")
+    together = [[], []]
+    for pa, pb in zip(*problems):
+        together[0] += run(a, [pa])
+        together[1] += run(b, [pb])
+    for x, y in zip(alone, together):
+        for (t1, s1, i1), (t2, s2, i2) in zip(x, y):
+            np.testing.assert_array_equal(t1, t2)
+            assert s1 == s2 == qp.SOLVED and i1 == i2
+
+
+def test_daqp_iteration_budget_and_bad_inputs(daqp_build):
+    ctrl, ref, _ = daqp_build("planar6")
+    rng = np.random.default_rng(SEED + 11)
+    n = ctrl.n
+    q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+    law = ctrl.fnd(q, dq, x_d, dx_d, ddx_d)
+    lim = 0.5 * np.abs(law) + 0.1
+    # iteration limit 1 with every joint's law torque outside its bound: MAX_ITER, the law clipped
+    tau, status = ctrl.qp("fnd", settings={"max_iter": 1}).solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
+    assert status == qp.MAX_ITER
+    np.testing.assert_allclose(tau, np.clip(law, -lim, lim), rtol=1e-9, atol=1e-9)
+    front = ctrl.qp("fnd")
+    g = ctrl.dynamics(q, np.zeros(n))[2]
+    lo, hi = -np.full(n, 5.0), np.full(n, 5.0)
+    bad_lo = lo.copy()
+    bad_lo[0] = 10.0
+    tau, status = front.solve(q, dq, x_d, dx_d, ddx_d, bad_lo, hi)
+    assert status == qp.INVALID_BOUNDS
+    np.testing.assert_allclose(tau, np.r_[0.0, np.clip(g[1:], -5, 5)], rtol=1e-12, atol=1e-12)
+    tau, status = front.solve(q, np.full(n, np.nan), x_d, dx_d, ddx_d, lo, hi)
+    assert status == qp.NONFINITE
+    np.testing.assert_allclose(tau, np.clip(g, -5, 5), rtol=1e-12, atol=1e-12)
+    # joint-limit rows incompatible with the torque bounds (as test_infeasible_acceleration_bounds_...)
+    q0 = np.array(ctrl.manifest.q0)
+    v = np.full(n, 4.0)
+    limited = ctrl.qp("fnd", joint_limits={"horizon": 0.01})
+    tau, status = limited.solve(q0, v, ctrl.tasks(q0, v)[0], np.zeros(n), np.zeros(n), -np.ones(n), np.ones(n))
+    assert status == qp.INFEASIBLE
+    np.testing.assert_allclose(tau, np.clip(ctrl.dynamics(q0, np.zeros(n))[2], -1, 1), rtol=1e-12, atol=1e-12)
+    tau, status = front.solve(q, dq, x_d, dx_d, ddx_d, -np.full(n, np.inf), np.full(n, np.inf))
+    assert status == qp.SOLVED and _rel(tau, law) < 1e-9
+    with pytest.raises(ValueError, match="iteration budget"):
+        front.set_budget(1e-4)
 
 
 # --------------------------------------------------------------------------------------------- upper17
