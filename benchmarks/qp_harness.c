@@ -4,8 +4,9 @@
    Build (qp_latency.py does this): compile with
      -DROBOT_HEADER='"<robot>.h"' -DQP_HEADER='"<robot>_qp.h"' -DROBOT=<robot> -DNDOF=n
    (include folders: the build, qp/, qp/osqp, qp/osqp/inc/public) and link with the build's sources, the QP sources
-   of qp.json and -lm. With -DWITH_DAQP, also link qp_harness_daqp.c and DAQP's sources: the same QP data
-   are then also solved by DAQP (a dense dual active-set solver).
+   of qp.json and -lm. With -DWITH_DAQP, also link qp_harness_daqp.c and the sources of a DAQP build of the
+   same robot (`fndgen build --qp-solver daqp`, API renamed, see there): the same states then also go
+   through the DAQP backend's <robot>_fnd_qp (a dense dual active-set solver).
 
    Usage: qp_harness calls states.bin gains.bin [key=value ...]
      states.bin: native-endian doubles, records of 7*NDOF values (q, dq, x_d, dx_d, ddx_d, tau_min, tau_max),
@@ -14,8 +15,7 @@
      gains.bin: K then D (NDOF*NDOF each, column-major).
      keys: warm=1 polish=1 eps=<abs=rel> check=<check_termination> arho=<adaptive_rho_interval>
        maxiter=<n> budget_us=<wall-time budget, 0 = none> (the build's settings when absent).
-   Timed (only the call between the clock reads): <robot>_fnd, <robot>_fnd_qp, and DAQP's full path
-   (QP data kernel, update, solve, tau = M ddq + h). Prints one line per case, key=value pairs:
+   Timed (only the call between the clock reads): <robot>_fnd, <robot>_fnd_qp, and the DAQP backend's. Prints one line per case, key=value pairs:
      case median_us p99_us max_us solved it_med it_p99 it_max active [active_med/p99/max_us] [rel_err_max]
    where active is the fraction of calls whose torque touches a bound (1e-9 relative), the active_* times
    are over those calls, and rel_err_max (DAQP) is max |tau_daqp - tau_osqp| / (1 + |tau_osqp|) over
@@ -81,9 +81,9 @@ static void report(const char* name, double* t, double* it, double* ta, int call
 }
 
 #ifdef WITH_DAQP
+/* qp_harness_daqp.c: the DAQP backend's <robot>_fnd_qp; returns its status */
 int daqp_call(const double* r, const double* F, const double* te, const double* K, const double* D,
-              double* tau, int* iters, int first, int cold);  /* qp_harness_daqp.c */
-#define DAQP_EXIT_OPTIMAL 1
+              double* tau, int* iters, int first, int cold, int warm_start);
 #endif
 
 int main(int argc, char** argv) {
@@ -172,14 +172,18 @@ int main(int argc, char** argv) {
       int iters = 0, flag;
       double t0, t1;
       t0 = now_ns();
-      flag = daqp_call(r, F, te, K, D, tau, &iters, k == 0, s == 0 || !warm_start);
+      flag = daqp_call(r, F, te, K, D, tau, &iters, k == 0, s == 0, warm_start);
       t1 = now_ns();
-      if (flag == -100 || flag == -101) { fprintf(stderr, "DAQP setup/update failed\n"); return 1; }
       sink += tau[0];
       t[k] = t1 - t0; it[k] = iters;
-      solved += flag == DAQP_EXIT_OPTIMAL;
+      solved += flag == 0;
       if (at_bound(tau, r + 5 * NDOF, r + 6 * NDOF)) ta[nact++] = t1 - t0;
-      if (flag == DAQP_EXIT_OPTIMAL && !isnan(ref_tau[s * NDOF]))
+      for (i = 0; i < NDOF; ++i)
+        if (!isfinite(tau[i]) || tau[i] < r[5 * NDOF + i] || tau[i] > r[6 * NDOF + i]) {
+          fprintf(stderr, "state %ld: DAQP torque %d not finite or out of bounds\n", s, i);
+          return 1;
+        }
+      if (flag == 0 && !isnan(ref_tau[s * NDOF]))
         for (i = 0; i < NDOF; ++i) {
           double e = fabs(tau[i] - ref_tau[s * NDOF + i]) / (1.0 + fabs(ref_tau[s * NDOF + i]));
           if (e > err) err = e;

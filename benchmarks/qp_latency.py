@@ -14,12 +14,12 @@ no -march=native) and runs it pinned to one core on three state sets:
   benchmarks/latency.py), tau_max = -tau_min = 0.5 |tau_FND| (every joint binds), default gains: the worst case;
 * random, bounds inactive: the same states, tau_max = -tau_min = 2 |tau_FND| + 1 (the QP returns tau_FND).
 
-With --daqp-src DIR (the csrc/ folder of DAQP's source distribution, `pip download daqp --no-binary :all:`)
-the harness also solves each QP with DAQP, a dense dual active-set solver, on the same QP data (see
-qp_harness.c). `--harness-args` passes settings to the harness (e.g. eps=1e-5 check=5 budget_us=300).
+With --daqp the harness also runs every state through the DAQP backend (`fndgen build --qp-solver daqp`, a
+dense dual active-set solver; built into <build-root>/<robot>_daqp or reused) in the same process (see
+qp_harness_daqp.c). `--harness-args` passes settings to the harness (e.g. eps=1e-5 check=5 budget_us=300).
 
     python benchmarks/qp_latency.py [--robots planar6 lwr7 upper17] [--passes 5] [--calls 20000]
-                                    [--build-root DIR] [--daqp-src DIR] [--harness-args k=v ...]
+                                    [--build-root DIR] [--daqp] [--harness-args k=v ...]
 Prints one Markdown table on stdout; progress on stderr.
 """
 
@@ -49,17 +49,32 @@ ROBOTS = ("planar6", "lwr7", "upper17")
 #: The closed-loop torque-limit scenario per robot (robots/<robot>/scenarios/).
 TRAJECTORIES = {"planar6": "qp_step.yaml", "lwr7": "qp_step.yaml", "upper17": "qp_tracking.yaml"}
 CFLAGS = latency.CFLAGS
-DAQP_SOURCES = ("daqp.c", "auxiliary.c", "factorization.c", "utils.c", "api.c", "daqp_prox.c", "bnb.c",
-                "hierarchical.c", "avi.c", "eq_elim.c", "presolve.c")
+#: The DAQP wrapper's API (templates/qp_daqp.h.in), renamed in the harness: the OSQP build has the same names.
+DAQP_API = ("_qp_init", "_qp_workspace_size", "_fnd_qp", "_identity_qp", "_qp_default_tau_limits",
+            "_qp_set_joint_limits", "_qp_set_settings", "_qp_reset", "_qp_last_info")
 
 
 def say(msg: str) -> None:
     print(f"qp_latency: {msg}", file=sys.stderr, flush=True)
 
 
+def daqp_build_dir(robot: str, build_root: Path | None, scratch: Path) -> Path:
+    """A current `--qp-solver daqp` build of `robot` under `build_root` (<robot>_daqp), else a new one."""
+    urdf, tasks = latency.robot_files(robot)
+    out = (build_root or scratch) / f"{robot}_daqp"
+    if latency._current_build(out, robot, urdf, tasks) and \
+            json.loads((out / codegen.MANIFEST).read_text()).get("qp", {}).get("backend") == "daqp":
+        say(f"{robot}: reusing the DAQP build in {out}")
+        return out
+    say(f"{robot}: building (--qp-solver daqp) into {out} ...")
+    fndgen.build(urdf, tasks, out, quiet=True, qp=True, qp_solver="daqp")
+    return out
+
+
 def compile_harness(folder: Path, exe: Path, daqp: Path | None = None) -> None:
-    """qp_harness.c + the build's C + the QP sources (+ DAQP's); the timed paths (`<robot>.c`, `<robot>_fnd.c`,
-    the QP-data kernel, OSQP, `<robot>_qp.c`, DAQP) at -O3, kernels that are only linked at -O0."""
+    """qp_harness.c + the build's C + the QP sources (+ the DAQP build's solver, API renamed); the timed paths
+    (`<robot>.c`, `<robot>_fnd.c`, the QP-data kernel, OSQP, `<robot>_qp.c`, DAQP) at -O3, kernels that are
+    only linked at -O0."""
     m = json.loads((folder / codegen.MANIFEST).read_text())
     name, n, info = m["name"], m["dof"], m["qp"]
     cc = os.environ.get("CC", "gcc")
@@ -74,9 +89,12 @@ def compile_harness(folder: Path, exe: Path, daqp: Path | None = None) -> None:
     jobs = []
     if daqp is not None:
         defs.append("-DWITH_DAQP")
-        extra = [daqp / "src" / s for s in DAQP_SOURCES]
-        for i, s in enumerate([HARNESS_DAQP, *extra]):
-            jobs.append([cc, *CFLAGS, *defs, f"-I{daqp / 'include'}", f"-I{folder}", "-c", str(s), "-o",
+        dinfo = json.loads((daqp / codegen.MANIFEST).read_text())["qp"]
+        renames = [f"-D{name}{f}=daqp_{name}{f}" for f in DAQP_API]
+        dinc = [f"-I{daqp / i}" for i in dinfo["includes"]]
+        hdr = f'-DQP_HEADER="{daqp / dinfo["header"]}"'
+        for i, s in enumerate([HARNESS_DAQP, *(daqp / f for f in dinfo["sources"])]):
+            jobs.append([cc, *CFLAGS, f"-DROBOT={name}", f"-DNDOF={n}", hdr, *renames, *dinc, "-c", str(s), "-o",
                          str(objdir / f"daqp{i}_{s.stem}.o")])
     obj = {s: objdir / f"{i}_{s.stem}.o" for i, s in enumerate(sources)}
     jobs.append([cc, *CFLAGS, *defs, *harness_inc, "-c", str(HARNESS), "-o", str(objdir / "harness.o")])
@@ -168,12 +186,10 @@ def main(argv=None) -> int:
     ap.add_argument("--states", type=int, default=1000, help="random states the random cases cycle through")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--build-root", type=Path, help="folder holding (or receiving) <robot>/ --qp builds")
-    ap.add_argument("--daqp-src", type=Path, help="DAQP's csrc/ folder: also time DAQP on the same QPs")
+    ap.add_argument("--daqp", action="store_true", help="also time the DAQP backend on the same states")
     ap.add_argument("--harness-args", nargs="*", default=[], metavar="KEY=VALUE",
                     help="harness settings: warm, polish, eps, check, arho, maxiter, budget_us")
     args = ap.parse_args(argv)
-    if args.daqp_src is not None and not (args.daqp_src / "src" / "daqp.c").is_file():
-        ap.error(f"--daqp-src {args.daqp_src}: no src/daqp.c there")
 
     results, notes = {}, []
     with tempfile.TemporaryDirectory(prefix="fndgen-qp-latency-") as scratch:
@@ -183,7 +199,7 @@ def main(argv=None) -> int:
             folder = latency.build_dir(r, args.build_root, scratch, qp=True)
             exe = scratch / f"qp_harness_{r}"
             say(f"{r}: compiling the harness ({' '.join(CFLAGS)})")
-            compile_harness(folder, exe, args.daqp_src)
+            compile_harness(folder, exe, daqp_build_dir(r, args.build_root, scratch) if args.daqp else None)
             ctrl = fndgen.load(folder)
             say(f"{r}: closed-loop run of {TRAJECTORIES[r]}")
             rec, K, D, frac, scname = trajectory(ctrl, r)
@@ -203,7 +219,7 @@ def main(argv=None) -> int:
           f"unless set otherwise; harness settings: {' '.join(args.harness_args) or 'the build defaults'}.")
     print("Trajectories: " + "; ".join(notes) + f"; {args.passes} passes each. Random: {args.calls} calls over "
           f"{args.states} states (seed {args.seed}).\n")
-    print(table(results, args.daqp_src is not None))
+    print(table(results, args.daqp))
     return 0
 
 
