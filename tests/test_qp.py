@@ -394,7 +394,7 @@ def daqp_build(tmp_path_factory, reference):
     return get
 
 
-def test_daqp_wrapper_compiles_cleanly_and_has_no_static_state(daqp_build):
+def test_daqp_wrapper_compiles_cleanly_without_static_state_or_malloc(daqp_build):
     ctrl, _, out = daqp_build("planar6")
     assert ctrl.manifest.qp.backend == "daqp" and isinstance(ctrl.qp(), qp.EmbeddedDaqpQP)
     cc = os.environ.get("CC", "gcc")
@@ -405,6 +405,10 @@ def test_daqp_wrapper_compiles_cleanly_and_has_no_static_state(daqp_build):
     # writable static data (nm: b/B bss, d/D data) would make the solver non-re-entrant
     syms = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
     assert not [ln for ln in syms if ln.split()[-2:-1] and ln.split()[-2] in "bBdD"], syms
+    # and nothing in the solver library allocates (DAQP's workspace is the caller's struct)
+    undefined = subprocess.run(["nm", "-u", str(out / ctrl.manifest.qp.library)], capture_output=True, text=True,
+                               check=True).stdout.split()
+    assert not {"malloc", "calloc", "realloc", "free"} & {u.split("@")[0] for u in undefined}, undefined
 
 
 @pytest.mark.parametrize("robot", ["planar6", "lwr7"])
