@@ -17,7 +17,8 @@
        maxiter=<n> budget_us=<wall-time budget, 0 = none> (the build's settings when absent).
    Timed (only the call between the clock reads): <robot>_fnd, <robot>_fnd_qp, and the DAQP backend's. Prints one line per case, key=value pairs:
      case median_us p99_us max_us solved it_med it_p99 it_max active [active_med/p99/max_us] [rel_err_max]
-   where active is the fraction of calls whose torque touches a bound (1e-9 relative), the active_* times
+   and cpu_median/p99/max_us (the thread's CPU time of the same calls, clock reads included: without the
+   time the thread was preempted), where active is the fraction of calls whose torque touches a bound (1e-9 relative), the active_* times
    are over those calls, and rel_err_max (DAQP) is max |tau_daqp - tau_osqp| / (1 + |tau_osqp|) over
    calls both solved. */
 #define _POSIX_C_SOURCE 199309L
@@ -68,8 +69,19 @@ static double pct(double* v, int k, double p) {  /* sorts v */
   return v[(int)(p * (k - 1))];
 }
 
+static double cpu_ns(void) {  /* this thread's CPU time: excludes the time the thread was preempted */
+  struct timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e9 * (double)t.tv_sec + (double)t.tv_nsec;
+}
+
+static void report_cpu(double* c, int calls) {
+  printf(" cpu_median=%.3f cpu_p99=%.3f cpu_max=%.3f", pct(c, calls, 0.5) / 1e3, pct(c, calls, 0.99) / 1e3,
+         pct(c, calls, 1.0) / 1e3);
+}
+
 static void report(const char* name, double* t, double* it, double* ta, int calls, int nact, long solved,
-                   double err) {
+                   double err, double* cpu) {
   double med = pct(t, calls, 0.5), p99 = pct(t, calls, 0.99), mx = pct(t, calls, 1.0);
   printf("case=%s median=%.3f p99=%.3f max=%.3f solved=%.5f", name, med / 1e3, p99 / 1e3, mx / 1e3,
          (double)solved / calls);
@@ -77,6 +89,7 @@ static void report(const char* name, double* t, double* it, double* ta, int call
   if (ta) printf(" active=%.5f active_med=%.3f active_p99=%.3f active_max=%.3f", (double)nact / calls,
                  pct(ta, nact, 0.5) / 1e3, pct(ta, nact, 0.99) / 1e3, pct(ta, nact, 1.0) / 1e3);
   if (!isnan(err)) printf(" rel_err_max=%.3g", err);
+  if (cpu) report_cpu(cpu, calls);
   printf("\n");
 }
 
@@ -89,7 +102,7 @@ int daqp_call(const double* r, const double* F, const double* te, const double* 
 int main(int argc, char** argv) {
   int calls = argc > 1 ? atoi(argv[1]) : 0, k, i, nact;
   double tau[NDOF], F[NDOF], te[NDOF], K[NDOF * NDOF], D[NDOF * NDOF], sink = 0.0, *gains = NULL;
-  double *t, *it, *ta, *states = NULL, *ref_tau, budget;
+  double *t, *it, *ta, *cpu, *states = NULL, *ref_tau, budget;
   long nstates, solved;
   int warm_start, polish, max_iter;
   if (calls < 1 || argc < 4) { fprintf(stderr, "usage: qp_harness calls states.bin gains.bin [key=value ...]\n"); return 2; }
@@ -110,8 +123,9 @@ int main(int argc, char** argv) {
   t = malloc(sizeof(double) * (size_t)calls);
   it = malloc(sizeof(double) * (size_t)calls);
   ta = malloc(sizeof(double) * (size_t)calls);
+  cpu = malloc(sizeof(double) * (size_t)calls);
   ref_tau = malloc(sizeof(double) * NDOF * (size_t)nstates);
-  if (!t || !it || !ta || !ref_tau) { fprintf(stderr, "out of memory\n"); return 2; }
+  if (!t || !it || !ta || !cpu || !ref_tau) { fprintf(stderr, "out of memory\n"); return 2; }
   warm_start = (int)arg(argc, argv, "warm", 1);
   polish = (int)arg(argc, argv, "polish", 1);
   max_iter = (int)arg(argc, argv, "maxiter", 0);
@@ -134,7 +148,7 @@ int main(int argc, char** argv) {
     sink += tau[0];
     t[k] = t1 - t0;
   }
-  report("fnd", t, NULL, NULL, calls, 0, calls, NAN);
+  report("fnd", t, NULL, NULL, calls, 0, calls, NAN, NULL);
 
   /* <robot>_fnd_qp (embedded OSQP) */
   solved = 0; nact = 0;
@@ -143,10 +157,14 @@ int main(int argc, char** argv) {
     const double* r = states + (size_t)s * REC;
     int status = 0, iters = 0;
     double t0, t1;
+    double c0, c1;
     if (s == 0) RESET();
+    c0 = cpu_ns();
     t0 = now_ns();
     FNDQP(r, r + NDOF, r + 2 * NDOF, r + 3 * NDOF, r + 4 * NDOF, F, te, 0.0, K, D, r + 5 * NDOF, r + 6 * NDOF, tau, &status);
     t1 = now_ns();
+    c1 = cpu_ns();
+    cpu[k] = c1 - c0;
     INFO(&iters, NULL, NULL, NULL, NULL);
     sink += tau[0];
     t[k] = t1 - t0; it[k] = iters;
@@ -160,7 +178,7 @@ int main(int argc, char** argv) {
       }
     if (k < nstates && status != 0) ref_tau[s * NDOF] = NAN;
   }
-  report("fnd_qp", t, it, ta, calls, nact, solved, NAN);
+  report("fnd_qp", t, it, ta, calls, nact, solved, NAN, cpu);
 
 #ifdef WITH_DAQP
   {
@@ -171,9 +189,12 @@ int main(int argc, char** argv) {
       const double* r = states + (size_t)s * REC;
       int iters = 0, flag;
       double t0, t1;
+      double c0 = cpu_ns(), c1;
       t0 = now_ns();
       flag = daqp_call(r, F, te, K, D, tau, &iters, k == 0, s == 0, warm_start);
       t1 = now_ns();
+      c1 = cpu_ns();
+      cpu[k] = c1 - c0;
       sink += tau[0];
       t[k] = t1 - t0; it[k] = iters;
       solved += flag == 0;
@@ -189,10 +210,10 @@ int main(int argc, char** argv) {
           if (e > err) err = e;
         }
     }
-    report("daqp", t, it, ta, calls, nact, solved, err);
+    report("daqp", t, it, ta, calls, nact, solved, err, cpu);
   }
 #endif
   fprintf(stderr, "sink %g\n", sink);
-  free(t); free(it); free(ta); free(ref_tau); free(states); free(gains);
+  free(t); free(it); free(ta); free(cpu); free(ref_tau); free(states); free(gains);
   return 0;
 }

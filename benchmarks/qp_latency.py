@@ -14,6 +14,9 @@ no -march=native) and runs it pinned to one core on three state sets:
   benchmarks/latency.py), tau_max = -tau_min = 0.5 |tau_FND| (every joint binds), default gains: the worst case;
 * random, bounds inactive: the same states, tau_max = -tau_min = 2 |tau_FND| + 1 (the QP returns tau_FND).
 
+Next to the wall-clock times it reports the thread CPU time of the same calls (CLOCK_THREAD_CPUTIME_ID),
+which leaves out the time the harness was preempted by other processes on its core.
+
 With --daqp the harness also runs every state through the DAQP backend (`fndgen build --qp-solver daqp`, a
 dense dual active-set solver; built into <build-root>/<robot>_daqp or reused) in the same process (see
 qp_harness_daqp.c). `--harness-args` passes settings to the harness (e.g. eps=1e-5 check=5 budget_us=300).
@@ -158,21 +161,21 @@ fmt = latency.fmt
 
 def table(results: dict, daqp: bool) -> str:
     head = ["robot", "states", "calls", "bound active", "`fnd` median / p99 µs", "`fnd_qp` median / p99 / max µs",
-            "p99 / max, calls at a bound µs", "OSQP iterations median / p99 / max", "solved"]
+            "p99 / max, calls at a bound µs", "CPU time p99 / max µs", "OSQP iterations median / p99 / max", "solved"]
     if daqp:
-        head += ["DAQP median / p99 / max µs", "DAQP iterations median / p99 / max", "DAQP solved",
-                 "max rel. τ diff."]
+        head += ["DAQP median / p99 / max µs", "CPU time p99 / max µs", "DAQP iterations median / p99 / max",
+                 "DAQP solved", "max rel. τ diff."]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * (len(head) - 3)]
     for (robot, case), (calls, d) in results.items():
         f, q = d["fnd"], d["fnd_qp"]
         row = [robot, case, str(calls), f"{100 * q['active']:.1f} %", f"{fmt(f['median'])} / {fmt(f['p99'])}",
                f"{fmt(q['median'])} / {fmt(q['p99'])} / {fmt(q['max'])}",
                "–" if q["active"] == 0 else f"{fmt(q['active_p99'])} / {fmt(q['active_max'])}",
-               f"{q['it_med']:.0f} / {q['it_p99']:.0f} / {q['it_max']:.0f}", f"{100 * q['solved']:.2f} %"]
+               f"{fmt(q['cpu_p99'])} / {fmt(q['cpu_max'])}", f"{q['it_med']:.0f} / {q['it_p99']:.0f} / {q['it_max']:.0f}", f"{100 * q['solved']:.2f} %"]
         if daqp:
             a = d["daqp"]
             row += [f"{fmt(a['median'])} / {fmt(a['p99'])} / {fmt(a['max'])}",
-                    f"{a['it_med']:.0f} / {a['it_p99']:.0f} / {a['it_max']:.0f}", f"{100 * a['solved']:.2f} %",
+                    f"{fmt(a['cpu_p99'])} / {fmt(a['cpu_max'])}", f"{a['it_med']:.0f} / {a['it_p99']:.0f} / {a['it_max']:.0f}", f"{100 * a['solved']:.2f} %",
                     f"{a['rel_err_max']:.1e}"]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)

@@ -7,8 +7,8 @@
 #           28.76, 38.06, 11.65, 24.99, 1.355, 3.734, 0.001) Nm
 #   max |g| = (0, 107.2, 55.29, 32.42, 23.75, 10.95, 18.19, 1.325, 2.727, 0,
 #              27.56, 37.71, 10.32, 19.64, 1.430, 3.280, 0) Nm
-# The gravity margin dominates on most joints (this run holds the arms up against gravity); the limits
-# bind on the torso yaw (J1) and the two wrist-roll joints.
+# The gravity margin dominates on most joints (this run holds the arms up against gravity); in the
+# closed-loop fnd_qp run a torque is at its limit in 25 % of the steps (benchmarks/qp_latency.py).
 name: qp_tracking
 description: "Torque limits: the Exp. #1 references on the rigid model under torque limits max(0.6 peak FND, 1.5 g(q0)); FND-QP vs identity QP vs clipped FND"
 robot:
