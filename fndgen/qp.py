@@ -6,6 +6,9 @@
   evaluate the QP-data kernels of `fndgen.laws.qp`, update the workspace, solve, verify/polish the active
   set and return τ and a status. The OSQP workspace is static data: one solver instance per build, not
   re-entrant. It returns the manifest's QP part; the pipeline writes the manifest.
+* With backend "daqp" (`fndgen build --qp-solver daqp`) `qp/` holds the vendored DAQP core instead and the
+  wrapper comes from templates/qp_daqp.*.in: same functions with a caller-owned `<name>_qp_workspace`
+  first (re-entrant, no malloc); `EmbeddedDaqpQP` is its front end.
 * `compile_qp_library` compiles that folder (with the QP-data kernels) into `lib<name>_qp.so`.
 * `ctrl.qp(metric, solver)` (`make`) returns one front end with `solve(q, dq, x_d, dx_d, ddx_d, tau_min,
   tau_max, ...) -> (τ, status)`: `EmbeddedQP` runs the emitted C through ctypes, `OsqpQP` solves the same
@@ -14,7 +17,7 @@
 Status codes (C and Python alike), with the torque returned in each case:
   0 SOLVED            the QP optimum (clipped to [τ_min, τ_max] against solver round-off)
   1 SOLVED_INACCURATE OSQP's inaccurate solution, clipped to the bounds
-  2 MAX_ITER          the last ADMM iterate, clipped to the bounds
+  2 MAX_ITER          the last ADMM iterate, clipped to the bounds (DAQP: the unconstrained optimum, clipped)
   3 INFEASIBLE        safe output (acceleration bounds incompatible with the torque bounds)
   4 INVALID_BOUNDS    safe output (τ_min > τ_max or NaN in a bound)
   5 NONFINITE         safe output (NaN/inf in an input, or non-finite QP data, e.g. singular J)

@@ -507,6 +507,15 @@ def test_daqp_iteration_budget_and_bad_inputs(daqp_build):
         front.set_budget(1e-4)
 
 
+def test_unknown_qp_solver_is_rejected_before_anything_is_written(tmp_path):
+    from fndgen.errors import FndgenError
+
+    out = tmp_path / "build"
+    with pytest.raises(FndgenError, match="unknown QP solver 'qpoases' \\(known: osqp, daqp\\)"):
+        pipeline.build(*robot_files("planar6"), out, qp=True, qp_solver="qpoases")
+    assert not out.exists()
+
+
 # --------------------------------------------------------------------------------------------- upper17
 def test_upper17_python_qp_is_fnd(controller, reference):
     """The session's upper17 build has the QP-data entry points: Python OSQP on them is the FND law."""
