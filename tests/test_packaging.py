@@ -73,3 +73,11 @@ def test_paper_inputs_resolve_in_the_installed_package(installed, tmp_path):
     assert proc.stdout.strip() == "True"
     assert proc.returncode == 2 and "not a folder" in proc.stderr
     assert target.read_text() == "keep"
+
+
+def test_vendored_daqp_ships_in_the_package(installed):
+    """`--qp-solver daqp` copies fndgen/vendor/daqp into the build: the installed package must carry it whole."""
+    vendor = Path("fndgen") / "vendor" / "daqp"
+    tracked = {p.relative_to(ROOT / vendor) for p in (ROOT / vendor).rglob("*") if p.is_file()}
+    shipped = {p.relative_to(installed / vendor) for p in (installed / vendor).rglob("*") if p.is_file()}
+    assert tracked and tracked <= shipped, sorted(tracked - shipped)
