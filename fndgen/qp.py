@@ -403,6 +403,20 @@ _D = ctypes.POINTER(ctypes.c_double)
 _configured: dict = {}
 
 
+
+def _c_arguments(front, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ext, alpha, K, D):
+    """The arrays of one `<robot>_<metric>_qp` call (checked by `ctrl.law_inputs`; K, D column-major;
+    the front end's default bounds where None) and α."""
+    n = front.n
+    q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D = front.ctrl.law_inputs(
+        q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
+    bounds = [front.tau_min0 if tau_min is None else _vec(tau_min, n, "tau_min"),
+              front.tau_max0 if tau_max is None else _vec(tau_max, n, "tau_max")]
+    keep = [np.ascontiguousarray(v) for v in (q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext)]
+    keep += [np.asfortranarray(G).reshape(-1, order="F").copy() for G in (K, D)]
+    keep += [np.ascontiguousarray(b) for b in bounds]
+    return keep, alpha
+
 class EmbeddedQP:
     """The emitted C solver of a --qp build (lib<name>_qp.so, compiled on first use if missing) through
     ctypes; `ctrl.qp(..., solver="embedded")`. Options as OsqpQP (`settings` takes eps_abs, eps_rel,
@@ -492,16 +506,9 @@ class EmbeddedQP:
     def solve(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, F_ext=None, tau_ext=None, alpha=0,
               K=None, D=None):
         """(τ, status) of `<robot>_<metric>_qp`; a finite safe output on every status but SOLVED."""
-        n = self.n
-        q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D = self.ctrl.law_inputs(
-            q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
-        bounds = [self.tau_min0 if tau_min is None else _vec(tau_min, n, "tau_min"),
-                  self.tau_max0 if tau_max is None else _vec(tau_max, n, "tau_max")]
-        keep = [np.ascontiguousarray(v) for v in (q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext)]
-        keep += [np.asfortranarray(G).reshape(-1, order="F").copy() for G in (K, D)]
-        keep += [np.ascontiguousarray(b) for b in bounds]
+        keep, alpha = _c_arguments(self, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ext, alpha, K, D)
         ptrs = [a.ctypes.data_as(_D) for a in keep]
-        tau, status = np.zeros(n), ctypes.c_int(-1)
+        tau, status = np.zeros(self.n), ctypes.c_int(-1)
         self._configure()
         self._solve(*ptrs[:7], float(alpha), *ptrs[7:], tau.ctypes.data_as(_D), ctypes.byref(status))
         return tau, status.value
@@ -573,16 +580,9 @@ class EmbeddedDaqpQP:
     def solve(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, F_ext=None, tau_ext=None, alpha=0,
               K=None, D=None):
         """(τ, status) of `<robot>_<metric>_qp`; a finite output within the bounds on every status."""
-        n = self.n
-        q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D = self.ctrl.law_inputs(
-            q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
-        bounds = [self.tau_min0 if tau_min is None else _vec(tau_min, n, "tau_min"),
-                  self.tau_max0 if tau_max is None else _vec(tau_max, n, "tau_max")]
-        keep = [np.ascontiguousarray(v) for v in (q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext)]
-        keep += [np.asfortranarray(G).reshape(-1, order="F").copy() for G in (K, D)]
-        keep += [np.ascontiguousarray(b) for b in bounds]
+        keep, alpha = _c_arguments(self, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ext, alpha, K, D)
         ptrs = [a.ctypes.data_as(_D) for a in keep]
-        tau, status = np.zeros(n), ctypes.c_int(-1)
+        tau, status = np.zeros(self.n), ctypes.c_int(-1)
         self._solve(self._w, *ptrs[:7], float(alpha), *ptrs[7:], tau.ctypes.data_as(_D), ctypes.byref(status))
         return tau, status.value
 
