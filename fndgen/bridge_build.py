@@ -14,7 +14,7 @@ from pathlib import Path
 from . import toolchain
 
 SOURCE_DIR = Path(__file__).parent / "bridge"
-UNITS = ("crba.cpp", "coriolis.cpp", "aba.cpp", "kinematics.cpp", "gravity.cpp", "com.cpp", "main.cpp")
+UNITS = ("crba.cpp", "coriolis.cpp", "aba.cpp", "aba_scaled.cpp", "kinematics.cpp", "gravity.cpp", "com.cpp", "main.cpp")
 
 
 def cache_root() -> Path:

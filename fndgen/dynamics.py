@@ -2,7 +2,7 @@
 
 The C++ bridge (`fndgen/bridge`, compiled once by `bridge_build`) evaluates Pinocchio's
 `forwardKinematics`/`updateFramePlacements`, `crba`, `computeCoriolisMatrix`,
-`computeGeneralizedGravity`, `aba` and `centerOfMass` on SX and saves them as casadi Functions of
+`computeGeneralizedGravity`, `aba` (also with symbolic body-inertia factors) and `centerOfMass` on SX and saves them as casadi Functions of
 Pinocchio's configuration. This module runs it and exposes the results as SX expressions in one
 angle or position per joint, q ∈ ℝⁿ, and dq: a continuous joint's angle enters Pinocchio as
 (cos q_i, sin q_i), inside the same graph.
@@ -35,6 +35,9 @@ class SymbolicDynamics:
     frame_rotation: dict[str, ca.SX]
     com: ca.SX                     # world position of the centre of mass
     forward_dynamics: ca.Function  # (q, dq, tau) -> ddq, Pinocchio's aba
+    #: (q, dq, tau, factors) -> ddq of aba with body b's mass, centre of mass and I_com scaled by
+    #: factors[3b:3b + 3] (plant.perturbed's model error; bodies in joint order, fixed links merged)
+    forward_dynamics_scaled: ca.Function
 
 
 def configuration(q: ca.SX, continuous: list[bool]) -> ca.SX:
@@ -62,8 +65,8 @@ def build(spec: RobotSpec) -> SymbolicDynamics:
     with tempfile.TemporaryDirectory(prefix="fndgen-bridge-") as tmp:
         _run_bridge(spec, Path(tmp))
         load = lambda name: ca.Function.load(str(Path(tmp) / f"{name}.casadi"))  # noqa: E731
-        kin, crba, cor, grav, aba, com = (load(n) for n in ("kinematics", "crba", "coriolis", "gravity", "aba",
-                                                            "com"))
+        kin, crba, cor, grav, aba, aba_scaled, com = (load(n) for n in (
+            "kinematics", "crba", "coriolis", "gravity", "aba", "aba_scaled", "com"))
     n, nq = spec.dof, spec.dof + sum(spec.continuous)
     if crba.size1_out(0) != n or crba.size1_in(0) != nq:
         raise FndgenError(f"{spec.urdf_path}: the bridge model has nv = {crba.size1_out(0)}, nq = {crba.size1_in(0)}; "
@@ -73,9 +76,13 @@ def build(spec: RobotSpec) -> SymbolicDynamics:
     placements = kin.call([qc]) if spec.frames else []
     tau = ca.SX.sym("tau", n)
     forward = aba if qc is q else ca.Function("aba", [q, dq, tau], [aba(qc, dq, tau)], ["q", "dq", "tau"], ["ddq"])
+    factors = ca.SX.sym("factors", 3 * n)
+    scaled = aba_scaled if qc is q else ca.Function("aba_scaled", [q, dq, tau, factors],
+                                                    [aba_scaled(qc, dq, tau, factors)],
+                                                    ["q", "dq", "tau", "factors"], ["ddq"])
     return SymbolicDynamics(
         q=q, dq=dq, M=crba(qc), C=cor(qc, dq), g=grav(qc),
         frame_position={f: placements[2 * k] for k, f in enumerate(spec.frames)},
         frame_rotation={f: placements[2 * k + 1] for k, f in enumerate(spec.frames)},
-        com=com(qc), forward_dynamics=forward,
+        com=com(qc), forward_dynamics=forward, forward_dynamics_scaled=scaled,
     )

@@ -408,3 +408,7 @@ class Controller:
     def forward_dynamics(self, q, dq, tau):
         """q̈ from Pinocchio's aba, compiled."""
         return self.functions["forward_dynamics"](q, dq, tau)
+
+    def forward_dynamics_scaled(self, q, dq, tau, factors):
+        """q̈ of aba with body b's mass, centre of mass and I_com scaled by factors[b] (bodies x 3)."""
+        return self.functions["forward_dynamics_scaled"](q, dq, tau, np.ravel(factors))

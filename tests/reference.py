@@ -109,6 +109,14 @@ class Reference:
     def aba(self, q, dq, tau):
         return pin.aba(self.model, self.data, self.config(q), dq, tau).copy()
 
+    def aba_scaled(self, q, dq, tau, factors):
+        """aba with body b's mass, centre of mass and inertia about it times factors[b] (bodies x 3)."""
+        model = self.model.copy()
+        for b, (fm, fc, fi) in enumerate(np.reshape(factors, (-1, 3)), start=1):
+            I = model.inertias[b]
+            model.inertias[b] = pin.Inertia(I.mass * fm, I.lever * fc, I.inertia * fi)
+        return pin.aba(model, model.createData(), self.config(q), dq, tau).copy()
+
     # --------------------------------------------------------------------- new task types
     def _placement_jacobian(self, d, frame, q):
         """(p, R, J6 in LOCAL_WORLD_ALIGNED) of a frame, from data `d` after the kinematics at q."""

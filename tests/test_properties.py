@@ -69,3 +69,7 @@ def test_forward_dynamics_is_pinocchio_aba(controller, reference):
         tau = rng.normal(size=ref.n) * 10
         want = pin.aba(ref.model, ref.data, q, dq, tau)
         assert np.abs(ctrl.forward_dynamics(q, dq, tau) - want).max() <= 1e-9 * max(1.0, np.abs(want).max())
+        factors = rng.uniform(0.8, 1.2, (ref.n, 3))
+        want = ref.aba_scaled(q, dq, tau, factors)
+        got = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
+        assert np.abs(got - want).max() <= 1e-9 * max(1.0, np.abs(want).max())

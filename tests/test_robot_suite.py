@@ -84,6 +84,9 @@ def test_generated_matches_numeric_reference(name, suite_robot):
             Q[f"tau(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, D)
         tau = 5 * rng.normal(size=n)
         got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
+        factors = rng.uniform(0.7, 1.3, (n, 3))
+        got["forward_dynamics_scaled"] = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
+        Q["forward_dynamics_scaled"] = ref.aba_scaled(q, dq, tau, factors)
         for key, value in got.items():
             worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
     bad = {k: v for k, v in worst.items() if not v <= TOL}

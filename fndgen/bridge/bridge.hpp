@@ -46,6 +46,9 @@ namespace fndgen_bridge
   casadi::Function make_gravity(const ADModel & model);
   /// (q, dq, tau) -> ddq of aba (forward dynamics).
   casadi::Function make_aba(const ADModel & model);
+  /// (q, dq, tau, factors) -> ddq of aba with body b's mass, centre of mass and inertia about it scaled
+  /// by factors(3b), factors(3b + 1), factors(3b + 2) (plant.perturbed's model error).
+  casadi::Function make_aba_scaled(const ADModel & model);
   /// (q) -> world position of the centre of mass (centerOfMass).
   casadi::Function make_com(const ADModel & model);
 } // namespace fndgen_bridge

@@ -1,6 +1,6 @@
 // fndgen_bridge URDF OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]...
 // Loads the URDF with Pinocchio, locks joints (buildReducedModel), sets gravity, casts the model
-// to casadi::SX and saves kinematics, crba, coriolis, gravity, aba and com as casadi Function files.
+// to casadi::SX and saves kinematics, crba, coriolis, gravity, aba, aba_scaled and com as casadi Function files.
 // The functions take Pinocchio's configuration (nq entries: (cos, sin) for a continuous joint).
 // A locked joint's VALUE is its angle (or prismatic position), also for continuous joints.
 #include "bridge.hpp"
@@ -80,6 +80,7 @@ int main(int argc, char ** argv)
     make_coriolis(ad_model).save(outdir + "/coriolis.casadi");
     make_gravity(ad_model).save(outdir + "/gravity.casadi");
     make_aba(ad_model).save(outdir + "/aba.casadi");
+    make_aba_scaled(ad_model).save(outdir + "/aba_scaled.casadi");
     make_com(ad_model).save(outdir + "/com.casadi");
   }
   catch (const std::exception & e)

@@ -51,6 +51,8 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
     Omega_d_ref = Port("Omega_d_ref", ca.SX.sym("Omega_d_ref", n, n),
                        "frozen desired inertia Omega_d(q_ref) of inverse dynamics #2, only diagonal blocks read")
     law_inputs = [q, dq, *refs, *ext, *gains]
+    factors = Port("factors", ca.SX.sym("factors", 3 * n),
+                   "per body (joint order): mass, centre-of-mass and I_com factors (3 n)")
     guard = Port("sigma_est", 1 / ca.norm_fro(ts.Jinv), "1/||J^-1||_F, a lower bound of sigma_min(J)")
     free_inputs = [q, dq, *refs, *gains]
     h = nullspace.hierarchical_dynamics(ts)
@@ -100,5 +102,10 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
         EntryPoint("forward_dynamics", [q, dq, Port("tau", tau, "joint torques")],
                    [Port("ddq", ts.dyn.forward_dynamics(ts.q, ts.dq, tau), "joint accelerations")],
                    "Forward dynamics (1) from Pinocchio's aba (for simulation)."),
+        EntryPoint("forward_dynamics_scaled", [q, dq, Port("tau", tau, "joint torques"), factors],
+                   [Port("ddq", ts.dyn.forward_dynamics_scaled(ts.q, ts.dq, tau, factors.expr),
+                         "joint accelerations")],
+                   "Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass "
+                   "and inertia about it scaled (for simulation)."),
     ]
     return entries + qp.entry_points(ts, u, law_inputs)
