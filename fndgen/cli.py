@@ -157,7 +157,8 @@ def _robustness(args) -> int:
     try:
         result = robustness.sweep(ctrl, sc, bandwidths, scales, delay_list, names, runs=args.runs_per_cell,
                                   seed=args.seed, spread=args.initial_spread, duration=args.duration,
-                                  workers=args.workers, scheduler=client, progress=bar)
+                                  workers=args.workers, scheduler=client, progress=bar,
+                                  model_error=args.model_error)
     finally:
         if client is not None:
             client.close()
@@ -244,6 +245,8 @@ def parser() -> argparse.ArgumentParser:
     o.add_argument("--seed", type=_seed, default=0)
     o.add_argument("--initial-spread", type=float, default=0.05,
                    help="random initial joint offsets, uniform in +-this [rad | m] (default 0.05)")
+    o.add_argument("--model-error", type=float, help="model error x: body mass, centre of mass and I_com factors "
+                   "in [1 - x, 1 + x], a seed per run (default: the scenario's model_error.scale; 0: none)")
     o.add_argument("--workers", type=_count, help="local worker processes (default: all cores)")
     o.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (pip install 'fndgen[cluster]')")
     o.add_argument("--json", type=Path, help="write the map as JSON (docs/robustness.md)")

@@ -7,9 +7,10 @@ RK4 with the scenario's substeps, and the actuation chain of `fndgen.plant` (del
 second order torque loop, viscous + Coulomb friction); measurement noise is drawn in Python exactly as
 `sim.simulate` draws it (numpy default_rng(noise.seed), q then dq each step) and passed in as arrays.
 
-Not in the C path (`encode` refuses such scenarios): model error (the plant *is* the build's model;
-a perturbed plant would need its own build, so maps here are for the ideal rigid body under actuation
-effects), external disturbances, the observer and F_ext feedback, torque-limited controllers and
+Model error (`model_error.scale`) is the build's `forward_dynamics_scaled`: aba with each body's mass,
+centre of mass and I_com scaled by the factors `plant.perturbed` draws (`plant.model_error_factors`),
+passed per run. Not in the C path (`encode` refuses such scenarios): a `model_error.plant_urdf`,
+external disturbances, the observer and F_ext feedback, torque-limited controllers and
 `hold: continuous` and `plant: mujoco`.
 
 `ClosedLoop(build).run(params)` runs rows of `encode(...)` and returns one `Summary` per run;
@@ -29,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from . import codegen, controllers, templating, toolchain
+from . import plant as plants
 from .bridge_build import cache_root
 from .errors import FndgenError
 from .progress import Progress
@@ -57,10 +59,10 @@ REASONS = {code: (name, text) for code, (name, text) in enumerate((
 def _layout(n: int, nt: int):
     """Offsets (in doubles) of one run's parameter row (P_*) and summary row (S_*)."""
     params = [("LAW", 1), ("STEPS", 1), ("SUBSTEPS", 1), ("DT", 1), ("LOOP", 1), ("OMEGA", 1), ("ZETA", 1),
-              ("DELAY", 1), ("ESTOP", 1), ("WRAP", 1), ("NTERMS", 1), ("INV_VS", 1),
+              ("DELAY", 1), ("ESTOP", 1), ("WRAP", 1), ("NTERMS", 1), ("INV_VS", 1), ("SCALED", 1),
               ("Q_INIT", n), ("DQ_INIT", n), ("X_ORIGIN", n), ("OFFSET", n), ("SAT_LO", n), ("SAT_HI", n),
               ("VISCOUS", n), ("COULOMB", n), ("DQ_STOP", n), ("TAU_STOP", n), ("NOISE_Q", n), ("NOISE_DQ", n),
-              ("K", n * n), ("D", n * n), ("OMEGA_D_REF", n * n), ("TERMS", 4 * MAX_TERMS)]
+              ("K", n * n), ("D", n * n), ("OMEGA_D_REF", n * n), ("TERMS", 4 * MAX_TERMS), ("FACTORS", 3 * n)]
     summary = [("STATE", 1), ("REASON", 1), ("INDEX", 1), ("VALUE", 1), ("BOUND", 1), ("T_END", 1), ("ROWS", 1),
                ("TAU_MAX", n), ("ERR_MAX", nt), ("V_FINAL", nt), ("E_FINAL", n), ("Q_FINAL", n), ("DQ_FINAL", n)]
     out = {}
@@ -82,14 +84,16 @@ def render(manifest) -> str:
     return templating.render(TEMPLATE, {
         "robot": manifest.name, "ROBOT": manifest.name.upper(), "layout": layout, "max_delay": MAX_DELAY,
         "max_terms": MAX_TERMS, "dq_limit": repr(float(DQ_LIMIT)), "error_limit": repr(float(ERROR_LIMIT)),
-        "task_stop": [t["stop"] for t in tasks], "angular": [int(a) for t in tasks for a in t["angular"]]})
+        "task_stop": [t["stop"] for t in tasks], "angular": [int(a) for t in tasks for a in t["angular"]],
+        "scaled": any(e.name == "forward_dynamics_scaled" for e in manifest.entry_points)})
 
 
 def library(folder: Path, manifest) -> Path:
     """The cached shared library of the build's sources plus the rendered batch loop (compiled once per
     sources digest, template and flags)."""
     text, name = render(manifest), manifest.name
-    hot = {f"{name}_{e}.c" for e in (*LAWS, "tasks", "storage", "forward_dynamics")} | {f"{name}.c"}
+    hot = {f"{name}_{e}.c" for e in (*LAWS, "tasks", "storage", "forward_dynamics", "forward_dynamics_scaled")}
+    hot |= {f"{name}.c"}
 
     def flag(s):
         size = (folder / s).stat().st_size
@@ -111,15 +115,18 @@ def library(folder: Path, manifest) -> Path:
 
 
 # ============================================================================ encode
-def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = None) -> np.ndarray:
+def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = None,
+           model_error_seed: int | None = None) -> np.ndarray:
     """One parameter row for the C loop: scenario `sc` (resolved as `setup`, default resolve(ctrl, sc))
-    with controller `controller`; FndgenError for what the C path does not model."""
+    with controller `controller`; FndgenError for what the C path does not model. With
+    model_error.scale the plant's body factors are plant.perturbed's draw for model_error.seed (or
+    `model_error_seed`)."""
     where = sc.where
     if controller not in LAWS:
         info = controllers.get(controller, where)
         raise FndgenError(f"{where}: the C closed loop runs the Table I laws ({', '.join(LAWS)}), not {info.name}")
     unsupported = [what for what, present in (
-        ("model_error", sc.model_error is not None and (sc.model_error.plant_urdf is not None or sc.model_error.scale > 0)),
+        ("model_error.plant_urdf", sc.model_error is not None and sc.model_error.plant_urdf is not None),
         ("disturbance", sc.disturbance is not None and (sc.disturbance.wrenches or sc.disturbance.joint_torques)),
         ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous"),
         (f"plant: {sc.plant}", sc.plant != "pinocchio")) if present]
@@ -176,6 +183,14 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
     for i, t in enumerate(st.terms):
         terms[4 * i:4 * i + 4] = (t.index, t.a, t.omega, t.phase)
     put("TERMS", terms)
+    me = sc.model_error
+    if me is not None and me.scale > 0:
+        if "forward_dynamics_scaled" not in ctrl.functions:
+            raise FndgenError(f"{where}: model_error.scale needs the build's forward_dynamics_scaled (rebuild "
+                              f"{ctrl.path.name} with this fndgen)")
+        seed = me.seed if model_error_seed is None else model_error_seed
+        put("SCALED", 1.0)
+        put("FACTORS", plants.model_error_factors(me.scale, seed, n).ravel())
     return p
 
 

@@ -160,14 +160,19 @@ def _ratio(a, b) -> float:
     return float(np.linalg.norm(a) / nb) if nb > 0 else float("nan")
 
 
+def model_error_factors(scale: float, seed: int, bodies: int) -> np.ndarray:
+    """(bodies x 3) factors of mass, centre of mass and I_com, uniform in [1 - scale, 1 + scale] from
+    numpy default_rng(seed): the draw of `perturbed`, also the C loop's model error."""
+    return np.random.default_rng(seed).uniform(1.0 - scale, 1.0 + scale, size=(bodies, 3))
+
+
 def perturbed(plant: PinocchioPlant, scale: float, seed: int, manifest: Manifest) -> PinocchioPlant:
     """A copy of `plant` whose bodies (Pinocchio's, fixed links merged) have mass, centre of mass (the
     vector) and rotational inertia about the centre of mass each scaled by its own factor drawn uniformly
     in [1 - scale, 1 + scale]; a positive factor on I_com keeps it a valid inertia."""
     pin = plant.pin
     model = plant.model.copy()
-    rng = np.random.default_rng(seed)
-    factors = rng.uniform(1.0 - scale, 1.0 + scale, size=(model.njoints - 1, 3))
+    factors = model_error_factors(scale, seed, model.njoints - 1)
     for i, (fm, fc, fi) in enumerate(factors, start=1):
         b = model.inertias[i]
         model.inertias[i] = pin.Inertia(b.mass * fm, b.lever * fc, b.inertia * fi)

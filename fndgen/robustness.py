@@ -4,12 +4,15 @@ the emergency stop over a grid of torque-loop bandwidth x feedback gain scale (x
 Every cell runs the same `runs` closed loops (common random numbers): run r starts at the scenario's
 initial state plus a joint offset drawn uniformly in [-spread, spread] per joint from
 default_rng([seed, r]) (and, if the scenario has sensor noise, its own noise seed from the same
-sequence). Gains: K -> s K, D -> sqrt(s) D (the damping ratio of each task block then stays as it was).
+sequence; with model error, its model-error seed after that). Gains: K -> s K, D -> sqrt(s) D (the
+damping ratio of each task block then stays as it was).
 The torque loop is the scenario's type and damping (default second order, zeta 0.7) at each bandwidth;
 saturation and friction are the scenario's. Without an `emergency_stop` section the default one (URDF
-velocity and effort limits) is armed. The loops run in C (fndgen.closed_loop): model error,
-disturbances and observers are not modelled there and are dropped (listed in the JSON's
-`not_modelled`). JSON schema: docs/robustness.md.
+velocity and effort limits) is armed. Model error (`model_error` scale x, default the scenario's):
+each run's plant has its bodies' mass, centre of mass and I_com scaled by factors drawn as
+plant.perturbed draws them for the run's seed. The loops run in C (fndgen.closed_loop):
+a model_error.plant_urdf, disturbances and observers are not modelled there and are dropped (listed in
+the JSON's `not_modelled`). JSON schema: docs/robustness.md.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import numpy as np
 
 from . import closed_loop as cl, controllers
 from .errors import FndgenError
-from .scenario import Actuation, EStop, Scenario, TorqueLoop, resolve
+from .scenario import Actuation, EStop, ModelError, Scenario, TorqueLoop, resolve
 
 SCHEMA = "fndgen.robustness/1"
 STABLE_SHARE = 0.95
@@ -76,12 +79,22 @@ def with_nominal(scales: np.ndarray) -> np.ndarray:
     return scales
 
 
-def base_scenario(sc: Scenario, duration: float | None):
-    """(scenario for the map, names of the sections the C path drops, torque loop type, damping)."""
-    dropped = [k for k in ("model_error", "disturbance", "observer") if getattr(sc, k) is not None]
+def base_scenario(sc: Scenario, duration: float | None, model_error: float | None = None):
+    """(scenario for the map, names of the sections the C path drops, torque loop type, damping);
+    model_error: the scale of the map's model error (None: the scenario's model_error.scale)."""
+    dropped = [k for k in ("disturbance", "observer") if getattr(sc, k) is not None]
+    changes = {k: None for k in dropped}
+    me = sc.model_error
+    if me is not None and me.plant_urdf is not None:
+        dropped.insert(0, "model_error.plant_urdf")
+        me = None
+    if model_error is not None:
+        if not (0 <= model_error < 1):
+            raise FndgenError(f"--model-error must lie in [0, 1) (factors in [1 - x, 1 + x]), got {model_error}")
+        me = ModelError(scale=float(model_error), seed=me.seed if me is not None else 0)
+    changes["model_error"] = me if me is not None and me.scale > 0 else None
     loop = sc.actuation.torque_loop if sc.actuation is not None else None
     kind, damping = (loop.kind, loop.damping) if loop is not None else ("second_order", 0.7)
-    changes = {k: None for k in dropped}
     if sc.plant != "pinocchio":
         dropped.append(f"plant: {sc.plant}")
         changes["plant"] = "pinocchio"
@@ -98,19 +111,20 @@ def base_scenario(sc: Scenario, duration: float | None):
 
 def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: int = 20, seed: int = 0,
           spread: float = 0.05, duration: float | None = None, workers: int | None = None, scheduler=None,
-          progress=None) -> dict:
+          progress=None, model_error: float | None = None) -> dict:
     """The map as a JSON-ready dict (docs/robustness.md); a KeyboardInterrupt returns the finished cells
     with `interrupted: true`."""
     if runs < 1:
         raise FndgenError("--runs-per-cell must be positive")
     if not (spread >= 0 and math.isfinite(spread)):
         raise FndgenError(f"--initial-spread must be non-negative, got {spread}")
-    base, dropped, kind, damping = base_scenario(sc, duration)
+    base, dropped, kind, damping = base_scenario(sc, duration, model_error)
     gain_scales = with_nominal(np.asarray(gain_scales, float))
     st0 = resolve(ctrl, base)
     draws = [np.random.default_rng([seed, r]) for r in range(runs)]
     offsets = [g.uniform(-spread, spread, ctrl.n) for g in draws]
     noise_seeds = (np.array([int(g.integers(2 ** 62)) for g in draws]) if base.noise is not None else None)
+    me_seeds = [int(g.integers(2 ** 62)) if base.model_error is not None else None for g in draws]
     sat = base.actuation.saturation if base.actuation is not None else None
     cells, jobs = [], []
     for name in names:
@@ -119,8 +133,8 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
                 cell_sc = base.with_(actuation=Actuation(TorqueLoop(kind, float(bw), damping), d, sat))
                 for s in gain_scales:
                     st = dataclasses.replace(st0, K=st0.K * s, D=st0.D * math.sqrt(s))
-                    rows = [cl.encode(ctrl, cell_sc, name, setup=dataclasses.replace(st, q_init=st0.q_init + off))
-                            for off in offsets]
+                    rows = [cl.encode(ctrl, cell_sc, name, setup=dataclasses.replace(st, q_init=st0.q_init + off),
+                                      model_error_seed=me_seed) for off, me_seed in zip(offsets, me_seeds)]
                     cells.append({"controller": name, "delay": d, "bandwidth_hz": float(bw), "gain_scale": float(s)})
                     jobs.append((np.array(rows), noise_seeds))
     lay = cl._layout(ctrl.n, len(ctrl.task_names))
@@ -159,6 +173,7 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
                                                             "torque": st0.tau_stop.tolist()},
         "not_modelled": dropped, "gain_scaling": "K * s, D * sqrt(s)",
         "initial_error": {"joint_offset_uniform_rad": spread, "seed": seed},
+        "model_error": base.model_error.scale if base.model_error is not None else 0.0,
         "runs_per_cell": runs, "controllers": list(names), "delay": list(delay_list),
         "bandwidth_hz": [float(b) for b in bandwidths], "gain_scale": [float(s) for s in gain_scales],
         "stable_share_threshold": STABLE_SHARE,

@@ -91,8 +91,18 @@ def test_estop_time_and_reason_agree(ctrl, loop, tmp_path):
     assert s.stopped and s.rows < 1001
 
 
+@pytest.mark.parametrize("name", ["fnd", "id1"])
+def test_model_error_agrees_with_simulate(ctrl, loop, tmp_path, name):
+    """model_error.scale: the C plant (forward_dynamics_scaled with plant.perturbed's factors) against
+    sim.simulate on the perturbed numeric Pinocchio model; and the error does change the run."""
+    sc = make(tmp_path, model_error={"scale": 0.2, "seed": 5}, **ACTUATED)
+    s = compare(ctrl, loop, sc, name)
+    nominal = compare(ctrl, loop, sc.with_(model_error=None), name)
+    assert np.abs(s.q_final - nominal.q_final).max() > 1e-6
+
+
 def test_refuses_what_it_does_not_model(ctrl, tmp_path):
-    for sections, what in (({"model_error": {"scale": 0.1}}, "model_error"),
+    for sections, what in (({"model_error": {"plant_urdf": str(URDF)}}, "model_error.plant_urdf"),
                            ({"disturbance": {"joint_torques": [{"joint": "j1", "torque": 1.0}]}}, "disturbance")):
         with pytest.raises(FndgenError, match=what):
             cl.encode(ctrl, make(tmp_path, **sections), "fnd")

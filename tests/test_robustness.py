@@ -67,6 +67,7 @@ def test_ranges():
     (["--delay", "0,-1"], "0..16"),
     (["--controllers", "fnd,fnd_qp"], "unsupported 'fnd_qp'"),
     (["--duration", "-1"], "--duration must be positive"),
+    (["--model-error", "1.5"], "--model-error must lie in"),
     (["--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
 ])
 def test_bad_input_is_one_line(args, fragment, capsys, built, tmp_path, monkeypatch):
@@ -104,15 +105,33 @@ def test_interrupt_keeps_finished_cells(ctrl, built, tmp_path, monkeypatch, caps
     assert "2 finished cells" in capsys.readouterr().err
 
 
-def test_model_error_is_dropped_and_named(ctrl, tmp_path):
-    doc = SIM2.read_text() + "\nmodel_error: {scale: 0.1, seed: 1}\n"
+def test_model_error_seed_per_run_agrees_with_simulate(ctrl, tmp_path):
+    """--model-error: run r's plant is plant.perturbed's for the seed drawn after its offset; the cell's
+    stop/no stop per run equals sim.simulate on that perturbed plant. A plant_urdf is dropped and named."""
+    sc = scenario.Scenario.load(SIM2)
+    runs, seed, spread, scale = 3, 2, 0.05, 0.3
+    res = robustness.sweep(ctrl, sc, [12.0], [1.0], [1], ["fnd"], runs=runs, seed=seed, spread=spread,
+                           duration=0.5, workers=1, model_error=scale)
+    assert res["not_modelled"] == [] and res["model_error"] == scale
+    base, _, kind, damping = robustness.base_scenario(sc, 0.5, scale)
+    cell_sc = base.with_(actuation=scenario.Actuation(scenario.TorqueLoop(kind, 12.0, damping), 1))
+    st0 = scenario.resolve(ctrl, base)
+    stable = []
+    for r in range(runs):
+        g = np.random.default_rng([seed, r])
+        st = dataclasses.replace(st0, q_init=st0.q_init + g.uniform(-spread, spread, ctrl.n))
+        me = scenario.ModelError(scale=scale, seed=int(g.integers(2 ** 62)))
+        stable.append(not sim.simulate(ctrl, cell_sc.with_(model_error=me), "fnd", setup=st, progress=False).estop)
+    assert res["cells"][0]["stable"] == sum(stable)
+    nominal = robustness.sweep(ctrl, sc, [12.0], [1.0], [1], ["fnd"], runs=runs, seed=seed, spread=spread,
+                               duration=0.5, workers=1)
+    assert nominal["model_error"] == 0.0
+    doc = SIM2.read_text() + f"\nmodel_error: {{plant_urdf: {ROOT / 'robots' / 'planar6' / 'planar6.urdf'}}}\n"
     path = tmp_path / "s.yaml"
     path.write_text(doc.replace("../planar6.urdf", str(ROOT / "robots" / "planar6" / "planar6.urdf")))
-    sc = scenario.Scenario.load(path)
-    with pytest.raises(FndgenError, match="model_error"):
-        cl.encode(ctrl, sc)
-    res = robustness.sweep(ctrl, sc, [50.0], [1.0], [0], ["fnd"], runs=1, duration=0.01, workers=1)
-    assert res["not_modelled"] == ["model_error"] and math.isfinite(res["cells"][0]["share"])
+    res = robustness.sweep(ctrl, scenario.Scenario.load(path), [50.0], [1.0], [0], ["fnd"], runs=1, duration=0.01,
+                           workers=1)
+    assert res["not_modelled"] == ["model_error.plant_urdf"] and res["model_error"] == 0.0
 
 
 def test_ctrl_c_on_the_process_group_keeps_finished_cells(ctrl, built, tmp_path):
