@@ -2,13 +2,16 @@
 """Simulated closed-loop seconds per wall second of the batch C loop (fndgen.closed_loop), against
 `fndgen.sim.simulate` (Python loop, numeric Pinocchio plant) on the same scenario in the same run.
 
-The scenario: FND with a slow sine on the first task, 1 kHz, RK4 with 4 substeps, a second-order 40 Hz
-torque loop (zeta 0.7), one sample of delay, saturation, friction and the emergency stop armed (no model
-error, disturbance or noise: the C path does not model the first two). On upper17 the TCP rotation tasks
-get D = 0.2 as in benchmarks/sim_speed.py. The C loop runs `--runs` runs: in this process (1 core), then
-spread over `--workers` local processes; sim.simulate runs once (`record="lean"`).
+The scenario: FND with a slow sine on the first task, 1 kHz, RK4 with `--substeps` substeps (default 4),
+a second-order 40 Hz torque loop (zeta 0.7), one sample of delay, saturation, friction and the emergency
+stop armed, and with `--model-error X` the bodies' mass, centre of mass and I_com scaled by factors in
+[1 - X, 1 + X] (seed 1; the C loop then integrates forward_dynamics_scaled). No disturbance or noise. On
+upper17 the TCP rotation tasks get D = 0.2 as in benchmarks/sim_speed.py. The C loop runs `--runs` runs:
+in this process (1 core), then spread over `--workers` local processes; sim.simulate runs once
+(`record="lean"`).
 
     python benchmarks/closed_loop_speed.py [--robot upper17] [--duration 2] [--runs 8] [--workers 2]
+                                           [--substeps 4] [--model-error 0.1]
 """
 
 from __future__ import annotations
@@ -27,15 +30,17 @@ import fndgen  # noqa: E402
 from fndgen import closed_loop as cl, scenario, sim  # noqa: E402
 
 
-def scenario_for(ctrl, robot: str, duration: float) -> scenario.Scenario:
+def scenario_for(ctrl, robot: str, duration: float, substeps: int = 4, model_error: float = 0.0) -> scenario.Scenario:
     first = ctrl.manifest.tasks[0]
-    doc = {"name": f"{robot}_bench", "duration": duration,
+    doc = {"name": f"{robot}_bench", "duration": duration, "substeps": substeps,
            "robot": {"urdf": str(ROOT / "robots" / robot / f"{robot}.urdf")},
            "reference": {"terms": [{"task": first["name"], "a": 0.05, "omega": 3.0}]},
            "actuation": {"torque_loop": {"type": "second_order", "bandwidth_hz": 40.0, "damping": 0.7},
                          "delay": 1, "saturation": True},
            "friction": {"viscous": 0.5, "coulomb": 0.5, "velocity_scale": 0.01},
            "emergency_stop": {"velocity_scale": 5.0, "torque_scale": 2.0}}
+    if model_error > 0:
+        doc["model_error"] = {"scale": model_error, "seed": 1}
     if robot == "upper17":
         doc["gains"] = {"T2": {"K": 40.0, "D": 0.2}, "T4": {"K": 40.0, "D": 0.2}}
     return scenario.Scenario.from_dict(doc, ROOT / "benchmarks" / f"{doc['name']}.yaml")
@@ -47,9 +52,12 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=2.0)
     ap.add_argument("--runs", type=int, default=8)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--substeps", type=int, default=4)
+    ap.add_argument("--model-error", type=float, default=0.0)
+    ap.add_argument("--build", type=Path, help="build folder (default: generated/<robot>)")
     a = ap.parse_args()
-    ctrl = fndgen.load(ROOT / "generated" / a.robot)
-    sc = scenario_for(ctrl, a.robot, a.duration)
+    ctrl = fndgen.load(a.build or ROOT / "generated" / a.robot)
+    sc = scenario_for(ctrl, a.robot, a.duration, a.substeps, a.model_error)
     loop = cl.ClosedLoop(ctrl)
     row = cl.encode(ctrl, sc, "fnd")
     params = np.repeat(row[None], a.runs, axis=0)
@@ -67,13 +75,13 @@ def main() -> int:
     assert all(s.state == one[0].state for s in one) and one[0].rows == len(r.t), "runs disagree"
     c1, cp, py = a.runs * sim_s / serial, a.runs * sim_s / parallel, len(r.t) * sc.control_period / python
     cpu_ratio = (a.runs * sim_s / serial_cpu) / (len(r.t) * sc.control_period / python_cpu)
-    print(f"| {a.robot} | {sim_s:.1f} s x {a.runs} | {c1:.1f} | {cp:.1f} ({a.workers} processes) | {py:.2f} | "
+    print(f"| {a.robot} | {a.substeps} | {a.model_error:g} | {sim_s:.1f} s x {a.runs} | {c1:.1f} | {cp:.1f} ({a.workers} processes) | {py:.2f} | "
           f"{c1 / py:.0f}x | {cp / py:.0f}x | {cpu_ratio:.0f}x | {1e6 * serial_cpu / (a.runs * one[0].rows):.0f} |")
     return 0
 
 
 if __name__ == "__main__":
-    print("| robot | simulated | C, 1 process [sim s / wall s] | C, local pool | sim.simulate | ratio 1 process | "
+    print("| robot | substeps | model error | simulated | C, 1 process [sim s / wall s] | C, local pool | sim.simulate | ratio 1 process | "
           "ratio pool | ratio per CPU s | C CPU us per control step |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---:|---:|---|---|---|---|---|---|---|---|")
     sys.exit(main())

@@ -40,7 +40,7 @@ from .sim import DQ_LIMIT, ERROR_LIMIT
 #: The kernels the loop calls are compiled at -O1 up to this size (the controller library compiles
 #: sources above codegen.LARGE_SOURCE_BYTES at -O0; -O1 takes about 10 s for upper17's 0.7 MB `fnd`).
 HOT_SOURCE_BYTES = 3_000_000
-HOT_FLAG = "-O1"
+HOT_FLAGS = ["-O1"]
 LOOP_FLAGS = [*codegen.C_FLAGS, "-O2"]
 MAX_DELAY = 16
 MAX_TERMS = 32
@@ -97,9 +97,9 @@ def library(folder: Path, manifest) -> Path:
 
     def flag(s):
         size = (folder / s).stat().st_size
-        return HOT_FLAG if s in hot and size < HOT_SOURCE_BYTES else codegen.optimisation_flag(folder / s)
+        return HOT_FLAGS if s in hot and size < HOT_SOURCE_BYTES else [codegen.optimisation_flag(folder / s)]
 
-    flags = [(s, [*codegen.C_FLAGS, flag(s)]) for s in manifest.sources]
+    flags = [(s, [*codegen.C_FLAGS, *flag(s)]) for s in manifest.sources]
     key = codegen.sources_digest(folder, manifest.sources) + text + repr(flags) + repr(LOOP_FLAGS)
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     target = cache_root() / "libs" / f"{name}-closed-loop-{digest}" / f"lib{name}_closed_loop.so"
