@@ -184,7 +184,7 @@ def _paper(args) -> int:
 
     writable_folder(args.output)
     paper(args.output, samples=args.samples, seed=args.seed, progress=False if args.quiet else None,
-          quiet=args.quiet, experiments=not args.no_experiments)
+          quiet=args.quiet, experiments=not args.no_experiments, stability_maps=not args.no_maps)
     return 0
 
 
@@ -260,6 +260,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=_seed, default=0)
     r.add_argument("--no-experiments", action="store_true",
                    help="skip the Section VI experiments on upper17 (two extra builds, about 4 min)")
+    r.add_argument("--no-maps", action="store_true",
+                   help="skip the stability maps (fndgen robustness on a reduced grid, planar6 and upper17)")
     r.add_argument("-q", "--quiet", action="store_true")
     r.set_defaults(run=_paper)
     return p

@@ -157,6 +157,11 @@ def run_exp2(ctrl, sc: scenario.Scenario, progress=False) -> tuple[dict, dict]:
                      "loaded": errors[longest][1]}
 
 
+def build_folder(out, key: str) -> Path:
+    """The report's upper17 build with EXP1_TASKS[key]."""
+    return Path(out) / f"build_upper17_{key}"
+
+
 def section(out, robot_dir: Path, build, say=print, progress=False) -> str:
     """Build upper17 (both tasks files), run Exps. #1 and #2, write figures and NPZ/CSV into `out`;
     the Markdown section of the report."""
@@ -172,8 +177,8 @@ def section(out, robot_dir: Path, build, say=print, progress=False) -> str:
     ctrls = {}
     for key, tasks in EXP1_TASKS.items():
         say(f"Section VI: building upper17 with {tasks}")
-        build(robot_dir / "upper17.urdf", robot_dir / tasks, out / f"build_upper17_{key}", quiet=True)
-        ctrls[key] = Controller(out / f"build_upper17_{key}")
+        build(robot_dir / "upper17.urdf", robot_dir / tasks, build_folder(out, key), quiet=True)
+        ctrls[key] = Controller(build_folder(out, key))
     sc1 = scenario.Scenario.load(scen / f"{EXP1}.yaml")
     exp1 = {}
     for key, ctrl in ctrls.items():

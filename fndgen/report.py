@@ -226,9 +226,12 @@ def _blocks(ctrl, Omega_d) -> list[str]:
 
 
 def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = None, scenarios=None,
-          robot_dir=None, quiet: bool = False, experiments: bool = True) -> str:
+          robot_dir=None, quiet: bool = False, experiments: bool = True, stability_maps: bool = True,
+          grids: dict | None = None) -> str:
     """`fndgen paper`: build planar6, run Sims #1-#3 (and, with `experiments`, the Section VI experiments on
-    upper17: fndgen.experiments), write README.md with figures and tables."""
+    upper17: fndgen.experiments; with `stability_maps`, the maps of fndgen.maps on `grids`, default
+    maps.GRIDS: planar6 Sim #2, and upper17 Exp. #1 with the experiments), write README.md with figures
+    and tables."""
     from .analysis import plot_scaling, scaling_sweep
     from .pipeline import build
     from .runtime import Controller
@@ -282,11 +285,37 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
 
         section6 = exps.section(out, robot_dir.parent / "upper17", build,
                                 lambda m: say(f"{m} ({time.monotonic() - start:.0f} s)"), progress)
+    if stability_maps:
+        section6 += "\n" + _stability_maps(out, ctrl, sc2, robot_dir, experiments, sweep, samples, grids or {},
+                                           lambda m: say(f"{m} ({time.monotonic() - start:.0f} s)"))
     text = _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samples, seed,
                    time.monotonic() - start) + ("\n" + section6 if section6 else "")
     (out / "README.md").write_text(text)
     say(f"wrote {out / 'README.md'} ({time.monotonic() - start:.0f} s)")
     return text
+
+
+def _stability_maps(out, ctrl, sc2, robot_dir, experiments, sim3, samples, grids, say) -> str:
+    """Stability maps of planar6 Sim #2 and (with the experiments' build) upper17 Exp. #1 (fndgen.maps)."""
+    from . import experiments as exps, maps
+    from .runtime import Controller
+
+    folder = out / "stability_maps"
+    say("stability map: planar6, Sim #2")
+    smax = {c: float(sim3["max"][c][0]) for c in ORDER}
+    found = {"planar6": ("planar6, Sim #2 (regulation)", maps.run(ctrl, sc2, grids.get("planar6", maps.GRIDS["planar6"]),
+                                                                 folder, "planar6_sim2"),
+                         "stability_maps/planar6_sim2.png", smax,
+                         f"(Sim #3, σ_min(J) ≥ {sim3['thresholds'][0]:g})")}
+    if experiments:
+        say("stability map: upper17, Exp. #1")
+        up = Controller(exps.build_folder(out, "table_iv"))
+        sc1 = scenario.Scenario.load(robot_dir.parent / "upper17" / "scenarios" / f"{exps.EXP1}.yaml")
+        q1 = scenario.resolve(up, sc1).q_init
+        found["upper17"] = ("upper17, Exp. #1 (tracking, Table IV gains)",
+                            maps.run(up, sc1, grids.get("upper17", maps.GRIDS["upper17"]), folder, "upper17_exp1"),
+                            "stability_maps/upper17_exp1.png", maps.scaling_at(up, q1), "at Exp. #1's q(0)")
+    return maps.section(found, sim3, samples)
 
 
 def _sweep_table(sweep: dict) -> str:
