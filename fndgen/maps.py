@@ -91,7 +91,7 @@ def reading(res: dict, smax: dict, where: str) -> str:
             + ("is" if largest in stiffest else "is not") + " the one that needs the stiffest loop")
     if pairs:
         text += (f"; of the {pairs} pairs of laws stable on the grid that differ in both, {agree} are ranked "
-                 f"the same way by the bandwidth they need and by max |S_jk|")
+                 f"the same way by the bandwidth they need and by max |S_jk|, {pairs - agree} the opposite way")
     return text + "."
 
 
