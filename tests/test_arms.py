@@ -35,7 +35,7 @@ def build(urdf, tasks, build_root):
 
 def compare(ctrl, ref, rng, states):
     """Worst relative error per quantity over random states (continuous joints over [−π, π])."""
-    worst = {}
+    worst, factor_rng = {}, np.random.default_rng(8)
     for _ in range(states):
         q, dq = ref.random_state(rng)
         Q = ref.quantities(q, dq)
@@ -51,7 +51,7 @@ def compare(ctrl, ref, rng, states):
             Q[f"fnd(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, ref.D)
         tau = 5 * rng.normal(size=n)
         got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
-        factors = rng.uniform(0.7, 1.3, (n, 3))
+        factors = factor_rng.uniform(0.7, 1.3, (n, 3))
         got["forward_dynamics_scaled"] = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
         Q["forward_dynamics_scaled"] = ref.aba_scaled(q, dq, tau, factors)
         for key, value in got.items():

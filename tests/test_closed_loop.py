@@ -169,6 +169,6 @@ def test_batch_source_strict_warnings_libm_only_no_writable_statics(ctrl, tmp_pa
     nm = lambda *a: subprocess.run(["nm", *a, str(obj)], check=True, capture_output=True, text=True).stdout  # noqa: E731
     undefined = {ln.split()[-1] for ln in nm("-u").splitlines() if ln.strip()}
     name = ctrl.manifest.name
-    assert {u for u in undefined if not u.startswith(name + "_")} <= {"cos", "sin", "sincos", "tanh", "nearbyint", "sqrt"}
+    assert {u for u in undefined if not u.startswith(name + "_")} <= {"cos", "sin", "sincos", "exp", "nearbyint", "sqrt"}
     defined = [ln.split() for ln in nm("--defined-only").splitlines() if ln.strip()]
     assert not [d for d in defined if len(d) == 3 and d[1] in "dDbBgGsS"]

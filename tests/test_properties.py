@@ -63,13 +63,13 @@ def test_closed_loop_is_28_or_29(robot, alpha, controller, reference):
 
 def test_forward_dynamics_is_pinocchio_aba(controller, reference):
     ctrl, ref = controller("lwr7"), reference("lwr7")
-    rng = np.random.default_rng(1)
+    rng, factor_rng = np.random.default_rng(1), np.random.default_rng(2)
     for _ in range(20):
         q, dq = ref.random_state(rng)
         tau = rng.normal(size=ref.n) * 10
         want = pin.aba(ref.model, ref.data, q, dq, tau)
         assert np.abs(ctrl.forward_dynamics(q, dq, tau) - want).max() <= 1e-9 * max(1.0, np.abs(want).max())
-        factors = rng.uniform(0.8, 1.2, (ref.n, 3))
+        factors = factor_rng.uniform(0.8, 1.2, (ref.n, 3))
         want = ref.aba_scaled(q, dq, tau, factors)
         got = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
         assert np.abs(got - want).max() <= 1e-9 * max(1.0, np.abs(want).max())

@@ -68,7 +68,7 @@ def test_q0_is_well_conditioned(name, suite_robot):
 @pytest.mark.parametrize("name", SUITE)
 def test_generated_matches_numeric_reference(name, suite_robot):
     ctrl, ref, _ = suite_robot(name)
-    rng = np.random.default_rng(12)
+    rng, factor_rng = np.random.default_rng(12), np.random.default_rng(13)
     n, worst = ref.n, {}
     for _ in range(STATES):
         q, dq = ref.random_state(rng)
@@ -84,7 +84,7 @@ def test_generated_matches_numeric_reference(name, suite_robot):
             Q[f"tau(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, D)
         tau = 5 * rng.normal(size=n)
         got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
-        factors = rng.uniform(0.7, 1.3, (n, 3))
+        factors = factor_rng.uniform(0.7, 1.3, (n, 3))
         got["forward_dynamics_scaled"] = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
         Q["forward_dynamics_scaled"] = ref.aba_scaled(q, dq, tau, factors)
         for key, value in got.items():
