@@ -109,12 +109,12 @@ def test_model_error_seed_per_run_agrees_with_simulate(ctrl, tmp_path):
     """--model-error: run r's plant is plant.perturbed's for the seed drawn after its offset; the cell's
     stop/no stop per run equals sim.simulate on that perturbed plant. A plant_urdf is dropped and named."""
     sc = scenario.Scenario.load(SIM2)
-    runs, seed, spread, scale = 3, 2, 0.05, 0.3
-    res = robustness.sweep(ctrl, sc, [12.0], [1.0], [1], ["fnd"], runs=runs, seed=seed, spread=spread,
+    runs, seed, spread, scale = 4, 2, 0.05, 0.3
+    res = robustness.sweep(ctrl, sc, [40.0], [1.0], [1], ["fnd"], runs=runs, seed=seed, spread=spread,
                            duration=0.5, workers=1, model_error=scale)
     assert res["not_modelled"] == [] and res["model_error"] == scale
     base, _, kind, damping = robustness.base_scenario(sc, 0.5, scale)
-    cell_sc = base.with_(actuation=scenario.Actuation(scenario.TorqueLoop(kind, 12.0, damping), 1))
+    cell_sc = base.with_(actuation=scenario.Actuation(scenario.TorqueLoop(kind, 40.0, damping), 1))
     st0 = scenario.resolve(ctrl, base)
     stable = []
     for r in range(runs):
@@ -123,9 +123,9 @@ def test_model_error_seed_per_run_agrees_with_simulate(ctrl, tmp_path):
         me = scenario.ModelError(scale=scale, seed=int(g.integers(2 ** 62)))
         stable.append(not sim.simulate(ctrl, cell_sc.with_(model_error=me), "fnd", setup=st, progress=False).estop)
     assert res["cells"][0]["stable"] == sum(stable)
-    nominal = robustness.sweep(ctrl, sc, [12.0], [1.0], [1], ["fnd"], runs=runs, seed=seed, spread=spread,
+    nominal = robustness.sweep(ctrl, sc, [40.0], [1.0], [1], ["fnd"], runs=runs, seed=seed, spread=spread,
                                duration=0.5, workers=1)
-    assert nominal["model_error"] == 0.0
+    assert nominal["model_error"] == 0.0 and nominal["cells"][0]["stable"] != res["cells"][0]["stable"]
     doc = SIM2.read_text() + f"\nmodel_error: {{plant_urdf: {ROOT / 'robots' / 'planar6' / 'planar6.urdf'}}}\n"
     path = tmp_path / "s.yaml"
     path.write_text(doc.replace("../planar6.urdf", str(ROOT / "robots" / "planar6" / "planar6.urdf")))
