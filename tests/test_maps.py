@@ -1,6 +1,7 @@
 """The stability maps of the `fndgen paper` report (fndgen.maps) on a tiny grid: the tables and the reading
 carry the sweep's own numbers, and the scaling figures are Table I's S at the given q (numeric reference)."""
 
+import json
 import math
 
 import numpy as np
@@ -34,8 +35,6 @@ def test_report_section_carries_the_sweep_numbers(ctrl, tmp_path):
     text = report._stability_maps(tmp_path, ctrl, sc2, ROOT / "robots" / "planar6", False, sim3, 50,
                                   {"planar6": TINY}, lambda m: None)
     assert (tmp_path / "stability_maps" / "planar6_sim2.png").stat().st_size > 0
-    import json
-
     res = json.loads((tmp_path / "stability_maps" / "planar6_sim2.json").read_text())
     assert res["complete"] and len(res["cells"]) == 2 * len(TABLE_I)
     need = {c: v["0"] for c, v in res["lowest_stable_bandwidth_hz"].items()}
