@@ -158,7 +158,8 @@ def _robustness(args) -> int:
     try:
         result = robustness.sweep(ctrl, sc, bandwidths, scales, delay_list, names, runs=args.runs_per_cell,
                                   seed=args.seed, spread=args.initial_spread, duration=args.duration,
-                                  workers=args.workers, scheduler=client, progress=bar)
+                                  workers=args.workers, scheduler=client, progress=bar,
+                                  model_error=args.model_error)
     finally:
         if client is not None:
             client.close()
@@ -184,7 +185,7 @@ def _paper(args) -> int:
 
     writable_folder(args.output)
     paper(args.output, samples=args.samples, seed=args.seed, progress=False if args.quiet else None,
-          quiet=args.quiet, experiments=not args.no_experiments)
+          quiet=args.quiet, experiments=not args.no_experiments, stability_maps=not args.no_maps)
     return 0
 
 
@@ -248,6 +249,8 @@ def parser() -> argparse.ArgumentParser:
     o.add_argument("--seed", type=_seed, default=0)
     o.add_argument("--initial-spread", type=float, default=0.05,
                    help="random initial joint offsets, uniform in +-this [rad | m] (default 0.05)")
+    o.add_argument("--model-error", type=float, help="model error x: body mass, centre of mass and I_com factors "
+                   "in [1 - x, 1 + x], a seed per run (default: the scenario's model_error.scale; 0: none)")
     o.add_argument("--workers", type=_count, help="local worker processes (default: all cores)")
     o.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (pip install 'fndgen[cluster]')")
     o.add_argument("--json", type=Path, help="write the map as JSON (docs/robustness.md)")
@@ -261,6 +264,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=_seed, default=0)
     r.add_argument("--no-experiments", action="store_true",
                    help="skip the Section VI experiments on upper17 (two extra builds, about 4 min)")
+    r.add_argument("--no-maps", action="store_true",
+                   help="skip the stability maps (fndgen robustness on a reduced grid, planar6 and upper17)")
     r.add_argument("-q", "--quiet", action="store_true")
     r.set_defaults(run=_paper)
     return p
