@@ -76,7 +76,8 @@ def _build(args) -> int:
 
     out = args.output or Path("generated") / Path(args.urdf).stem
     build(args.urdf, args.tasks, out, compile=not args.no_compile, quiet=args.quiet,
-          qp=args.qp or args.qp_solver is not None, qp_solver=args.qp_solver or "osqp")
+          qp=args.qp or args.qp_solver is not None or args.qp_instances is not None,
+          qp_solver=args.qp_solver or "osqp", qp_instances=1 if args.qp_instances is None else args.qp_instances)
     return 0
 
 
@@ -201,6 +202,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--qp-solver", choices=("osqp", "daqp"),
                    help="the embedded QP solver (implies --qp): osqp (default) or daqp, a dense active-set "
                         "solver with a caller-owned workspace (docs/qp.md)")
+    b.add_argument("--qp-instances", type=_count, metavar="N",
+                   help="OSQP backend (implies --qp): generated OSQP instances, i.e. workspaces usable at once "
+                        "(default 1; docs/qp.md)")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     b.set_defaults(run=_build)
     c = sub.add_parser("check", help="validate a URDF and tasks.yaml and report J(q0), task inertias and "

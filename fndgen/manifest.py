@@ -57,8 +57,10 @@ class QPSolver:
     settings: dict
     osqp_version: str
     status_names: list[str]
-    backend: str = "osqp"          # "osqp" (static workspace) or "daqp" (caller-owned workspace)
+    backend: str = "osqp"          # "osqp" or "daqp"; both: a caller-owned <name>_qp_workspace
     solver_version: str = ""       # of the backend (OSQP: = osqp_version)
+    instances: int = 1             # OSQP: generated OSQP workspaces, one per bound <name>_qp_workspace
+    workspace_bytes: int = 0       # OSQP: sizeof(<name>_qp_workspace) on LP64 targets
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)

@@ -102,30 +102,34 @@ def _make_staging_folder(out: Path) -> Path:
 
 
 def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, qp: bool = False,
-             qp_solver: str = "osqp") -> Manifest:
+             qp_solver: str = "osqp", qp_instances: int = 1) -> Manifest:
     """Every emitted file of the build into `outdir` (codegen, and with `qp` the embedded QP solver,
-    `qp_solver` "osqp" or "daqp"), then manifest.json, written once from both parts."""
+    `qp_solver` "osqp" or "daqp", OSQP with `qp_instances` instances), then manifest.json, written once
+    from both parts."""
     manifest, ctx = codegen.generate(spec, entries, observer_kernels, outdir)
     if qp:
         from . import qp as qp_mod
 
         manifest = dataclasses.replace(manifest, qp=qp_mod.emit_solver(outdir, spec, ctx, manifest,
-                                                                       backend=qp_solver))
+                                                                       backend=qp_solver,
+                                                                       instances=qp_instances))
     manifest.write(outdir)
     return manifest
 
 
 def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False,
-          optimisation: str | None = None, qp_solver: str = "osqp") -> Manifest:
+          optimisation: str | None = None, qp_solver: str = "osqp", qp_instances: int = 1) -> Manifest:
     """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`;
     `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level; `qp_solver` names the
-    embedded QP solver of a `qp` build ("osqp", the default, or "daqp"; docs/qp.md)."""
+    embedded QP solver of a `qp` build ("osqp", the default, or "daqp"; docs/qp.md), `qp_instances` the
+    number of OSQP instances (workspaces bound at once)."""
     out = Path(out)
     start = time.monotonic()
     check_output_folder(out)
-    from .qp import check_backend
+    from .qp import check_backend, check_instances
 
     check_backend(qp_solver)
+    check_instances(qp_instances, qp_solver)
     spec = spec_mod.load(urdf, tasks_file)
     tmp = _make_staging_folder(out)
     try:
@@ -135,7 +139,8 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
         entries = entry_points(ts, LawInputs.symbols(spec.dof))
         what = f" and the embedded {qp_solver.upper()} solver" if qp else ""
         _say(f"generating C{what} ({time.monotonic() - start:.1f} s)", quiet)
-        manifest = generate(spec, entries, observer.kernels(ts), tmp, qp=qp, qp_solver=qp_solver)
+        manifest = generate(spec, entries, observer.kernels(ts), tmp, qp=qp, qp_solver=qp_solver,
+                            qp_instances=qp_instances)
         if compile:
             _say(f"compiling {len(manifest.sources)} C files ({time.monotonic() - start:.1f} s)", quiet)
             codegen.compile_library(tmp, manifest, optimisation=optimisation)

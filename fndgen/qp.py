@@ -4,11 +4,12 @@
   "matrices": P and A are replaced every control step with `osqp_update_data_mat`), plus
   `<name>_qp.c/.h` (templates/qp.*.in) with `int <name>_fnd_qp(...)` / `int <name>_identity_qp(...)` that
   evaluate the QP-data kernels of `fndgen.laws.qp`, update the workspace, solve, verify/polish the active
-  set and return τ and a status. The OSQP workspace is static data: one solver instance per build, not
-  re-entrant. It returns the manifest's QP part; the pipeline writes the manifest.
+  set and return τ and a status, on a caller-owned `<name>_qp_workspace` bound to one of the build's
+  generated OSQP instances (`--qp-instances N`; OSQP keeps each as static data). It returns the
+  manifest's QP part; the pipeline writes the manifest.
 * With backend "daqp" (`fndgen build --qp-solver daqp`) `qp/` holds the vendored DAQP core instead and the
-  wrapper comes from templates/qp_daqp.*.in: same functions with a caller-owned `<name>_qp_workspace`
-  first (re-entrant, no malloc); `EmbeddedDaqpQP` is its front end.
+  wrapper comes from templates/qp_daqp.*.in: the same functions on its own `<name>_qp_workspace` (all of
+  DAQP's state, no generated instances); `EmbeddedDaqpQP` is its front end.
 * `compile_qp_library` compiles that folder (with the QP-data kernels) into `lib<name>_qp.so`.
 * `ctrl.qp(metric, solver)` (`make`) returns one front end with `solve(q, dq, x_d, dx_d, ddx_d, tau_min,
   tau_max, ...) -> (τ, status)`: `EmbeddedQP` runs the emitted C through ctypes, `OsqpQP` solves the same
@@ -304,11 +305,12 @@ def _work_sizes(manifest: Manifest, patterns: dict) -> dict:
 
 
 def emit_solver(outdir, spec, ctx: dict, manifest: Manifest, settings: dict | None = None,
-                backend: str = "osqp") -> QPSolver:
+                backend: str = "osqp", instances: int = 1) -> QPSolver:
     """Write the embedded solver into `<outdir>/qp/` and return the manifest's QP part. OSQP: its generated
-    code, then qp.*.in; DAQP: the vendored sources, then qp_daqp.*.in; both rendered from `ctx`, the
-    controller templates' context, with the QP's part added."""
+    code with `instances` workspaces, then qp.*.in; DAQP: the vendored sources, then qp_daqp.*.in; both
+    rendered from `ctx`, the controller templates' context, with the QP's part added."""
     check_backend(backend)
+    check_instances(instances, backend)
     outdir = Path(outdir)
     qpdir = outdir / QP_DIR
     if qpdir.exists():
@@ -322,31 +324,83 @@ def emit_solver(outdir, spec, ctx: dict, manifest: Manifest, settings: dict | No
     opts = {**EMBEDDED_SETTINGS, **(settings or {})}
     solver = _osqp_setup(pattern, opts)
     name = spec.name
-    prefix = f"{name}_qp_"
-    solver.codegen(str(qpdir / "osqp"), parameters="matrices", extension_name=None, prefix=prefix,
-                   force_rewrite=True)
+    prefixes = [instance_prefix(name, k) for k in range(instances)]
+    # One codegen per instance into the same folder: the solver sources are the same each time, only the
+    # workspace file <prefix>workspace.c/.h (file-scope data named by the prefix) is new.
+    for prefix in prefixes:
+        solver.codegen(str(qpdir / "osqp"), parameters="matrices", extension_name=None, prefix=prefix,
+                       force_rewrite=True)
     for junk in ("emosqp.c", "Makefile"):
         (qpdir / "osqp" / junk).unlink(missing_ok=True)
-    for f in (qpdir / "osqp").glob(f"{prefix}workspace.*"):  # reproducible output: no timestamp
-        f.write_text(_DATE.sub(r"\1.", f.read_text()))
+    for f in [qpdir / "osqp" / "osqp_configure.h", *(qpdir / "osqp").glob("*_workspace.*")]:
+        f.write_text(_DATE.sub(r"\1.", f.read_text()))  # reproducible output: no timestamp
     work = _work_sizes(manifest, patterns)
+    fields = workspace_fields(spec.dof, patterns["pattern"], work)
     osqp_sources = sorted(str(p.relative_to(outdir)) for p in (qpdir / "osqp" / "src").glob("*.c"))
     info = QPSolver(
         **patterns,
-        sources=osqp_sources + [f"{QP_DIR}/osqp/{prefix}workspace.c", f"{QP_DIR}/{name}_qp.c"],
+        sources=osqp_sources + [f"{QP_DIR}/osqp/{p}workspace.c" for p in prefixes]
+        + [f"{QP_DIR}/{name}_qp_instances.c", f"{QP_DIR}/{name}_qp.c"],
         kernel_sources=[f"{name}_qp_fnd_data.c", f"{name}_qp_identity_data.c", f"{name}_gravity.c"],
         includes=[f"{QP_DIR}/osqp/inc/public", f"{QP_DIR}/osqp/inc/private", f"{QP_DIR}/osqp", QP_DIR, "."],
         library=qp_library_name(name), header=f"{QP_DIR}/{name}_qp.h",
         settings={k: v for k, v in opts.items() if k != "verbose"},
         osqp_version=_osqp_version(), status_names=list(STATUS_NAMES), backend="osqp",
-        solver_version=_osqp_version())
+        solver_version=_osqp_version(), instances=instances, workspace_bytes=struct_size(fields))
     qctx = {**ctx, "qp": {**info.to_json(), **_joint_limit_defaults(manifest), "work": work,
-                          "infty": OSQP_INFTY, "rho0": float(opts.get("rho", 0.1))}}
+                          "infty": OSQP_INFTY, "rho0": float(opts.get("rho", 0.1)), "prefixes": prefixes,
+                          "fields": fields}}
     templating.write(qpdir / f"{name}_qp.h", "qp.h.in", qctx)
     templating.write(qpdir / f"{name}_qp.c", "qp.c.in", qctx)
+    templating.write(qpdir / f"{name}_qp_instances.c", "qp_instances.c.in", qctx)
     templating.write(qpdir / "CMakeLists.txt", "qp_CMakeLists.txt.in", qctx)
     (qpdir / QP_INFO).write_text(json.dumps(info.to_json(), indent=2) + "\n")
     return info
+
+
+def check_instances(instances, backend: str = "osqp") -> None:
+    """`--qp-instances`: a whole number >= 1; only the OSQP backend has generated instances."""
+    if isinstance(instances, bool) or not isinstance(instances, int) or instances < 1:
+        raise FndgenError(f"--qp-instances must be a whole number >= 1, got {instances!r}")
+    if backend != "osqp" and instances != 1:
+        raise FndgenError(f"--qp-instances is for the OSQP backend; {backend} workspaces are caller-owned structs, "
+                          "as many as the caller declares")
+
+
+def instance_prefix(name: str, k: int) -> str:
+    """The name prefix of the k-th generated OSQP workspace (`<prefix>solver`, `<prefix>workspace.c`)."""
+    return f"{name}_qp{k}_"
+
+
+#: Sizes and alignments of the workspace's member types on LP64 targets (x86-64, AArch64 Linux).
+_C_TYPES = {"double": 8, "int": 4, "OSQPSolver*": 8}
+
+
+def workspace_fields(n: int, pattern: dict, work: dict) -> list[tuple[str, str, int]]:
+    """The members (C type, name, array length; 0 for a scalar) of the OSQP wrapper's `<name>_qp_workspace` (templates/qp.h.in),
+    largest alignment first: QP data, kernel work arrays, polish buffers, limits, options, last solve."""
+    nz, m, nk = pattern["nz"], pattern["m"], pattern["nz"] + pattern["m"]
+    kw = max([1] + [w["w"] for w in work.values()])
+    kiw = max([1] + [w["iw"] for w in work.values()])
+    return [("OSQPSolver*", "solver", 0),
+            ("double", "Px", pattern["P"]["nnz"]), ("double", "qv", nz), ("double", "Ax", pattern["A"]["nnz"]),
+            ("double", "lv", m), ("double", "uv", m), ("double", "hv", n), ("double", "kw", kw),
+            ("double", "Kd", nk * nk), ("double", "rhs", nk), ("double", "zp", nz),
+            ("double", "horizon", 0), ("double", "q_min", n), ("double", "q_max", n), ("double", "dq_max", n),
+            ("double", "budget", 0), ("double", "last_prim", 0), ("double", "last_dual", 0),
+            ("int", "kiw", kiw), ("int", "piv", nk), ("int", "act", m), ("int", "side", m),
+            ("int", "instance", 0), ("int", "polish", 0), ("int", "last_iter", 0), ("int", "last_osqp", 0),
+            ("int", "last_polished", 0)]
+
+
+def struct_size(fields) -> int:
+    """sizeof the struct of `fields` (in order, each aligned to its type; padded to the largest alignment)."""
+    size = align = 0
+    for ctype, _, count in fields:
+        a = _C_TYPES[ctype]
+        size = -(-size // a) * a + a * max(count, 1)
+        align = max(align, a)
+    return -(-size // align) * align
 
 
 def _emit_daqp(outdir: Path, spec, ctx: dict, manifest: Manifest, patterns: dict) -> QPSolver:
@@ -399,11 +453,6 @@ def compile_qp_library(outdir, manifest: Manifest, target: Path | None = None) -
 _D = ctypes.POINTER(ctypes.c_double)
 
 
-#: The EmbeddedQP whose settings and joint limits the C state of each loaded library holds.
-_configured: dict = {}
-
-
-
 def _c_arguments(front, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ext, alpha, K, D):
     """The arrays of one `<robot>_<metric>_qp` call (checked by `ctrl.law_inputs`; K, D column-major;
     the front end's default bounds where None) and α."""
@@ -420,9 +469,9 @@ def _c_arguments(front, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ex
 class EmbeddedQP:
     """The emitted C solver of a --qp build (lib<name>_qp.so, compiled on first use if missing) through
     ctypes; `ctrl.qp(..., solver="embedded")`. Options as OsqpQP (`settings` takes eps_abs, eps_rel,
-    max_iter; defaults: those of the build). The C keeps one OSQP workspace, settings and joint limits per
-    build in static data (not re-entrant): a solve loads this object's settings and limits first if
-    another object's are loaded, but the warm start is shared by every object of the build."""
+    max_iter; defaults: those of the build). Each object owns a `<name>_qp_workspace` bound to a free one of
+    the build's generated OSQP instances (`--qp-instances N`): nothing is shared between objects, and
+    FndgenError names the limit when all N are bound. `close()` (or garbage collection) frees the instance."""
 
     solver = "embedded"
 
@@ -440,39 +489,50 @@ class EmbeddedQP:
         if not lib.exists():
             compile_qp_library(ctrl.path, ctrl.manifest)
         self._lib = ctypes.CDLL(os.fspath(lib))
-        self._solve = getattr(self._lib, f"{name}_{metric}_qp")
-        self._solve.restype = ctypes.c_int
-        self._solve.argtypes = [_D] * 7 + [ctypes.c_double] + [_D] * 5 + [ctypes.POINTER(ctypes.c_int)]
-        self._limits = getattr(self._lib, f"{name}_qp_set_joint_limits")
-        self._limits.restype, self._limits.argtypes = ctypes.c_int, [ctypes.c_double, _D, _D, _D]
-        self._settings = getattr(self._lib, f"{name}_qp_set_settings")
-        self._settings.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_int]
-        self._info = getattr(self._lib, f"{name}_qp_last_info")
-        self._defaults = getattr(self._lib, f"{name}_qp_default_tau_limits")
-        self._budget = getattr(self._lib, f"{name}_qp_set_budget")
-        self._budget.restype, self._budget.argtypes = ctypes.c_int, [ctypes.c_double]
-        self._reset = getattr(self._lib, f"{name}_qp_reset")
-        self._reset.restype, self._reset.argtypes = None, []
-        self.budget = 0.0
+        W = ctypes.c_void_p
+        fn = lambda suffix, restype, *argtypes: _c_function(self._lib, f"{name}{suffix}", restype, argtypes)  # noqa: E731
+        size = fn("_qp_workspace_size", ctypes.c_size_t)()
+        self._work = (ctypes.c_double * (size // 8 + 1))()      # 8-byte aligned, caller-owned
+        self._w = ctypes.cast(self._work, W)
+        init = fn("_qp_init", ctypes.c_int, W, ctypes.c_int)
+        self._release = fn("_qp_release", None, W)
+        self.instance = next((k for k in range(info.instances) if init(self._w, k) == 0), None)
+        if self.instance is None:
+            raise FndgenError(f"{ctrl.path}: all {info.instances} embedded OSQP instances of the build are in use "
+                              f"(close a front end, or build with --qp-instances {info.instances + 1} or more)")
+        self._solve = fn(f"_{metric}_qp", ctypes.c_int, W, *[_D] * 7, ctypes.c_double, *[_D] * 5,
+                         ctypes.POINTER(ctypes.c_int))
+        self._limits = fn("_qp_set_joint_limits", ctypes.c_int, W, ctypes.c_double, _D, _D, _D)
+        self._budget = fn("_qp_set_budget", ctypes.c_int, W, ctypes.c_double)
+        self._reset = fn("_qp_reset", None, W)
+        self._info = fn("_qp_last_info", None, W, *[ctypes.POINTER(ctypes.c_int)] * 3,
+                        *[ctypes.POINTER(ctypes.c_double)] * 2)
         s = {**info.settings, **(settings or {})}
-        self._options = (float(s["eps_abs"]), float(s["eps_rel"]), int(s["max_iter"]), int(bool(warm_start)),
-                         int(bool(polish)))
-        self._key = os.fspath(lib)
+        fn("_qp_set_settings", None, W, ctypes.c_double, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_int)(
+            self._w, float(s["eps_abs"]), float(s["eps_rel"]), int(s["max_iter"]), int(bool(warm_start)),
+            int(bool(polish)))
+        self.budget = 0.0
         self.set_joint_limits(**(joint_limits or {"horizon": 0.0}))
-        self.tau_min0, self.tau_max0 = self.default_tau_limits()
+        defaults = fn("_qp_default_tau_limits", None, _D, _D)
+        self.tau_min0, self.tau_max0 = np.zeros(self.n), np.zeros(self.n)
+        defaults(self.tau_min0.ctypes.data_as(_D), self.tau_max0.ctypes.data_as(_D))
 
-    def _configure(self):
-        """Load this object's settings and joint limits into the shared C state if another object's are there."""
-        if _configured.get(self._key) is not self:
-            self._settings(*self._options)
-            self._limits(*self._joint_limits)
-            self._budget(self.budget)
-            _configured[self._key] = self
+    def close(self) -> None:
+        """Unbind this object's OSQP instance (another front end may then bind it); the object is then unusable."""
+        if getattr(self, "instance", None) is not None:
+            self._release(self._w)
+            self.instance = None
+
+    def __del__(self):
+        self.close()
+
+    def _bound(self):
+        if self.instance is None:
+            raise ValueError("this embedded QP front end is closed")
+        return self._w
 
     def default_tau_limits(self):
-        lo, hi = np.zeros(self.n), np.zeros(self.n)
-        self._defaults(lo.ctypes.data_as(_D), hi.ctypes.data_as(_D))
-        return lo, hi
+        return self.tau_min0.copy(), self.tau_max0.copy()
 
     def set_joint_limits(self, horizon, q_min=None, q_max=None, dq_max=None):
         """q̈ bounds from joint limits over `horizon` (≤ 0: off); None takes the URDF's."""
@@ -481,25 +541,25 @@ class EmbeddedQP:
         if np.isnan(float(horizon)):
             raise ValueError(f"joint-limit horizon must be a number, got {horizon!r}")
         ptrs = [ctypes.cast(None, _D) if a is None else a.ctypes.data_as(_D) for a in arrs]
-        self._joint_limits, self._joint_limit_arrays = (float(horizon), *ptrs), arrs
-        _configured.pop(self._key, None)
+        self._limits(self._bound(), float(horizon), *ptrs)
 
     def set_budget(self, seconds: float) -> None:
         """Wall-time budget per solve in seconds (0: none); when it ends ADMM, status BUDGET (docs/qp.md)."""
         seconds = float(seconds)
         if np.isnan(seconds) or seconds < 0:
             raise ValueError(f"QP time budget must be a number >= 0, got {seconds!r}")
+        self._budget(self._bound(), seconds)
         self.budget = seconds
-        _configured.pop(self._key, None)
 
     def reset(self) -> None:
-        """Forget the warm start (shared by every front end of the build)."""
-        self._reset()
+        """Forget the warm start of this object's OSQP instance."""
+        self._reset(self._bound())
 
     def last_info(self) -> dict:
         it, st, pol = ctypes.c_int(), ctypes.c_int(), ctypes.c_int()
         pr, du = ctypes.c_double(), ctypes.c_double()
-        self._info(ctypes.byref(it), ctypes.byref(st), ctypes.byref(pol), ctypes.byref(pr), ctypes.byref(du))
+        self._info(self._bound(), ctypes.byref(it), ctypes.byref(st), ctypes.byref(pol), ctypes.byref(pr),
+                   ctypes.byref(du))
         return dict(iterations=it.value, osqp_status=st.value, polished=bool(pol.value), prim_res=pr.value,
                     dual_res=du.value)
 
@@ -509,9 +569,14 @@ class EmbeddedQP:
         keep, alpha = _c_arguments(self, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ext, alpha, K, D)
         ptrs = [a.ctypes.data_as(_D) for a in keep]
         tau, status = np.zeros(self.n), ctypes.c_int(-1)
-        self._configure()
-        self._solve(*ptrs[:7], float(alpha), *ptrs[7:], tau.ctypes.data_as(_D), ctypes.byref(status))
+        self._solve(self._bound(), *ptrs[:7], float(alpha), *ptrs[7:], tau.ctypes.data_as(_D), ctypes.byref(status))
         return tau, status.value
+
+
+def _c_function(lib, name, restype, argtypes):
+    f = getattr(lib, name)
+    f.restype, f.argtypes = restype, list(argtypes)
+    return f
 
 
 class EmbeddedDaqpQP:
