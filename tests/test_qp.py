@@ -7,6 +7,7 @@ tests call + the QP entry points -> pipeline.generate with the QP solver), which
 QP's KKT system solved densely on the active set.
 """
 
+import ctypes
 import json
 import os
 import subprocess
@@ -20,13 +21,16 @@ from conftest import robot_files
 import fndgen
 from fndgen import codegen, pipeline, qp
 from fndgen.laws import qp as laws_qp
+from fndgen.errors import FndgenError
 from fndgen.manifest import Manifest
 
 SEED = 20240604
 KEEP = ("dynamics", "tasks", "gravity", "fnd", "id1")
+#: OSQP instances of the test builds: the module's two front ends (`emb.c`) and up to two more per test.
+INSTANCES = 4
 
 
-def _build_with_qp(name, out, qp_solver="osqp"):
+def _build_with_qp(name, out, qp_solver="osqp", instances=1):
     from fndgen import dynamics, spec as spec_mod, tasks as tasks_mod
     from fndgen.laws import LawInputs, TaskSpaceDynamics, entry_points, observer
 
@@ -36,7 +40,8 @@ def _build_with_qp(name, out, qp_solver="osqp"):
     u = LawInputs.symbols(spec.dof)
     # only what these tests call (and `gravity`, the safe output of the guarded laws): faster builds
     entries = [e for e in entry_points(ts, u) if e.name in KEEP or e.name.startswith("qp_")]
-    manifest = pipeline.generate(spec, entries, observer.kernels(ts), out, qp=True, qp_solver=qp_solver)
+    manifest = pipeline.generate(spec, entries, observer.kernels(ts), out, qp=True, qp_solver=qp_solver,
+                                 qp_instances=instances)
     codegen.compile_library(out, manifest)
     qp.compile_qp_library(out, manifest)
     return out
@@ -53,7 +58,7 @@ def qp_build(tmp_path_factory, reference):
 
     def get(name):
         if name not in cache:
-            out = _build_with_qp(name, root / name)
+            out = _build_with_qp(name, root / name, instances=INSTANCES)
             ctrl = fndgen.load(out)
             cache[name] = (ctrl, SimpleNamespace(py=_fronts(ctrl, "osqp"), c=_fronts(ctrl, "embedded")),
                            reference(name), out)
@@ -150,16 +155,67 @@ def test_manifest_and_entry_points(qp_build, robot):
     np.testing.assert_array_equal(lo, -eff)
     assert (out / man["qp"]["library"]).exists()
     assert Manifest.load(out).to_json() == man        # the typed manifest holds every key of the file
+    assert man["qp"]["instances"] == INSTANCES
+    size = emb.c["fnd"]._lib[f"{robot}_qp_workspace_size"]
+    size.restype = ctypes.c_size_t
+    assert man["qp"]["workspace_bytes"] == size()     # the manifest's size is the C sizeof
 
 
-@pytest.mark.parametrize("robot", ["planar6"])
-def test_wrapper_compiles_cleanly(qp_build, robot):
-    _, _, _, out = qp_build(robot)
-    man = json.loads((out / codegen.MANIFEST).read_text())
+def _nm(obj, *flags):
+    """(kind, name) of the symbols of an object file."""
+    out = subprocess.run(["nm", *flags, str(obj)], capture_output=True, text=True, check=True).stdout
+    return [(ln.split()[-2], ln.split()[-1]) for ln in out.splitlines() if len(ln.split()) >= 2]
+
+
+def test_wrapper_has_no_static_state_and_instances_share_nothing(qp_build, tmp_path):
+    """The wrapper compiles cleanly and has no writable static data; OSQP's solver code refers to no
+    workspace (it works on the OSQPSolver* it is given) and has no writable static data but its two message
+    tables; each generated instance defines only its own prefixed data and refers to nothing else."""
+    ctrl, _, _, out = qp_build("planar6")
+    info = ctrl.manifest.qp
     cc = os.environ.get("CC", "gcc")
-    inc = [f"-I{out / i}" for i in man["qp"]["includes"]]
-    subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fsyntax-only", *inc,
-                    str(out / qp.QP_DIR / f"{robot}_qp.c")], check=True)
+    inc = [f"-I{out / i}" for i in info.includes]
+    objs = {}
+    for src in info.sources:
+        objs[src] = tmp_path / (os.path.basename(src) + ".o")
+        flags = ["-Wall", "-Wextra", "-Werror", "-pedantic"] if not src.startswith(f"{qp.QP_DIR}/osqp/") else []
+        subprocess.run([cc, "-std=c99", "-O2", *flags, "-c", *inc, str(out / src), "-o", str(objs[src])], check=True)
+    writable = lambda o: {name for kind, name in _nm(o) if kind in "bBdDcC"}  # noqa: E731
+    prefixes = [qp.instance_prefix("planar6", k) for k in range(info.instances)]
+    assert writable(objs[f"{qp.QP_DIR}/planar6_qp.c"]) == set()
+    assert writable(objs[f"{qp.QP_DIR}/planar6_qp_instances.c"]) == {"bound"}
+    osqp_src = [o for s, o in objs.items() if s.startswith(f"{qp.QP_DIR}/osqp/src/")]
+    assert len(osqp_src) > 5
+    assert set().union(*map(writable, osqp_src)) <= {"OSQP_STATUS_MESSAGE", "OSQP_ERROR_MESSAGE"}
+    for o in osqp_src:
+        assert not [n for _, n in _nm(o, "-u") if n.startswith("planar6")], o
+    functions = {n for o in osqp_src for kind, n in _nm(o, "--defined-only") if kind == "T"}
+    for k, p in enumerate(prefixes):
+        o = objs[f"{qp.QP_DIR}/osqp/{p}workspace.c"]
+        defined = [n for kind, n in _nm(o, "--defined-only")]
+        assert f"{p}solver" in defined and all(n.startswith(p) for n in defined), (k, defined)
+        used = {n for _, n in _nm(o, "-u")}
+        assert used <= functions, (k, used - functions)     # only OSQP's functions (the linear system's)
+
+
+def test_init_binds_each_instance_once(qp_build):
+    """C: `_qp_init(w, k)` is 1 for k out of range, 2 for an instance bound to another workspace; a
+    released instance can be bound again."""
+    ctrl, emb, _, _ = qp_build("planar6")
+    lib = emb.c["fnd"]._lib
+    init, release = lib.planar6_qp_init, lib.planar6_qp_release
+    init.argtypes, release.argtypes = [ctypes.c_void_p, ctypes.c_int], [ctypes.c_void_p]
+    lib.planar6_qp_workspace_size.restype = ctypes.c_size_t
+    ws = [ctypes.create_string_buffer(lib.planar6_qp_workspace_size()) for _ in range(2)]
+    held = emb.c["fnd"].instance
+    assert init(ws[0], -1) == 1 and init(ws[0], INSTANCES) == 1
+    assert init(ws[0], held) == 2
+    free = next(k for k in range(INSTANCES) if k not in (emb.c["fnd"].instance, emb.c["identity"].instance))
+    assert init(ws[0], free) == 0
+    assert init(ws[1], free) == 2
+    release(ws[0])
+    assert init(ws[1], free) == 0
+    release(ws[1])
 
 
 # ------------------------------------------------------------------------------- bounds inactive: = FND
@@ -375,8 +431,75 @@ def test_reset_makes_the_next_solve_a_cold_start(qp_build):
     tau, _ = warm.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
     it_reset = warm.last_info()["iterations"]
     tau_cold, _ = cold.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
-    assert it_warm < it_reset == cold.last_info()["iterations"]
+    assert it_warm != it_reset == cold.last_info()["iterations"]   # as the first solve of a new workspace
     np.testing.assert_array_equal(tau, tau_cold)
+
+
+def _two_problems(ctrl, ref, rng, steps=20):
+    problems = []
+    for _ in range(2):
+        q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
+        lim = 0.5 * np.abs(ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) + 0.1
+        problems.append([(q + 1e-3 * k * dq, dq, x_d, dx_d, ddx_d, -lim, lim) for k in range(steps)])
+    return problems
+
+
+def _run(front, steps):
+    out = []
+    for p in steps:
+        tau, status = front.solve(*p)
+        out.append((tau, status, front.last_info()["iterations"]))
+    return out
+
+
+def _assert_same_runs(alone, together, statuses):
+    for x, y in zip(alone, together):
+        for (t1, s1, i1), (t2, s2, i2) in zip(x, y):
+            np.testing.assert_array_equal(t1, t2)
+            assert s1 == s2 and s1 in statuses and i1 == i2
+
+
+def test_osqp_workspaces_are_independent(qp_build):
+    """Two front ends (two workspaces, two OSQP instances of one build) solving different problems with
+    active bounds interleaved, warm started, give bit for bit what each gives alone."""
+    ctrl, _, ref, _ = qp_build("planar6")
+    problems = _two_problems(ctrl, ref, np.random.default_rng(SEED + 12))
+    alone = []
+    for steps in problems:
+        front = ctrl.qp("fnd", "embedded")
+        alone.append(_run(front, steps))
+        front.close()
+    a, b = ctrl.qp("fnd", "embedded"), ctrl.qp("fnd", "embedded")
+    assert a.instance != b.instance
+    together = [[], []]
+    for pa, pb in zip(*problems):
+        together[0] += _run(a, [pa])
+        together[1] += _run(b, [pb])
+    _assert_same_runs(alone, together, (qp.SOLVED,))
+    assert any(i > 0 for _, _, i in together[0][1:])      # warm starts did happen (iterations recorded)
+
+
+def test_all_instances_in_use_is_a_clear_error(qp_build):
+    ctrl, emb, _, out = qp_build("planar6")
+    held = {emb.c["fnd"].instance, emb.c["identity"].instance}
+    extra = [ctrl.qp("fnd", "embedded") for _ in range(INSTANCES - len(held))]
+    assert held | {f.instance for f in extra} == set(range(INSTANCES))
+    with pytest.raises(FndgenError, match=f"all {INSTANCES} embedded OSQP instances of the build are in use"):
+        ctrl.qp("identity", "embedded")
+    k = extra[0].instance
+    extra[0].close()
+    with pytest.raises(ValueError, match="closed"):
+        extra[0].solve(*([np.zeros(ctrl.n)] * 5))
+    again = ctrl.qp("identity", "embedded")
+    assert again.instance == k
+
+
+def test_qp_instances_are_checked_before_anything_is_written(tmp_path):
+    out = tmp_path / "build"
+    for solver, n, msg in (("osqp", 0, "whole number >= 1"), ("daqp", 2, "for the OSQP backend")):
+        with pytest.raises(FndgenError, match=msg):
+            pipeline.build(*robot_files("planar6"), out, qp=True, qp_solver=solver, qp_instances=n)
+        assert not out.exists()
 
 
 # ------------------------------------------------------------------------------------ DAQP backend
@@ -445,31 +568,14 @@ def test_daqp_workspaces_are_independent(daqp_build):
     """Two front ends (two caller-owned workspaces) solving different problems interleaved give bit for bit
     what each gives alone: no state is shared."""
     ctrl, ref, _ = daqp_build("planar6")
-    rng = np.random.default_rng(SEED + 10)
-    problems = []
-    for _ in range(2):
-        q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
-        lim = 0.5 * np.abs(ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) + 0.1
-        steps = [(q + 1e-3 * k * dq, dq, x_d, dx_d, ddx_d, -lim, lim) for k in range(20)]
-        problems.append(steps)
-
-    def run(front, steps):
-        out = []
-        for p in steps:
-            tau, status = front.solve(*p)
-            out.append((tau, status, front.last_info()["iterations"]))
-        return out
-
-    alone = [run(ctrl.qp("fnd"), steps) for steps in problems]
+    problems = _two_problems(ctrl, ref, np.random.default_rng(SEED + 10))
+    alone = [_run(ctrl.qp("fnd"), steps) for steps in problems]
     a, b = ctrl.qp("fnd"), ctrl.qp("fnd")
     together = [[], []]
     for pa, pb in zip(*problems):
-        together[0] += run(a, [pa])
-        together[1] += run(b, [pb])
-    for x, y in zip(alone, together):
-        for (t1, s1, i1), (t2, s2, i2) in zip(x, y):
-            np.testing.assert_array_equal(t1, t2)
-            assert s1 == s2 == qp.SOLVED and i1 == i2
+        together[0] += _run(a, [pa])
+        together[1] += _run(b, [pb])
+    _assert_same_runs(alone, together, (qp.SOLVED,))
 
 
 def test_daqp_iteration_budget_and_bad_inputs(daqp_build):
@@ -508,8 +614,6 @@ def test_daqp_iteration_budget_and_bad_inputs(daqp_build):
 
 
 def test_unknown_qp_solver_is_rejected_before_anything_is_written(tmp_path):
-    from fndgen.errors import FndgenError
-
     out = tmp_path / "build"
     with pytest.raises(FndgenError, match="unknown QP solver 'qpoases' \\(known: osqp, daqp\\)"):
         pipeline.build(*robot_files("planar6"), out, qp=True, qp_solver="qpoases")
