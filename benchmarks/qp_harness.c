@@ -33,9 +33,9 @@
 #include QP_HEADER
 #include "osqp.h"
 
-extern OSQPSolver CAT(ROBOT, _qp_solver);  /* the build's OSQP workspace: settings the API does not set */
-
 #define REC (7 * NDOF)
+#define WORKSPACE CAT(ROBOT, _qp_workspace)
+#define INIT CAT(ROBOT, _qp_init)
 #define FND CAT(ROBOT, _fnd)
 #define FNDQP CAT(ROBOT, _fnd_qp)
 #define QPDATA CAT(ROBOT, _qp_fnd_data)
@@ -99,6 +99,8 @@ int daqp_call(const double* r, const double* F, const double* te, const double* 
               double* tau, int* iters, int first, int cold, int warm_start);
 #endif
 
+static WORKSPACE work;  /* bound to OSQP instance 0 of the build */
+
 int main(int argc, char** argv) {
   int calls = argc > 1 ? atoi(argv[1]) : 0, k, i, nact;
   double tau[NDOF], F[NDOF], te[NDOF], K[NDOF * NDOF], D[NDOF * NDOF], sink = 0.0, *gains = NULL;
@@ -130,13 +132,14 @@ int main(int argc, char** argv) {
   polish = (int)arg(argc, argv, "polish", 1);
   max_iter = (int)arg(argc, argv, "maxiter", 0);
   budget = arg(argc, argv, "budget_us", 0.0);
-  SETTINGS(arg(argc, argv, "eps", 0.0), arg(argc, argv, "eps", 0.0), max_iter, warm_start, polish);
+  if (INIT(&work, 0)) { fprintf(stderr, "cannot bind OSQP instance 0\n"); return 2; }
+  SETTINGS(&work, arg(argc, argv, "eps", 0.0), arg(argc, argv, "eps", 0.0), max_iter, warm_start, polish);
   {
-    OSQPSettings* s = CAT(ROBOT, _qp_solver).settings;
+    OSQPSettings* s = work.solver->settings;  /* settings the API does not set */
     s->check_termination = (OSQPInt)arg(argc, argv, "check", (double)s->check_termination);
     s->adaptive_rho_interval = (OSQPInt)arg(argc, argv, "arho", (double)s->adaptive_rho_interval);
   }
-  BUDGET(budget * 1e-6);
+  BUDGET(&work, budget * 1e-6);
   for (i = 0; i < NDOF; ++i) { F[i] = 0.0; te[i] = 0.0; }
 
   /* <robot>_fnd */
@@ -158,14 +161,14 @@ int main(int argc, char** argv) {
     int status = 0, iters = 0;
     double t0, t1;
     double c0, c1;
-    if (s == 0) RESET();
+    if (s == 0) RESET(&work);
     c0 = cpu_ns();
     t0 = now_ns();
-    FNDQP(r, r + NDOF, r + 2 * NDOF, r + 3 * NDOF, r + 4 * NDOF, F, te, 0.0, K, D, r + 5 * NDOF, r + 6 * NDOF, tau, &status);
+    FNDQP(&work, r, r + NDOF, r + 2 * NDOF, r + 3 * NDOF, r + 4 * NDOF, F, te, 0.0, K, D, r + 5 * NDOF, r + 6 * NDOF, tau, &status);
     t1 = now_ns();
     c1 = cpu_ns();
     cpu[k] = c1 - c0;
-    INFO(&iters, NULL, NULL, NULL, NULL);
+    INFO(&work, &iters, NULL, NULL, NULL, NULL);
     sink += tau[0];
     t[k] = t1 - t0; it[k] = iters;
     solved += status == 0;
