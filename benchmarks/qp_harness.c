@@ -15,6 +15,7 @@
      gains.bin: K then D (NDOF*NDOF each, column-major).
      keys: warm=1 polish=1 eps=<abs=rel> check=<check_termination> arho=<adaptive_rho_interval>
        maxiter=<n> budget_us=<wall-time budget, 0 = none> (the build's settings when absent).
+   One <robot>_qp_workspace, bound to OSQP instance 0 of the build.
    Timed (only the call between the clock reads): <robot>_fnd, <robot>_fnd_qp, and the DAQP backend's. Prints one line per case, key=value pairs:
      case median_us p99_us max_us solved it_med it_p99 it_max active [active_med/p99/max_us] [rel_err_max]
    and cpu_median/p99/max_us (the thread's CPU time of the same calls, clock reads included: without the
