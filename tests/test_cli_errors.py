@@ -229,6 +229,8 @@ def test_bad_build_folders(command, case, capsys, broken_builds, tmp_path):
     (["bogus"], ["invalid choice: 'bogus'"]),
     (["build"], ["build", "urdf, tasks"]),
     (["build", "U", "T", "--bogus"], ["unrecognized arguments: --bogus"]),
+    (["build", "U", "T", "--qp-instances", "0"], ["--qp-instances", "positive integer", "got 0"]),
+    (["build", "U", "T", "-o", "B", "--qp-solver", "daqp", "--qp-instances", "2"], ["--qp-instances is for the OSQP backend"]),
     (["check", "U"], ["check", "tasks"]),
     (["simulate", "B"], ["--scenario"]),
     (["simulate", "B", "--scenario", "S", "--controller", "fnd,nope"], ["unknown controller nope"]),

@@ -189,6 +189,8 @@ def test_wrapper_has_no_static_state_and_instances_share_nothing(qp_build, tmp_p
     assert set().union(*map(writable, osqp_src)) <= {"OSQP_STATUS_MESSAGE", "OSQP_ERROR_MESSAGE"}
     for o in osqp_src:
         assert not [n for _, n in _nm(o, "-u") if n.startswith("planar6")], o
+    texts = {(out / qp.QP_DIR / "osqp" / f"{p}workspace.c").read_text().replace(p, "PREFIX_") for p in prefixes}
+    assert len(texts) == 1                                 # the instances differ only in their names
     functions = {n for o in osqp_src for kind, n in _nm(o, "--defined-only") if kind == "T"}
     for k, p in enumerate(prefixes):
         o = objs[f"{qp.QP_DIR}/osqp/{p}workspace.c"]
