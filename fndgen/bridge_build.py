@@ -14,7 +14,8 @@ from pathlib import Path
 from . import toolchain
 
 SOURCE_DIR = Path(__file__).parent / "bridge"
-UNITS = ("crba.cpp", "coriolis.cpp", "aba.cpp", "kinematics.cpp", "gravity.cpp", "com.cpp", "main.cpp")
+UNITS = ("crba.cpp", "coriolis.cpp", "aba.cpp", "kinematics.cpp", "gravity.cpp", "com.cpp", "jacobians.cpp",
+         "main.cpp")
 
 
 def cache_root() -> Path:

@@ -2,7 +2,9 @@
 
 The C++ bridge (`fndgen/bridge`, compiled once by `bridge_build`) evaluates Pinocchio's
 `forwardKinematics`/`updateFramePlacements`, `crba`, `computeCoriolisMatrix`,
-`computeGeneralizedGravity`, `aba` and `centerOfMass` on SX and saves them as casadi Functions of
+`computeGeneralizedGravity`, `aba`, `centerOfMass`, the frame Jacobians with their time variation
+(`computeJointJacobiansTimeVariation`, `getFrameJacobian[TimeVariation]`, LOCAL_WORLD_ALIGNED) and the
+centroidal map with its time variation (J_com, J̇_com) on SX and saves them as casadi Functions of
 Pinocchio's configuration. This module runs it and exposes the results as SX expressions in one
 angle or position per joint, q ∈ ℝⁿ, and dq: a continuous joint's angle enters Pinocchio as
 (cos q_i, sin q_i), inside the same graph.
@@ -24,7 +26,7 @@ from .spec import RobotSpec
 
 @dataclass
 class SymbolicDynamics:
-    """M(q), C(q, dq), g(q) of (1), frame placements, and forward dynamics."""
+    """M(q), C(q, dq), g(q) of (1), frame placements and Jacobians, and forward dynamics."""
 
     q: ca.SX
     dq: ca.SX
@@ -33,7 +35,11 @@ class SymbolicDynamics:
     g: ca.SX
     frame_position: dict[str, ca.SX]
     frame_rotation: dict[str, ca.SX]
+    frame_jacobian: dict[str, ca.SX]      # 6 x n, LOCAL_WORLD_ALIGNED: (ṗ, ω) = J q̇ in world axes
+    frame_jacobian_dot: dict[str, ca.SX]  # its time derivative along (q, dq)
     com: ca.SX                     # world position of the centre of mass
+    com_jacobian: ca.SX            # 3 x n, and its time derivative:
+    com_jacobian_dot: ca.SX
     forward_dynamics: ca.Function  # (q, dq, tau) -> ddq, Pinocchio's aba
 
 
@@ -62,8 +68,8 @@ def build(spec: RobotSpec) -> SymbolicDynamics:
     with tempfile.TemporaryDirectory(prefix="fndgen-bridge-") as tmp:
         _run_bridge(spec, Path(tmp))
         load = lambda name: ca.Function.load(str(Path(tmp) / f"{name}.casadi"))  # noqa: E731
-        kin, crba, cor, grav, aba, com = (load(n) for n in ("kinematics", "crba", "coriolis", "gravity", "aba",
-                                                            "com"))
+        kin, crba, cor, grav, aba, com, jac = (
+            load(n) for n in ("kinematics", "crba", "coriolis", "gravity", "aba", "com", "jacobians"))
     n, nq = spec.dof, spec.dof + sum(spec.continuous)
     if crba.size1_out(0) != n or crba.size1_in(0) != nq:
         raise FndgenError(f"{spec.urdf_path}: the bridge model has nv = {crba.size1_out(0)}, nq = {crba.size1_in(0)}; "
@@ -71,11 +77,15 @@ def build(spec: RobotSpec) -> SymbolicDynamics:
     q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
     qc = configuration(q, spec.continuous)
     placements = kin.call([qc]) if spec.frames else []
+    jacobians = jac.call([qc, dq])
     tau = ca.SX.sym("tau", n)
     forward = aba if qc is q else ca.Function("aba", [q, dq, tau], [aba(qc, dq, tau)], ["q", "dq", "tau"], ["ddq"])
     return SymbolicDynamics(
         q=q, dq=dq, M=crba(qc), C=cor(qc, dq), g=grav(qc),
         frame_position={f: placements[2 * k] for k, f in enumerate(spec.frames)},
         frame_rotation={f: placements[2 * k + 1] for k, f in enumerate(spec.frames)},
-        com=com(qc), forward_dynamics=forward,
+        frame_jacobian={f: ca.sparsify(jacobians[2 * k]) for k, f in enumerate(spec.frames)},
+        frame_jacobian_dot={f: ca.sparsify(jacobians[2 * k + 1]) for k, f in enumerate(spec.frames)},
+        com=com(qc), com_jacobian=ca.sparsify(jacobians[-2]), com_jacobian_dot=ca.sparsify(jacobians[-1]),
+        forward_dynamics=forward,
     )

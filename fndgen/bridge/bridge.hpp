@@ -48,4 +48,8 @@ namespace fndgen_bridge
   casadi::Function make_aba(const ADModel & model);
   /// (q) -> world position of the centre of mass (centerOfMass).
   casadi::Function make_com(const ADModel & model);
+  /// (q, dq) -> (J_k, dJ_k) LOCAL_WORLD_ALIGNED frame Jacobian of each frame and its time variation
+  /// (computeJointJacobiansTimeVariation, getFrameJacobian[TimeVariation]), then J_com and dJ_com/dt
+  /// (linear rows of computeCentroidalMapTimeVariation over the mass).
+  casadi::Function make_jacobians(const ADModel & model, const std::vector<std::string> & frames);
 } // namespace fndgen_bridge

@@ -1,6 +1,7 @@
 // fndgen_bridge URDF OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]...
 // Loads the URDF with Pinocchio, locks joints (buildReducedModel), sets gravity, casts the model
-// to casadi::SX and saves kinematics, crba, coriolis, gravity, aba and com as casadi Function files.
+// to casadi::SX and saves kinematics, crba, coriolis, gravity, aba, com and jacobians as casadi Function
+// files.
 // The functions take Pinocchio's configuration (nq entries: (cos, sin) for a continuous joint).
 // A locked joint's VALUE is its angle (or prismatic position), also for continuous joints.
 #include "bridge.hpp"
@@ -81,6 +82,7 @@ int main(int argc, char ** argv)
     make_gravity(ad_model).save(outdir + "/gravity.casadi");
     make_aba(ad_model).save(outdir + "/aba.casadi");
     make_com(ad_model).save(outdir + "/com.casadi");
+    make_jacobians(ad_model, frames).save(outdir + "/jacobians.casadi");
   }
   catch (const std::exception & e)
   {
