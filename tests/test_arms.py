@@ -232,7 +232,7 @@ def test_bad_new_task_keys_name_file_and_line(case, tmp_path):
 
 
 def test_every_task_variant_at_the_tasks_stage():
-    """x, J, J̇q̇ of the symbolic tasks stage (before codegen) for com axes subsets, relative euler_xyz,
+    """x, J, J̇ and J̇q̇ of the symbolic tasks stage (before codegen) for com axes subsets, relative euler_xyz,
     a relative position in world axes and a single-axis relative orientation, against the reference."""
     import casadi as ca
 
@@ -243,18 +243,18 @@ def test_every_task_variant_at_the_tasks_stage():
     s = spec.load(URDF, path)
     dyn = dynamics.build(s)
     t = tasks.build(s, dyn)
-    f = ca.Function("tasks", [dyn.q, dyn.dq], [t.x, t.J, t.Jdot_dq])
+    f = ca.Function("tasks", [dyn.q, dyn.dq], [t.x, t.J, t.Jdot, t.Jdot_dq])
     ref = Reference(URDF, path)
     rng = np.random.default_rng(6)
-    worst = np.zeros(3)
+    worst = np.zeros(4)
     for _ in range(STATES):
         q = rng.uniform(ref.lower, ref.upper)
         dq = rng.normal(size=ref.n)
-        x, J, _, Jdot_dq = ref.tasks_full(q, dq)
+        x, J, Jdot, Jdot_dq = ref.tasks_full(q, dq)
         if abs(x[2]) > 1.25:        # the wrist's Euler pitch: away from gimbal lock
             continue
         got = [np.array(v).squeeze() for v in f(q, dq)]
-        worst = np.maximum(worst, [rel_err(a, b) for a, b in zip(got, (x, J, Jdot_dq))])
+        worst = np.maximum(worst, [rel_err(a, b) for a, b in zip(got, (x, J, Jdot, Jdot_dq))])
     assert np.all(worst <= TOL), worst
 
 

@@ -1,10 +1,11 @@
-"""block_triangular_inverse: J⁻¹ by substitution on the block-triangular form, against numpy."""
+"""block_triangular_inverse (J⁻¹ by substitution on the block-triangular form) and
+solve_spd_block_diagonal (Ω_d⁻¹ by Cholesky), against numpy."""
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from fndgen.laws.task_space import block_triangular_inverse
+from fndgen.laws.task_space import block_triangular_inverse, solve_spd_block_diagonal
 
 
 def _two_arms_and_joint_rows() -> np.ndarray:
@@ -96,3 +97,27 @@ def test_structurally_singular_falls_back_to_a_plain_solve():
     plain, _ = _inverse_function(pattern, lambda J: ca.solve(J, ca.SX.eye(J.size1())))
     np.testing.assert_array_equal(got, _evaluate(plain, sp, A))
     assert _reported_singular(got)
+
+
+def test_spd_block_diagonal_solve_matches_numpy():
+    """Ω_d⁻¹ B by one Cholesky per block (sizes 3, 1, 2) reads the diagonal blocks only: the off-diagonal
+    entries of A are random, the blocks symmetric positive definite (one badly conditioned)."""
+    sizes = [3, 1, 2]
+    n = sum(sizes)
+    slices = [slice(sum(sizes[:k]), sum(sizes[:k + 1])) for k in range(len(sizes))]
+    A, B = ca.SX.sym("A", n, n), ca.SX.sym("B", n, 4)
+    f = ca.Function("solve", [A, B], [solve_spd_block_diagonal(A, slices, B)])
+    rng = np.random.default_rng(11)
+    for scale in (1.0, 1e-6):
+        a = rng.normal(size=(n, n))
+        want = np.zeros((n, 4))
+        b = rng.normal(size=(n, 4))
+        for s in slices:
+            L = rng.normal(size=(s.stop - s.start,) * 2)
+            block = L @ L.T + 0.1 * np.eye(s.stop - s.start)
+            block[0, 0] += scale
+            a[s, s] = block
+            want[s] = np.linalg.solve(block, b[s])
+        got = np.array(f(a, b))
+        cond = max(np.linalg.cond(a[s, s]) for s in slices)
+        assert np.abs(got - want).max() <= 1e-13 * cond * np.abs(want).max()

@@ -49,6 +49,19 @@ def solve_block_diagonal(A: ca.SX, slices: list[slice], b: ca.SX) -> ca.SX:
     return ca.vertcat(*[ca.solve(A[s, s], b[s, :]) for s in slices])
 
 
+def solve_spd_block_diagonal(A: ca.SX, slices: list[slice], b: ca.SX) -> ca.SX:
+    """A_d⁻¹ b for a symmetric positive definite A_d = diag(A_11, ..., A_rr): per block A_ii = RᵀR
+    (Cholesky, lower triangle read), then two triangular substitutions; a 1 x 1 block divides."""
+    out = []
+    for s in slices:
+        if s.stop - s.start == 1:
+            out.append(b[s, :] / A[s, s])
+            continue
+        R = ca.chol(ca.tril(A[s, s]) + ca.tril(A[s, s], False).T)
+        out.append(ca.solve(R, ca.solve(R.T, b[s, :])))
+    return ca.vertcat(*out)
+
+
 @dataclass
 class TaskSpaceDynamics:
     spec: RobotSpec
@@ -112,8 +125,8 @@ class TaskSpaceDynamics:
         return self.g + ca.mtimes(self.C, self.dq) - u.alpha * u.tau_ext + ca.mtimes(self.MJinv, task_acceleration)
 
     def Omega_d_solve(self, b: ca.SX) -> ca.SX:
-        """Ω_d⁻¹ b."""
-        return solve_block_diagonal(self.Omega, self.slices, b)
+        """Ω_d⁻¹ b (Ω_ii = (J⁻¹)_iᵀ M (J⁻¹)_i is positive definite)."""
+        return solve_spd_block_diagonal(self.Omega, self.slices, b)
 
     def JT_Omega(self, v: ca.SX) -> ca.SX:
         """Jᵀ Ω v = M J⁻¹ v."""
