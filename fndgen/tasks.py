@@ -151,8 +151,8 @@ def _euler_rows(task: Task, dyn: SymbolicDynamics) -> tuple[ca.SX, ca.SX, ca.SX]
         R_B, J_B = dyn.frame_rotation[task.relative_to], dyn.frame_jacobian[task.relative_to][3:, :]
         diff = J_w - J_B
         R = ca.mtimes(R_B.T, R)
-        J_w = ca.mtimes(R_B.T, diff)   # d/dt R_Bᵀ = −R_Bᵀ[ω_B]×
-        J_w_dot = ca.mtimes(R_B.T, J_w_dot - dyn.frame_jacobian_dot[task.relative_to][3:, :]
+        J_w = ca.mtimes(R_B.T, diff)
+        J_w_dot = ca.mtimes(R_B.T, J_w_dot - dyn.frame_jacobian_dot[task.relative_to][3:, :]  # d/dt R_Bᵀ = −R_Bᵀ[ω_B]×
                             - ca.mtimes(ca.skew(ca.mtimes(J_B, dyn.dq)), diff))
     Einv, E_dot = (ca.sparsify(m) for m in euler_rate_function(task.coordinates)(R, ca.mtimes(J_w, dyn.dq)))
     J = ca.mtimes(Einv, J_w)
