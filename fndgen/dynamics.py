@@ -4,8 +4,8 @@ The C++ bridge (`fndgen/bridge`, compiled once by `bridge_build`) evaluates Pino
 `forwardKinematics`/`updateFramePlacements`, `crba`, `computeCoriolisMatrix`,
 `computeGeneralizedGravity`, `aba` (also with symbolic body-inertia factors), `centerOfMass`, the frame
 Jacobians with their time variation (`computeJointJacobiansTimeVariation`,
-`getFrameJacobian[TimeVariation]`, LOCAL_WORLD_ALIGNED) and the centroidal map with its time variation (J_com, J̇_com) on SX and saves them as casadi Functions of
-Pinocchio's configuration. This module runs it and exposes the results as SX expressions in one
+`getFrameJacobian[TimeVariation]`, LOCAL_WORLD_ALIGNED) and the centroidal map with its time variation
+(J_com, J̇_com) on SX and saves them as casadi Functions of Pinocchio's configuration. This module runs it and exposes the results as SX expressions in one
 angle or position per joint, q ∈ ℝⁿ, and dq: a continuous joint's angle enters Pinocchio as
 (cos q_i, sin q_i), inside the same graph.
 """
