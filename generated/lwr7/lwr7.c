@@ -17,6 +17,7 @@
 #include "lwr7_scaling_nullspace.h"
 #include "lwr7_storage.h"
 #include "lwr7_forward_dynamics.h"
+#include "lwr7_forward_dynamics_scaled.h"
 #include "lwr7_qp_fnd_data.h"
 #include "lwr7_qp_identity_data.h"
 
@@ -62,7 +63,7 @@ int lwr7_tasks(const double q[7], const double dq[7], double x[7], double J[49],
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[215];
+  casadi_real w[143];
   arg[0] = q;
   arg[1] = dq;
   res[0] = x;
@@ -84,7 +85,7 @@ int lwr7_inertia(const double q[7], double Omega[49], double Omega_d[49]) {
   const casadi_real* arg[1];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[240];
+  casadi_real w[206];
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
@@ -95,7 +96,7 @@ int lwr7_coriolis(const double q[7], const double dq[7], double mu[49], double m
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[712];
+  casadi_real w[584];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -108,7 +109,7 @@ int lwr7_fnd(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[862];
+  casadi_real w[647];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -150,7 +151,7 @@ int lwr7_scaling_fnd(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[240];
+  casadi_real w[218];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -169,7 +170,7 @@ int lwr7_id1(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[806];
+  casadi_real w[640];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -211,7 +212,7 @@ int lwr7_id2(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[812];
+  casadi_real w[652];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -255,7 +256,7 @@ int lwr7_pdplus(const double q[7], const double dq[7], const double x_d[7], cons
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[842];
+  casadi_real w[664];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -291,7 +292,7 @@ int lwr7_nullspace(const double q[7], const double dq[7], const double x_d[7], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1529];
+  casadi_real w[1516];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -333,7 +334,7 @@ int lwr7_scaling_id1(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[238];
+  casadi_real w[217];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -352,7 +353,7 @@ int lwr7_scaling_id2(const double q[7], const double Omega_d_ref[49], double S[4
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[256];
+  casadi_real w[236];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -372,7 +373,7 @@ int lwr7_scaling_pdplus(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[69];
+  casadi_real w[42];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_pdplus_kernel(arg, res, iw, w, 0);
@@ -391,7 +392,7 @@ int lwr7_scaling_nullspace(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[236];
+  casadi_real w[194];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_nullspace_kernel(arg, res, iw, w, 0);
@@ -410,7 +411,7 @@ int lwr7_storage(const double q[7], const double dq[7], const double x_d[7], con
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[284];
+  casadi_real w[244];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -432,11 +433,24 @@ int lwr7_forward_dynamics(const double q[7], const double dq[7], const double ta
   return lwr7_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
+int lwr7_forward_dynamics_scaled(const double q[7], const double dq[7], const double tau[7], const double factors[21], double ddq[7]) {
+  const casadi_real* arg[4];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[188];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = tau;
+  arg[3] = factors;
+  res[0] = ddq;
+  return lwr7_forward_dynamics_scaled_kernel(arg, res, iw, w, 0);
+}
+
 int lwr7_qp_fnd_data(const double q[7], const double dq[7], const double x_d[7], const double dx_d[7], const double ddx_d[7], const double F_ext[7], const double tau_ext[7], double alpha, const double K[49], const double D[49], const double tau_min[7], const double tau_max[7], double P_x[28], double q_lin[7], double A_x[56], double l[14], double u[14], double h[7]) {
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[896];
+  casadi_real w[744];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -462,7 +476,7 @@ int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[546];
+  casadi_real w[540];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

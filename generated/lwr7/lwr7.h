@@ -181,6 +181,14 @@ int lwr7_storage(const double q[7], const double dq[7], const double x_d[7], con
 /*   ddq: joint accelerations */
 int lwr7_forward_dynamics(const double q[7], const double dq[7], const double tau[7], double ddq[7]);
 
+/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled (for simulation). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   tau: joint torques */
+/*   factors: per body (joint order): mass, centre-of-mass and I_com factors (3 n) */
+/*   ddq: joint accelerations */
+int lwr7_forward_dynamics_scaled(const double q[7], const double dq[7], const double tau[7], const double factors[21], double ddq[7]);
+
 /* OSQP data of the torque-limited QP, W = Omega_d, FND target acceleration of (28)/(29) (docs/qp.md). */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */

@@ -23,6 +23,7 @@ add_library(planar6 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_scaling_nullspace.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_storage.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_forward_dynamics.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_forward_dynamics_scaled.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_fnd_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_identity_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6.c
@@ -72,6 +73,7 @@ install(FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_scaling_nullspace.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_storage.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_forward_dynamics.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/planar6_forward_dynamics_scaled.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_fnd_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6_qp_identity_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/planar6.h

@@ -17,6 +17,7 @@
 #include "planar6_scaling_nullspace.h"
 #include "planar6_storage.h"
 #include "planar6_forward_dynamics.h"
+#include "planar6_forward_dynamics_scaled.h"
 #include "planar6_qp_fnd_data.h"
 #include "planar6_qp_identity_data.h"
 
@@ -62,7 +63,7 @@ int planar6_tasks(const double q[6], const double dq[6], double x[6], double J[3
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[77];
+  casadi_real w[45];
   arg[0] = q;
   arg[1] = dq;
   res[0] = x;
@@ -84,7 +85,7 @@ int planar6_inertia(const double q[6], double Omega[36], double Omega_d[36]) {
   const casadi_real* arg[1];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[78];
+  casadi_real w[71];
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
@@ -95,7 +96,7 @@ int planar6_coriolis(const double q[6], const double dq[6], double mu[36], doubl
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[238];
+  casadi_real w[204];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -108,7 +109,7 @@ int planar6_fnd(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[245];
+  casadi_real w[173];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -150,7 +151,7 @@ int planar6_scaling_fnd(const double q[6], double S[36]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[93];
+  casadi_real w[72];
   arg[0] = q;
   res[0] = S;
   return planar6_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -169,7 +170,7 @@ int planar6_id1(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[205];
+  casadi_real w[154];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -211,7 +212,7 @@ int planar6_id2(const double q[6], const double dq[6], const double x_d[6], cons
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[209];
+  casadi_real w[156];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -255,7 +256,7 @@ int planar6_pdplus(const double q[6], const double dq[6], const double x_d[6], c
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[236];
+  casadi_real w[176];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -291,7 +292,7 @@ int planar6_nullspace(const double q[6], const double dq[6], const double x_d[6]
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[740];
+  casadi_real w[711];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -333,7 +334,7 @@ int planar6_scaling_id1(const double q[6], double S[36]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[77];
+  casadi_real w[62];
   arg[0] = q;
   res[0] = S;
   return planar6_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -352,7 +353,7 @@ int planar6_scaling_id2(const double q[6], const double Omega_d_ref[36], double 
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[92];
+  casadi_real w[77];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -372,7 +373,7 @@ int planar6_scaling_pdplus(const double q[6], double S[36]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[30];
+  casadi_real w[22];
   arg[0] = q;
   res[0] = S;
   return planar6_scaling_pdplus_kernel(arg, res, iw, w, 0);
@@ -391,7 +392,7 @@ int planar6_scaling_nullspace(const double q[6], double S[36]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[106];
+  casadi_real w[92];
   arg[0] = q;
   res[0] = S;
   return planar6_scaling_nullspace_kernel(arg, res, iw, w, 0);
@@ -410,7 +411,7 @@ int planar6_storage(const double q[6], const double dq[6], const double x_d[6], 
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[90];
+  casadi_real w[73];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -432,11 +433,24 @@ int planar6_forward_dynamics(const double q[6], const double dq[6], const double
   return planar6_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
+int planar6_forward_dynamics_scaled(const double q[6], const double dq[6], const double tau[6], const double factors[18], double ddq[6]) {
+  const casadi_real* arg[4];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[61];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = tau;
+  arg[3] = factors;
+  res[0] = ddq;
+  return planar6_forward_dynamics_scaled_kernel(arg, res, iw, w, 0);
+}
+
 int planar6_qp_fnd_data(const double q[6], const double dq[6], const double x_d[6], const double dx_d[6], const double ddx_d[6], const double F_ext[6], const double tau_ext[6], double alpha, const double K[36], const double D[36], const double tau_min[6], const double tau_max[6], double P_x[21], double q_lin[6], double A_x[42], double l[12], double u[12], double h[6]) {
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[230];
+  casadi_real w[198];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -462,7 +476,7 @@ int planar6_qp_identity_data(const double q[6], const double dq[6], const double
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[135];
+  casadi_real w[123];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

@@ -183,6 +183,14 @@ int planar6_storage(const double q[6], const double dq[6], const double x_d[6], 
 /*   ddq: joint accelerations */
 int planar6_forward_dynamics(const double q[6], const double dq[6], const double tau[6], double ddq[6]);
 
+/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled (for simulation). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   tau: joint torques */
+/*   factors: per body (joint order): mass, centre-of-mass and I_com factors (3 n) */
+/*   ddq: joint accelerations */
+int planar6_forward_dynamics_scaled(const double q[6], const double dq[6], const double tau[6], const double factors[18], double ddq[6]);
+
 /* OSQP data of the torque-limited QP, W = Omega_d, FND target acceleration of (28)/(29) (docs/qp.md). */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */

@@ -23,6 +23,7 @@ add_library(upper17 STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_scaling_nullspace.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_storage.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_forward_dynamics.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_forward_dynamics_scaled.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_fnd_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_identity_data.c
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17.c
@@ -72,6 +73,7 @@ install(FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_scaling_nullspace.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_storage.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_forward_dynamics.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/upper17_forward_dynamics_scaled.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_fnd_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17_qp_identity_data.h
   ${CMAKE_CURRENT_SOURCE_DIR}/upper17.h

@@ -17,6 +17,7 @@
 #include "upper17_scaling_nullspace.h"
 #include "upper17_storage.h"
 #include "upper17_forward_dynamics.h"
+#include "upper17_forward_dynamics_scaled.h"
 #include "upper17_qp_fnd_data.h"
 #include "upper17_qp_identity_data.h"
 
@@ -62,7 +63,7 @@ int upper17_tasks(const double q[17], const double dq[17], double x[17], double 
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[720];
+  casadi_real w[342];
   arg[0] = q;
   arg[1] = dq;
   res[0] = x;
@@ -84,7 +85,7 @@ int upper17_inertia(const double q[17], double Omega[289], double Omega_d[289]) 
   const casadi_real* arg[1];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[468];
+  casadi_real w[413];
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
@@ -95,7 +96,7 @@ int upper17_coriolis(const double q[17], const double dq[17], double mu[289], do
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[1700];
+  casadi_real w[1338];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -108,7 +109,7 @@ int upper17_fnd(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1982];
+  casadi_real w[1557];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -150,7 +151,7 @@ int upper17_scaling_fnd(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[444];
+  casadi_real w[388];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -169,7 +170,7 @@ int upper17_id1(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1923];
+  casadi_real w[1600];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -211,7 +212,7 @@ int upper17_id2(const double q[17], const double dq[17], const double x_d[17], c
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1929];
+  casadi_real w[1612];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -255,7 +256,7 @@ int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17]
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[2394];
+  casadi_real w[1758];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -291,7 +292,7 @@ int upper17_nullspace(const double q[17], const double dq[17], const double x_d[
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[12576];
+  casadi_real w[12216];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -333,7 +334,7 @@ int upper17_scaling_id1(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[459];
+  casadi_real w[388];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -352,7 +353,7 @@ int upper17_scaling_id2(const double q[17], const double Omega_d_ref[289], doubl
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[477];
+  casadi_real w[406];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -372,7 +373,7 @@ int upper17_scaling_pdplus(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[157];
+  casadi_real w[79];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_pdplus_kernel(arg, res, iw, w, 0);
@@ -391,7 +392,7 @@ int upper17_scaling_nullspace(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[870];
+  casadi_real w[867];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_nullspace_kernel(arg, res, iw, w, 0);
@@ -410,7 +411,7 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[522];
+  casadi_real w[469];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -432,11 +433,24 @@ int upper17_forward_dynamics(const double q[17], const double dq[17], const doub
   return upper17_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
+int upper17_forward_dynamics_scaled(const double q[17], const double dq[17], const double tau[17], const double factors[51], double ddq[17]) {
+  const casadi_real* arg[4];
+  casadi_real* res[1];
+  casadi_int iw[1];
+  casadi_real w[356];
+  arg[0] = q;
+  arg[1] = dq;
+  arg[2] = tau;
+  arg[3] = factors;
+  res[0] = ddq;
+  return upper17_forward_dynamics_scaled_kernel(arg, res, iw, w, 0);
+}
+
 int upper17_qp_fnd_data(const double q[17], const double dq[17], const double x_d[17], const double dx_d[17], const double ddx_d[17], const double F_ext[17], const double tau_ext[17], double alpha, const double K[289], const double D[289], const double tau_min[17], const double tau_max[17], double P_x[153], double q_lin[17], double A_x[306], double l[34], double u[34], double h[17]) {
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[2069];
+  casadi_real w[1588];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -462,7 +476,7 @@ int upper17_qp_identity_data(const double q[17], const double dq[17], const doub
   const casadi_real* arg[12];
   casadi_real* res[6];
   casadi_int iw[1];
-  casadi_real w[1441];
+  casadi_real w[1433];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;

@@ -185,6 +185,14 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
 /*   ddq: joint accelerations */
 int upper17_forward_dynamics(const double q[17], const double dq[17], const double tau[17], double ddq[17]);
 
+/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled (for simulation). */
+/*   q: joint positions [rad | m] */
+/*   dq: joint velocities [rad/s | m/s] */
+/*   tau: joint torques */
+/*   factors: per body (joint order): mass, centre-of-mass and I_com factors (3 n) */
+/*   ddq: joint accelerations */
+int upper17_forward_dynamics_scaled(const double q[17], const double dq[17], const double tau[17], const double factors[51], double ddq[17]);
+
 /* OSQP data of the torque-limited QP, W = Omega_d, FND target acceleration of (28)/(29) (docs/qp.md). */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */
