@@ -453,69 +453,112 @@ def compile_qp_library(outdir, manifest: Manifest, target: Path | None = None) -
 _D = ctypes.POINTER(ctypes.c_double)
 
 
-def _c_arguments(front, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ext, alpha, K, D):
-    """The arrays of one `<robot>_<metric>_qp` call (checked by `ctrl.law_inputs`; K, D column-major;
-    the front end's default bounds where None) and α."""
-    n = front.n
-    q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D = front.ctrl.law_inputs(
-        q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
-    bounds = [front.tau_min0 if tau_min is None else _vec(tau_min, n, "tau_min"),
-              front.tau_max0 if tau_max is None else _vec(tau_max, n, "tau_max")]
-    keep = [np.ascontiguousarray(v) for v in (q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext)]
-    keep += [np.asfortranarray(G).reshape(-1, order="F").copy() for G in (K, D)]
-    keep += [np.ascontiguousarray(b) for b in bounds]
-    return keep, alpha
+def _c_function(lib, name, restype, argtypes):
+    f = getattr(lib, name)
+    f.restype, f.argtypes = restype, list(argtypes)
+    return f
 
-class EmbeddedQP:
+
+class _EmbeddedFrontEnd:
+    """What both embedded back ends share: the library (compiled on first use), a caller-owned
+    `<name>_qp_workspace`, the default torque limits, joint-limit rows and the solve call."""
+
+    solver = "embedded"
+
+    def _open(self, ctrl, metric, settings, allowed, what):
+        _check_metric(metric)
+        info = ctrl.manifest.qp
+        if info is None:
+            raise FndgenError(f"{ctrl.path}: the build has no QP solver (fndgen build --qp)")
+        unknown = set(settings or {}) - set(allowed)
+        if unknown:
+            raise ValueError(f"{what} takes the settings {', '.join(allowed)}, not {sorted(unknown)}")
+        self.ctrl, self.metric, self.n = ctrl, metric, ctrl.n
+        lib = ctrl.path / info.library
+        if not lib.exists():
+            compile_qp_library(ctrl.path, ctrl.manifest)
+        self._lib = ctypes.CDLL(os.fspath(lib))
+        size = self._fn("_qp_workspace_size", ctypes.c_size_t)()
+        self._work = (ctypes.c_double * (size // 8 + 1))()      # 8-byte aligned, caller-owned
+        self._w = ctypes.cast(self._work, ctypes.c_void_p)
+        return info
+
+    def _fn(self, suffix, restype, *argtypes):
+        return _c_function(self._lib, f"{self.ctrl.manifest.name}{suffix}", restype, argtypes)
+
+    def _bind_common(self, joint_limits):
+        W = ctypes.c_void_p
+        self._solve = self._fn(f"_{self.metric}_qp", ctypes.c_int, W, *[_D] * 7, ctypes.c_double, *[_D] * 5,
+                               ctypes.POINTER(ctypes.c_int))
+        self._limits = self._fn("_qp_set_joint_limits", ctypes.c_int, W, ctypes.c_double, _D, _D, _D)
+        self._reset = self._fn("_qp_reset", None, W)
+        self.set_joint_limits(**(joint_limits or {"horizon": 0.0}))
+        self.tau_min0, self.tau_max0 = np.zeros(self.n), np.zeros(self.n)
+        self._fn("_qp_default_tau_limits", None, _D, _D)(self.tau_min0.ctypes.data_as(_D),
+                                                         self.tau_max0.ctypes.data_as(_D))
+
+    def _bound(self):
+        return self._w
+
+    def default_tau_limits(self):
+        return self.tau_min0.copy(), self.tau_max0.copy()
+
+    def set_joint_limits(self, horizon, q_min=None, q_max=None, dq_max=None):
+        """q̈ bounds from joint limits over `horizon` (≤ 0: off); None takes the URDF's."""
+        arrs = [None if a is None else np.ascontiguousarray(_vec(a, self.n, k))
+                for k, a in (("q_min", q_min), ("q_max", q_max), ("dq_max", dq_max))]
+        if np.isnan(float(horizon)):
+            raise ValueError(f"joint-limit horizon must be a number, got {horizon!r}")
+        ptrs = [ctypes.cast(None, _D) if a is None else a.ctypes.data_as(_D) for a in arrs]
+        self._limits(self._bound(), float(horizon), *ptrs)
+
+    def reset(self) -> None:
+        """Forget the warm start of this object's workspace."""
+        self._reset(self._bound())
+
+    def solve(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, F_ext=None, tau_ext=None, alpha=0,
+              K=None, D=None):
+        """(τ, status) of `<robot>_<metric>_qp` (checked by `ctrl.law_inputs`); a finite output within the
+        bounds on every status, the safe output on the failure statuses (docs/qp.md)."""
+        n = self.n
+        q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D = self.ctrl.law_inputs(
+            q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext, alpha, K, D)
+        bounds = [self.tau_min0 if tau_min is None else _vec(tau_min, n, "tau_min"),
+                  self.tau_max0 if tau_max is None else _vec(tau_max, n, "tau_max")]
+        keep = [np.ascontiguousarray(v) for v in (q, dq, x_d, dx_d, ddx_d, F_ext, tau_ext)]
+        keep += [np.asfortranarray(G).reshape(-1, order="F").copy() for G in (K, D)]
+        keep += [np.ascontiguousarray(b) for b in bounds]
+        ptrs = [a.ctypes.data_as(_D) for a in keep]
+        tau, status = np.zeros(n), ctypes.c_int(-1)
+        self._solve(self._bound(), *ptrs[:7], float(alpha), *ptrs[7:], tau.ctypes.data_as(_D), ctypes.byref(status))
+        return tau, status.value
+
+
+class EmbeddedQP(_EmbeddedFrontEnd):
     """The emitted C solver of a --qp build (lib<name>_qp.so, compiled on first use if missing) through
     ctypes; `ctrl.qp(..., solver="embedded")`. Options as OsqpQP (`settings` takes eps_abs, eps_rel,
     max_iter; defaults: those of the build). Each object owns a `<name>_qp_workspace` bound to a free one of
     the build's generated OSQP instances (`--qp-instances N`): nothing is shared between objects, and
     FndgenError names the limit when all N are bound. `close()` (or garbage collection) frees the instance."""
 
-    solver = "embedded"
-
     def __init__(self, ctrl, metric="fnd", settings=None, warm_start=True, polish=True, joint_limits=None):
-        _check_metric(metric)
-        info = ctrl.manifest.qp
-        if info is None:
-            raise FndgenError(f"{ctrl.path}: the build has no QP solver (fndgen build --qp)")
-        unknown = set(settings or {}) - {"eps_abs", "eps_rel", "max_iter"}
-        if unknown:
-            raise ValueError(f"the embedded QP takes the settings eps_abs, eps_rel, max_iter, not {sorted(unknown)}")
-        self.ctrl, self.metric, self.n = ctrl, metric, ctrl.n
-        name = ctrl.manifest.name
-        lib = ctrl.path / info.library
-        if not lib.exists():
-            compile_qp_library(ctrl.path, ctrl.manifest)
-        self._lib = ctypes.CDLL(os.fspath(lib))
+        info = self._open(ctrl, metric, settings, ("eps_abs", "eps_rel", "max_iter"), "the embedded QP")
         W = ctypes.c_void_p
-        fn = lambda suffix, restype, *argtypes: _c_function(self._lib, f"{name}{suffix}", restype, argtypes)  # noqa: E731
-        size = fn("_qp_workspace_size", ctypes.c_size_t)()
-        self._work = (ctypes.c_double * (size // 8 + 1))()      # 8-byte aligned, caller-owned
-        self._w = ctypes.cast(self._work, W)
-        init = fn("_qp_init", ctypes.c_int, W, ctypes.c_int)
-        self._release = fn("_qp_release", None, W)
+        init = self._fn("_qp_init", ctypes.c_int, W, ctypes.c_int)
+        self._release = self._fn("_qp_release", None, W)
         self.instance = next((k for k in range(info.instances) if init(self._w, k) == 0), None)
         if self.instance is None:
             raise FndgenError(f"{ctrl.path}: all {info.instances} embedded OSQP instances of the build are in use "
                               f"(close a front end, or build with --qp-instances {info.instances + 1} or more)")
-        self._solve = fn(f"_{metric}_qp", ctypes.c_int, W, *[_D] * 7, ctypes.c_double, *[_D] * 5,
-                         ctypes.POINTER(ctypes.c_int))
-        self._limits = fn("_qp_set_joint_limits", ctypes.c_int, W, ctypes.c_double, _D, _D, _D)
-        self._budget = fn("_qp_set_budget", ctypes.c_int, W, ctypes.c_double)
-        self._reset = fn("_qp_reset", None, W)
-        self._info = fn("_qp_last_info", None, W, *[ctypes.POINTER(ctypes.c_int)] * 3,
-                        *[ctypes.POINTER(ctypes.c_double)] * 2)
+        self._budget = self._fn("_qp_set_budget", ctypes.c_int, W, ctypes.c_double)
+        self._info = self._fn("_qp_last_info", None, W, *[ctypes.POINTER(ctypes.c_int)] * 3,
+                              *[ctypes.POINTER(ctypes.c_double)] * 2)
         s = {**info.settings, **(settings or {})}
-        fn("_qp_set_settings", None, W, ctypes.c_double, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_int)(
-            self._w, float(s["eps_abs"]), float(s["eps_rel"]), int(s["max_iter"]), int(bool(warm_start)),
-            int(bool(polish)))
+        self._fn("_qp_set_settings", None, W, ctypes.c_double, ctypes.c_double, ctypes.c_int, ctypes.c_int,
+                 ctypes.c_int)(self._w, float(s["eps_abs"]), float(s["eps_rel"]), int(s["max_iter"]),
+                               int(bool(warm_start)), int(bool(polish)))
         self.budget = 0.0
-        self.set_joint_limits(**(joint_limits or {"horizon": 0.0}))
-        defaults = fn("_qp_default_tau_limits", None, _D, _D)
-        self.tau_min0, self.tau_max0 = np.zeros(self.n), np.zeros(self.n)
-        defaults(self.tau_min0.ctypes.data_as(_D), self.tau_max0.ctypes.data_as(_D))
+        self._bind_common(joint_limits)
 
     def close(self) -> None:
         """Unbind this object's OSQP instance (another front end may then bind it); the object is then unusable."""
@@ -531,18 +574,6 @@ class EmbeddedQP:
             raise ValueError("this embedded QP front end is closed")
         return self._w
 
-    def default_tau_limits(self):
-        return self.tau_min0.copy(), self.tau_max0.copy()
-
-    def set_joint_limits(self, horizon, q_min=None, q_max=None, dq_max=None):
-        """q̈ bounds from joint limits over `horizon` (≤ 0: off); None takes the URDF's."""
-        arrs = [None if a is None else np.ascontiguousarray(_vec(a, self.n, k))
-                for k, a in (("q_min", q_min), ("q_max", q_max), ("dq_max", dq_max))]
-        if np.isnan(float(horizon)):
-            raise ValueError(f"joint-limit horizon must be a number, got {horizon!r}")
-        ptrs = [ctypes.cast(None, _D) if a is None else a.ctypes.data_as(_D) for a in arrs]
-        self._limits(self._bound(), float(horizon), *ptrs)
-
     def set_budget(self, seconds: float) -> None:
         """Wall-time budget per solve in seconds (0: none); when it ends ADMM, status BUDGET (docs/qp.md)."""
         seconds = float(seconds)
@@ -550,10 +581,6 @@ class EmbeddedQP:
             raise ValueError(f"QP time budget must be a number >= 0, got {seconds!r}")
         self._budget(self._bound(), seconds)
         self.budget = seconds
-
-    def reset(self) -> None:
-        """Forget the warm start of this object's OSQP instance."""
-        self._reset(self._bound())
 
     def last_info(self) -> dict:
         it, st, pol = ctypes.c_int(), ctypes.c_int(), ctypes.c_int()
@@ -563,93 +590,30 @@ class EmbeddedQP:
         return dict(iterations=it.value, osqp_status=st.value, polished=bool(pol.value), prim_res=pr.value,
                     dual_res=du.value)
 
-    def solve(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, F_ext=None, tau_ext=None, alpha=0,
-              K=None, D=None):
-        """(τ, status) of `<robot>_<metric>_qp`; a finite safe output on every status but SOLVED."""
-        keep, alpha = _c_arguments(self, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ext, alpha, K, D)
-        ptrs = [a.ctypes.data_as(_D) for a in keep]
-        tau, status = np.zeros(self.n), ctypes.c_int(-1)
-        self._solve(self._bound(), *ptrs[:7], float(alpha), *ptrs[7:], tau.ctypes.data_as(_D), ctypes.byref(status))
-        return tau, status.value
 
-
-def _c_function(lib, name, restype, argtypes):
-    f = getattr(lib, name)
-    f.restype, f.argtypes = restype, list(argtypes)
-    return f
-
-
-class EmbeddedDaqpQP:
+class EmbeddedDaqpQP(_EmbeddedFrontEnd):
     """The emitted DAQP solver of a `--qp-solver daqp` build through ctypes (`ctrl.qp(..., solver="embedded")`
     on such a build). Each object owns its `<name>_qp_workspace` (re-entrant C: no state is shared between
     objects). `settings` takes max_iter (DAQP's iteration limit, the hard budget); `polish` has no effect
     (DAQP returns an active-set solution). Status MAX_ITER returns the unconstrained optimum (the law)
     clipped to the bounds."""
 
-    solver = "embedded"
-
     def __init__(self, ctrl, metric="fnd", settings=None, warm_start=True, polish=True, joint_limits=None):
-        _check_metric(metric)
-        info = ctrl.manifest.qp
-        unknown = set(settings or {}) - {"max_iter"}
-        if unknown:
-            raise ValueError(f"the embedded DAQP solver takes the setting max_iter, not {sorted(unknown)}")
-        self.ctrl, self.metric, self.n = ctrl, metric, ctrl.n
-        name = ctrl.manifest.name
-        lib = ctrl.path / info.library
-        if not lib.exists():
-            compile_qp_library(ctrl.path, ctrl.manifest)
-        self._lib = ctypes.CDLL(os.fspath(lib))
-        size = getattr(self._lib, f"{name}_qp_workspace_size")
-        size.restype = ctypes.c_size_t
-        self._work = (ctypes.c_double * (size() // 8 + 1))()      # 8-byte aligned, caller-owned
-        self._w = ctypes.cast(self._work, ctypes.c_void_p)
-        getattr(self._lib, f"{name}_qp_init")(self._w)
-        self._solve = getattr(self._lib, f"{name}_{metric}_qp")
-        self._solve.restype = ctypes.c_int
-        self._solve.argtypes = [ctypes.c_void_p] + [_D] * 7 + [ctypes.c_double] + [_D] * 5 + [ctypes.POINTER(ctypes.c_int)]
-        self._limits = getattr(self._lib, f"{name}_qp_set_joint_limits")
-        self._limits.restype, self._limits.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_double, _D, _D, _D]
-        self._settings = getattr(self._lib, f"{name}_qp_set_settings")
-        self._settings.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int]
-        self._info = getattr(self._lib, f"{name}_qp_last_info")
-        self._reset = getattr(self._lib, f"{name}_qp_reset")
-        self._reset.argtypes = [ctypes.c_void_p]
-        self._settings(self._w, int({**info.settings, **(settings or {})}["max_iter"]), int(bool(warm_start)))
-        self.set_joint_limits(**(joint_limits or {"horizon": 0.0}))
-        defaults = getattr(self._lib, f"{name}_qp_default_tau_limits")
-        self.tau_min0, self.tau_max0 = np.zeros(self.n), np.zeros(self.n)
-        defaults(self.tau_min0.ctypes.data_as(_D), self.tau_max0.ctypes.data_as(_D))
-
-    def set_joint_limits(self, horizon, q_min=None, q_max=None, dq_max=None):
-        """q̈ bounds from joint limits over `horizon` (≤ 0: off); None takes the URDF's."""
-        arrs = [None if a is None else np.ascontiguousarray(_vec(a, self.n, k))
-                for k, a in (("q_min", q_min), ("q_max", q_max), ("dq_max", dq_max))]
-        if np.isnan(float(horizon)):
-            raise ValueError(f"joint-limit horizon must be a number, got {horizon!r}")
-        ptrs = [ctypes.cast(None, _D) if a is None else a.ctypes.data_as(_D) for a in arrs]
-        self._limits(self._w, float(horizon), *ptrs)
+        info = self._open(ctrl, metric, settings, ("max_iter",), "the embedded DAQP solver")
+        W = ctypes.c_void_p
+        self._fn("_qp_init", None, W)(self._w)
+        self._info = self._fn("_qp_last_info", None, W, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int))
+        self._fn("_qp_set_settings", None, W, ctypes.c_int, ctypes.c_int)(
+            self._w, int({**info.settings, **(settings or {})}["max_iter"]), int(bool(warm_start)))
+        self._bind_common(joint_limits)
 
     def set_budget(self, seconds: float) -> None:
         raise ValueError("the embedded DAQP solver has an iteration budget only (settings={'max_iter': ...})")
-
-    def reset(self) -> None:
-        """Forget the warm start of this object's workspace."""
-        self._reset(self._w)
 
     def last_info(self) -> dict:
         it, flag = ctypes.c_int(), ctypes.c_int()
         self._info(self._w, ctypes.byref(it), ctypes.byref(flag))
         return dict(iterations=it.value, exitflag=flag.value, polished=False)
-
-    def solve(self, q, dq, x_d, dx_d, ddx_d, tau_min=None, tau_max=None, F_ext=None, tau_ext=None, alpha=0,
-              K=None, D=None):
-        """(τ, status) of `<robot>_<metric>_qp`; a finite output within the bounds on every status."""
-        keep, alpha = _c_arguments(self, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, F_ext, tau_ext, alpha, K, D)
-        ptrs = [a.ctypes.data_as(_D) for a in keep]
-        tau, status = np.zeros(self.n), ctypes.c_int(-1)
-        self._solve(self._w, *ptrs[:7], float(alpha), *ptrs[7:], tau.ctypes.data_as(_D), ctypes.byref(status))
-        return tau, status.value
 
 
 SOLVERS = {"embedded": EmbeddedQP, "osqp": OsqpQP}
