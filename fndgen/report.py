@@ -212,15 +212,21 @@ def _matrix_table(M, names) -> str:
     return "\n".join(lines)
 
 
+def _f4(v: float) -> str:
+    """4 decimals, without the sign of a value that rounds to zero."""
+    text = f"{v:.4f}"
+    return "0.0000" if float(text) == 0 else text
+
+
 def _blocks(ctrl, Omega_d) -> list[str]:
     out = []
     for t, s in zip(ctrl.manifest.tasks, ctrl.task_slices):
         B = Omega_d[s, s]
         unit = "kg" if t["type"] in ("position",) or (t["type"] == "joint" and t["units"] == ["m"]) else "kg m²"
         if B.shape == (1, 1):
-            out.append(f"| {t['name']} | {t.get('description', '')} | {B[0, 0]:.4f} {unit} |")
+            out.append(f"| {t['name']} | {t.get('description', '')} | {_f4(B[0, 0])} {unit} |")
         else:
-            rows = "; ".join(" ".join(f"{v:.4f}" for v in row) for row in B)
+            rows = "; ".join(" ".join(_f4(v) for v in row) for row in B)
             out.append(f"| {t['name']} | {t.get('description', '')} | [{rows}] {unit} |")
     return out
 
