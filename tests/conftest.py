@@ -1,6 +1,7 @@
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,3 +62,34 @@ def reference():
         return cache[name]
 
     return get
+
+
+def rel_err(a, b):
+    return np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max())
+
+
+def worst_errors(ctrl, ref, rng, factor_rng, states, damping=None):
+    """Worst relative error per quantity of a build against its numeric reference over random states
+    (continuous joints over [−π, π]): M, C, g, x, J, J̇q̇, Ω, Ω_d, fnd with α = 0 and 1, aba and aba with
+    body factors. `damping(Q)` gives the reference D (default: the tasks file's D)."""
+    worst, n = {}, ref.n
+    for _ in range(states):
+        q, dq = ref.random_state(rng)
+        Q = ref.quantities(q, dq)
+        got = dict(zip(("M", "C", "g"), ctrl.dynamics(q, dq)))
+        got.update(zip(("x", "J", "Jdot_dq"), ctrl.tasks(q, dq)))
+        got.update(zip(("Omega", "Omega_d"), ctrl.inertia(q)))
+        x_d = Q["x"] + 0.2 * rng.normal(size=n)
+        dx_d, ddx_d, F, tau_ext = (rng.normal(size=n) for _ in range(4))
+        D = ref.D if damping is None else damping(Q)
+        for alpha in (0, 1):
+            got[f"fnd(alpha={alpha})"] = ctrl.fnd(q, dq, x_d, dx_d, ddx_d, F_ext=F, tau_ext=tau_ext, alpha=alpha)
+            Q[f"fnd(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, D)
+        tau = 5 * rng.normal(size=n)
+        got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
+        factors = factor_rng.uniform(0.7, 1.3, (n, 3))
+        got["forward_dynamics_scaled"] = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
+        Q["forward_dynamics_scaled"] = ref.aba_scaled(q, dq, tau, factors)
+        for key, value in got.items():
+            worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
+    return worst

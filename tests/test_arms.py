@@ -6,17 +6,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, rel_err, worst_errors
 
 TOL = 1e-9
 STATES = 100
 CONT6 = ROOT / "tests" / "robots" / "cont6"
 URDF = CONT6 / "cont6.urdf"
 VARIANTS = ("relative", "com", "world")
-
-
-def rel_err(a, b):
-    return np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max())
 
 
 _builds = {}
@@ -33,39 +29,13 @@ def build(urdf, tasks, build_root):
     return _builds[key]
 
 
-def compare(ctrl, ref, rng, states):
-    """Worst relative error per quantity over random states (continuous joints over [−π, π])."""
-    worst, factor_rng = {}, np.random.default_rng(8)
-    for _ in range(states):
-        q, dq = ref.random_state(rng)
-        Q = ref.quantities(q, dq)
-        n = ref.n
-        M, C, g = ctrl.dynamics(q, dq)
-        x, J, Jdot_dq = ctrl.tasks(q, dq)
-        Omega, Omega_d = ctrl.inertia(q)
-        got = dict(M=M, C=C, g=g, x=x, J=J, Jdot_dq=Jdot_dq, Omega=Omega, Omega_d=Omega_d)
-        x_d = Q["x"] + 0.2 * rng.normal(size=n)
-        dx_d, ddx_d, F, tau_ext = (rng.normal(size=n) for _ in range(4))
-        for alpha in (0, 1):
-            got[f"fnd(alpha={alpha})"] = ctrl.fnd(q, dq, x_d, dx_d, ddx_d, F_ext=F, tau_ext=tau_ext, alpha=alpha)
-            Q[f"fnd(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, ref.D)
-        tau = 5 * rng.normal(size=n)
-        got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
-        factors = factor_rng.uniform(0.7, 1.3, (n, 3))
-        got["forward_dynamics_scaled"] = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
-        Q["forward_dynamics_scaled"] = ref.aba_scaled(q, dq, tau, factors)
-        for key, value in got.items():
-            worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
-    return worst
-
-
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_continuous_joints_and_new_tasks_match_reference(variant, build_root):
     from reference import Reference
 
     tasks = CONT6 / f"{variant}.yaml"
     ctrl, _ = build(URDF, tasks, build_root)
-    worst = compare(ctrl, Reference(URDF, tasks), np.random.default_rng(7), STATES)
+    worst = worst_errors(ctrl, Reference(URDF, tasks), np.random.default_rng(7), np.random.default_rng(8), STATES)
     bad = {k: v for k, v in worst.items() if not v <= TOL}
     assert not bad, f"{variant}: relative errors above {TOL}: {bad}"
 
@@ -143,7 +113,7 @@ def test_locked_continuous_joint(tmp_path):
     manifest = fndgen.build(URDF, tasks, tmp_path / "out", quiet=True)
     assert manifest.dof == 5 and manifest.locked_joints == {"j6": 2.4}
     ctrl, ref = fndgen.load(tmp_path / "out"), Reference(URDF, tasks)
-    worst = compare(ctrl, ref, np.random.default_rng(4), 20)
+    worst = worst_errors(ctrl, ref, np.random.default_rng(4), np.random.default_rng(8), 20)
     assert all(v <= TOL for v in worst.values()), worst
     # the lock angle matters (link6's centre of mass is off its axis)
     q = ref.q0

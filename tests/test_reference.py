@@ -3,14 +3,10 @@
 import numpy as np
 import pytest
 
-from conftest import ROBOTS
+from conftest import ROBOTS, rel_err
 
 TOL = 1e-9
 STATES = 200
-
-
-def rel_err(a, b):
-    return np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max())
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from conftest import worst_errors
 from reference import Reference
 
 import fndgen
@@ -44,10 +45,6 @@ def suite_robot(build_root):
     return get
 
 
-def rel_err(a, b):
-    return np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max())
-
-
 def test_suite_files_are_complete():
     for name, entry in robot_data.suite().items():
         assert entry["tasks"].is_file(), name
@@ -68,27 +65,8 @@ def test_q0_is_well_conditioned(name, suite_robot):
 @pytest.mark.parametrize("name", SUITE)
 def test_generated_matches_numeric_reference(name, suite_robot):
     ctrl, ref, _ = suite_robot(name)
-    rng, factor_rng = np.random.default_rng(12), np.random.default_rng(13)
-    n, worst = ref.n, {}
-    for _ in range(STATES):
-        q, dq = ref.random_state(rng)
-        Q = ref.quantities(q, dq)
-        got = dict(zip(("M", "C", "g"), ctrl.dynamics(q, dq)))
-        got.update(zip(("x", "J", "Jdot_dq"), ctrl.tasks(q, dq)))
-        got.update(zip(("Omega", "Omega_d"), ctrl.inertia(q)))
-        x_d = Q["x"] + 0.2 * rng.normal(size=n)
-        dx_d, ddx_d, F, tau_ext = (rng.normal(size=n) for _ in range(4))
-        D = ref.ratio_damping(ref.K, Q["Omega_d"])
-        for alpha in (0, 1):
-            got[f"tau(alpha={alpha})"] = ctrl.fnd(q, dq, x_d, dx_d, ddx_d, F_ext=F, tau_ext=tau_ext, alpha=alpha)
-            Q[f"tau(alpha={alpha})"] = ref.fnd(q, dq, x_d, dx_d, ddx_d, F, tau_ext, alpha, ref.K, D)
-        tau = 5 * rng.normal(size=n)
-        got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
-        factors = factor_rng.uniform(0.7, 1.3, (n, 3))
-        got["forward_dynamics_scaled"] = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
-        Q["forward_dynamics_scaled"] = ref.aba_scaled(q, dq, tau, factors)
-        for key, value in got.items():
-            worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
+    worst = worst_errors(ctrl, ref, np.random.default_rng(12), np.random.default_rng(13), STATES,
+                         damping=lambda Q: ref.ratio_damping(ref.K, Q["Omega_d"]))
     bad = {k: v for k, v in worst.items() if not v <= TOL}
     assert not bad, f"{name}: relative errors above {TOL}: {bad}"
 
