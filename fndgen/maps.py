@@ -69,7 +69,12 @@ def table(res: dict) -> str:
 
 
 def _order(values: dict, fmt) -> str:
-    return " < ".join(f"{LABELS[c]} ({fmt(v)})" for c, v in sorted(values.items(), key=lambda kv: kv[1]))
+    """The laws in ascending order of `values`, "<" between different values and "=" between equal ones."""
+    ranked = sorted(values.items(), key=lambda kv: kv[1])
+    text = f"{LABELS[ranked[0][0]]} ({fmt(ranked[0][1])})"
+    for (_, prev), (c, v) in zip(ranked, ranked[1:]):
+        text += f" {'=' if v == prev else '<'} {LABELS[c]} ({fmt(v)})"
+    return text
 
 
 def reading(res: dict, smax: dict, where: str) -> str:

@@ -47,3 +47,9 @@ def test_report_section_carries_the_sweep_numbers(ctrl, tmp_path):
     assert f"{LABELS[max(smax, key=smax.get)]} ({max(smax.values()):.3g})" in text
     assert f"{LABELS['fnd']} {sim3['max']['fnd'][0]:.3g}" in text
     assert "### upper17" not in text                # its map needs the Section VI build
+
+
+def test_order_marks_equal_needs_as_equal():
+    text = maps._order({"fnd": 80.0, "id1": 80.0, "pdplus": 160.0, "id2": math.inf}, maps._hz)
+    L = LABELS
+    assert text == f"{L['fnd']} (80 Hz) = {L['id1']} (80 Hz) < {L['pdplus']} (160 Hz) < {L['id2']} (—)"
