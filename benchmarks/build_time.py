@@ -3,7 +3,7 @@
 
 "generate" is `fndgen.pipeline.build(..., compile=False)`: URDF/tasks parsing, the symbolic
 dynamics from the (cached) Pinocchio-on-CasADi bridge, the task-space laws and the C code
-generation; "compile" is `fndgen.codegen.compile_library` on the result (gcc, one process per
+generation; "compile" is `fndgen.codegen.controller.library(...).build` on the result (gcc, one process per
 source file, in parallel). With --cold, it first times a cold compile of the bridge itself in a
 subprocess whose FNDGEN_CACHE_DIR is a fresh temporary folder (several minutes); the user's
 cache is not touched. Besides the shipped robots it times the suite of real robots of
@@ -29,10 +29,14 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from latency import ROBOTS, robot_files  # noqa: E402  (also puts the repository on sys.path)
-from fndgen import bridge_build, codegen, pipeline, robot_data  # noqa: E402
+from fndgen.model import bridge_build  # noqa: E402
+from fndgen import toolchain  # noqa: E402
+from fndgen.codegen import controller as codegen  # noqa: E402
+from fndgen.build import pipeline  # noqa: E402
+from fndgen.model import robot_data  # noqa: E402
 from fndgen.errors import FndgenError  # noqa: E402
 
-COLD_BRIDGE = "from fndgen import bridge_build; bridge_build.bridge_executable()"
+COLD_BRIDGE = "from fndgen.model import bridge_build; bridge_build.bridge_executable()"
 
 
 def say(msg: str) -> None:
@@ -44,7 +48,7 @@ def time_build(robot: str, scratch: Path, optimisation: str | None = None) -> tu
     t0 = time.perf_counter()
     manifest = pipeline.build(*robot_files(robot), out, compile=False, quiet=True)
     t1 = time.perf_counter()
-    codegen.compile_library(out, manifest, optimisation=optimisation)
+    codegen.library(out, manifest, optimisation).build(out / manifest.library)
     t2 = time.perf_counter()
     return t1 - t0, t2 - t1
 
@@ -92,7 +96,7 @@ def main(argv=None) -> int:
             rows.append((r, gen, comp))
 
     print(f"<!-- {os.cpu_count()} logical CPUs; Python {platform.python_version()}; "
-          f"C flags {' '.join(codegen.C_FLAGS)} {args.optimisation or '(-O1, -O0 for large files)'}; "
+          f"C flags {' '.join(toolchain.C_FLAGS)} {args.optimisation or '(-O1, -O0 for large files)'}; "
           "bridge cached -->")
     print()
     print("| robot | build s (generate) | compile s |")

@@ -27,7 +27,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import fndgen  # noqa: E402
-from fndgen import closed_loop as cl, scenario, sim  # noqa: E402
+from fndgen.sim import batch as cl  # noqa: E402
+from fndgen.sim import scenario  # noqa: E402
+from fndgen import sim  # noqa: E402
 
 
 def scenario_for(ctrl, robot: str, duration: float, substeps: int = 4, model_error: float = 0.0) -> scenario.Scenario:

@@ -43,7 +43,10 @@ sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
 
 import fndgen  # noqa: E402
-from fndgen import codegen, robot_data, spec as spec_mod  # noqa: E402
+from fndgen import toolchain  # noqa: E402
+from fndgen.codegen import controller as codegen  # noqa: E402
+from fndgen.model import robot_data  # noqa: E402
+from fndgen.model import spec as spec_mod  # noqa: E402
 from reference import Reference  # noqa: E402
 
 #: The CMake target's flags plus -march=native (the generated C links no libpinocchio, so it may).
@@ -226,7 +229,7 @@ def main(argv=None) -> int:
             rows.append((r, n, c_med, c_p99, c_max, py_med, ref_med, err))
 
     print(f"<!-- {cpu_model()}; {pinned}; Python {platform.python_version()}; "
-          f"harness and {{robot}}.c, {{robot}}_fnd.c: {os.environ.get('CC', 'gcc')} {' '.join(CFLAGS)}; ctypes library: {' '.join(codegen.C_FLAGS)}; {args.states} random states within limits; "
+          f"harness and {{robot}}.c, {{robot}}_fnd.c: {os.environ.get('CC', 'gcc')} {' '.join(CFLAGS)}; ctypes library: {' '.join(toolchain.C_FLAGS)}; {args.states} random states within limits; "
           f"calls: C {args.calls}, ctypes {args.ctypes_calls}, reference {args.ref_calls} -->")
     print()
     print("| robot | DOF | generated C median µs | p99 µs | max µs | p99/median | Python ctypes median µs "

@@ -43,7 +43,8 @@ sys.path.insert(0, str(HERE))
 
 import latency as lat  # noqa: E402  (also puts the repository and tests/ on sys.path)
 import fndgen  # noqa: E402
-from fndgen import codegen, toolchain  # noqa: E402
+from fndgen.codegen import controller as codegen  # noqa: E402
+from fndgen import toolchain  # noqa: E402
 from reference import AXES, Reference  # noqa: E402
 
 CXX_SOURCE = HERE / "pinocchio_fnd.cpp"

@@ -44,7 +44,9 @@ sys.path.insert(0, str(HERE))
 
 import latency  # noqa: E402  (benchmarks/latency.py: robot files, states, pinning, CPU model)
 import fndgen  # noqa: E402
-from fndgen import codegen, scenario, sim  # noqa: E402
+from fndgen.codegen import controller as codegen  # noqa: E402
+from fndgen.sim import scenario  # noqa: E402
+from fndgen import sim  # noqa: E402
 
 HARNESS = HERE / "qp_harness.c"
 HARNESS_DAQP = HERE / "qp_harness_daqp.c"

@@ -4,9 +4,9 @@
 
 q̈ form (emitted): min ½q̈ᵀPq̈ + qᵀq̈ s.t. [M; I] q̈ ∈ [τ_min − h, τ_max − h; ±∞]. τ form: q̈ = M⁻¹(τ − h) gives
 P_τ = M⁻ᵀPM⁻¹, q_τ = M⁻ᵀq − P_τh and the box τ ∈ [τ_min, τ_max] (A = I, constant: only P and q change).
-Both from the build's `qp_fnd_data`, with the Python path's settings (fndgen.qp.PYTHON_SETTINGS: eps 1e-7,
+Both from the build's `qp_fnd_data`, with the Python path's settings (fndgen.runtime.qp.PYTHON_SETTINGS: eps 1e-7,
 ρ 0.1 reset per solve, adaptive ρ, OSQP's scaling), no polish. "τ error" is max |τ − τ*| / (1 + |τ*|)
-against the KKT-verified active-set polish of the q̈ form (fndgen.qp.polish), where it is accepted.
+against the KKT-verified active-set polish of the q̈ form (fndgen.runtime.qp.polish), where it is accepted.
 
     python benchmarks/qp_tau_form.py [--robots lwr7 upper17] [--build-root DIR] [--states 1000]
 Prints a Markdown table on stdout.
@@ -27,7 +27,8 @@ sys.path.insert(0, str(HERE))
 import latency  # noqa: E402
 import qp_latency  # noqa: E402
 import fndgen  # noqa: E402
-from fndgen import qp  # noqa: E402
+from fndgen.codegen import qp as qp_emit  # noqa: E402
+from fndgen.runtime import qp  # noqa: E402
 from fndgen.laws.qp import dense  # noqa: E402
 
 
@@ -54,7 +55,7 @@ class TauForm:
 def compare(ctrl, records, K, D):
     n, pat = ctrl.n, ctrl.manifest.qp.pattern
     data = ctrl.functions["qp_fnd_data"]
-    qdd = qp._PySolver(pat, {**qp.PYTHON_SETTINGS, "polishing": False})
+    qdd = qp_emit.OsqpSolver(pat, {**qp.PYTHON_SETTINGS, "polishing": False})
     tau = TauForm(n)
     it = {"q̈": [], "τ": []}
     err = {"q̈": 0.0, "τ": 0.0}

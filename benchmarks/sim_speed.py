@@ -25,7 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import fndgen  # noqa: E402
-from fndgen import scenario, sim  # noqa: E402
+from fndgen.sim import scenario  # noqa: E402
+from fndgen import sim  # noqa: E402
 
 FULL = {
     "actuation": {"torque_loop": {"type": "second_order", "bandwidth_hz": 40.0, "damping": 0.7}, "delay": 1,

@@ -1,3 +1,4 @@
+import subprocess
 import sys
 from pathlib import Path
 
@@ -93,3 +94,29 @@ def worst_errors(ctrl, ref, rng, factor_rng, states, damping=None):
         for key, value in got.items():
             worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
     return worst
+
+
+def run_cli(*args, cwd=None):
+    """`python cli.py args...` in a subprocess."""
+    return subprocess.run([sys.executable, str(ROOT / "cli.py"), *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd)
+
+
+def tasks_text(**replace):
+    """planar6's tasks file with the replacements made (each must be present)."""
+    text = robot_files("planar6")[1].read_text()
+    for old, new in replace.items():
+        assert old in text
+        text = text.replace(old, new)
+    return text
+
+
+def expect_error(result, *fragments):
+    """The promise for bad input: exit 2, one line naming each fragment, no traceback."""
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for f in fragments:
+        assert f in lines[0], lines[0]
+    return lines[0]

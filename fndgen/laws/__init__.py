@@ -2,37 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi as ca
 
-from . import fnd, inverse_dynamics, nullspace, pd_plus, qp
-from .inputs import LawInputs
-from .task_space import TaskSpaceDynamics
+from fndgen.laws import fnd, inverse_dynamics, nullspace, pd_plus, qp
+from fndgen.laws.entry import EntryPoint, Port
+from fndgen.laws.inputs import LawInputs
+from fndgen.laws.task_space import TaskSpaceDynamics
 
 __all__ = ["EntryPoint", "LawInputs", "Port", "TaskSpaceDynamics", "entry_points"]
-
-
-@dataclass
-class Port:
-    name: str
-    expr: ca.SX
-    doc: str = ""
-
-
-@dataclass
-class EntryPoint:
-    """One generated C function `<robot>_<name>(inputs..., outputs...)`."""
-
-    name: str
-    inputs: list[Port]
-    outputs: list[Port]
-    doc: str
-    batch: bool = False  # also emit `<robot>_<name>_batch`: q strided over items, other inputs shared
-    guard: Port | None = None  # control laws: singularity measure checked by the C wrapper (status codes)
-
-    def kernel_name(self, spec) -> str:
-        return f"{spec.name}_{self.name}_kernel"
 
 
 def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:

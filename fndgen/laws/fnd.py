@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .inputs import LawInputs
-from .task_space import TaskSpaceDynamics
+from fndgen.laws.inputs import LawInputs
+from fndgen.laws.task_space import TaskSpaceDynamics
 
 
 def scaling(ts: TaskSpaceDynamics) -> ca.SX:

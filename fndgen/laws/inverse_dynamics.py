@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .inputs import LawInputs
-from .task_space import TaskSpaceDynamics, block_diagonal, solve_block_diagonal
+from fndgen.laws.inputs import LawInputs
+from fndgen.laws.task_space import TaskSpaceDynamics, block_diagonal, solve_block_diagonal
 
 
 def _torque(ts: TaskSpaceDynamics, u: LawInputs, Omega_d_inv, inertia) -> ca.SX:

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..tasks import SymbolicTasks
-from .inputs import LawInputs
-from .task_space import TaskSpaceDynamics
+from fndgen.model.tasks import SymbolicTasks
+from fndgen.laws.inputs import LawInputs
+from fndgen.laws.task_space import TaskSpaceDynamics
 
 
 def hierarchical_jacobian(ts: TaskSpaceDynamics) -> ca.SX:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .task_space import TaskSpaceDynamics
+from fndgen.laws.task_space import TaskSpaceDynamics
 
 
 @dataclass

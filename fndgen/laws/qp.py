@@ -24,8 +24,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .inputs import LawInputs
-from .task_space import TaskSpaceDynamics
+from fndgen.laws.entry import EntryPoint, Port
+from fndgen.laws.inputs import LawInputs
+from fndgen.laws.task_space import TaskSpaceDynamics
 
 METRICS = ("fnd", "identity")
 #: OSQP's infinity (OSQP_INFTY): bounds beyond it are treated as absent.
@@ -100,8 +101,6 @@ def qp_data(ts: TaskSpaceDynamics, u: LawInputs, metric: str = "fnd", tau_min: c
 def entry_points(ts: TaskSpaceDynamics, u: LawInputs, law_inputs: list) -> list:
     """`qp_fnd_data`, `qp_identity_data` (inputs: the ports `law_inputs` of `fnd` plus tau_min, tau_max;
     outputs P_x, q, A_x, l, u) (the `gravity` entry point gives the safe output when the QP fails)."""
-    from . import EntryPoint, Port  # late: fndgen.laws imports this module
-
     n = ts.spec.dof
     tau_min, tau_max = ca.SX.sym("tau_min", n), ca.SX.sym("tau_max", n)
     base = [*law_inputs,

@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
-from ..dynamics import SymbolicDynamics
-from . import damping
-from ..spec import RobotSpec
-from ..tasks import SymbolicTasks
+from fndgen.model.dynamics import SymbolicDynamics
+from fndgen.laws import damping
+from fndgen.model.spec import RobotSpec
+from fndgen.model.tasks import SymbolicTasks
 
 
 def block_diagonal(A: ca.SX, slices: list[slice]) -> ca.SX:

@@ -1,0 +1,153 @@
+"""manifest.json as one typed record: written once by the pipeline (codegen's part and, with --qp,
+the QP solver's), read by the runtime. Field order is the file's key order."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fndgen.errors import FndgenError
+
+FILE = "manifest.json"
+GENERATOR = "fndgen"
+
+
+@dataclass(frozen=True)
+class Port:
+    name: str
+    shape: list[int]
+    doc: str
+
+
+@dataclass(frozen=True)
+class EntryPointInfo:
+    """One C entry point `<c_name>(inputs..., outputs...)` and its CasADi work sizes."""
+    name: str
+    c_name: str
+    doc: str
+    inputs: list[Port]
+    outputs: list[Port]
+    work: dict[str, int]
+    batch: bool
+    guarded: bool
+
+    @classmethod
+    def from_json(cls, d: dict) -> EntryPointInfo:
+        return cls(**{**d, "inputs": [Port(**p) for p in d["inputs"]], "outputs": [Port(**p) for p in d["outputs"]]})
+
+
+@dataclass(frozen=True)
+class QPSolver:
+    """The embedded QP solver of a --qp build (docs/qp.md); also written to qp/qp.json."""
+    formulation: str
+    metrics: list[str]
+    entry_points: dict[str, str]
+    tau_min: list[float]
+    tau_max: list[float]
+    pattern: dict
+    sources: list[str]
+    kernel_sources: list[str]
+    includes: list[str]
+    library: str
+    header: str
+    settings: dict
+    osqp_version: str
+    status_names: list[str]
+    backend: str = "osqp"          # "osqp" or "daqp"; both: a caller-owned <name>_qp_workspace
+    solver_version: str = ""       # of the backend (OSQP: = osqp_version)
+    instances: int = 1             # OSQP: generated OSQP workspaces, one per bound <name>_qp_workspace
+    workspace_bytes: int = 0       # OSQP: sizeof(<name>_qp_workspace) on LP64 targets
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+#: What a manifest must hold for the runtime to load it.
+REQUIRED = ("name", "dof", "library", "sources", "entry_points", "default_gains", "tasks", "joints", "q0")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Manifest:
+    """joints and tasks are the JSON records of the file (one dict per joint / task)."""
+    generator: str = GENERATOR
+    name: str
+    dof: int
+    joints: list[dict]
+    locked_joints: dict[str, float] = field(default_factory=dict)
+    gravity: list[float] = field(default_factory=lambda: [0.0, 0.0, -9.81])
+    q0: list[float]
+    tasks: list[dict]
+    default_gains: dict[str, list]
+    layout: str = ""
+    status_codes: dict[str, dict] = field(default_factory=dict)
+    sigma_min_default: float | None = None
+    entry_points: list[EntryPointInfo]
+    observer: dict | None = None
+    sources: list[str]
+    examples: list[str] = field(default_factory=list)
+    library: str
+    versions: dict[str, str] = field(default_factory=dict)
+    inputs: dict[str, str] = field(default_factory=dict)
+    qp: QPSolver | None = None
+
+    # ------------------------------------------------------------------------------------ file
+    def to_json(self) -> dict:
+        d = dataclasses.asdict(self)
+        if self.qp is None:
+            del d["qp"]
+        if self.observer is None:
+            del d["observer"]
+        return d
+
+    def write(self, folder: Path) -> None:
+        (Path(folder) / FILE).write_text(json.dumps(self.to_json(), indent=2) + "\n")
+
+    @classmethod
+    def from_json(cls, data, where: str) -> Manifest:
+        """`where` names the file in the FndgenError of a manifest not written by fndgen or incomplete."""
+        if not isinstance(data, dict) or data.get("generator") != GENERATOR:
+            raise FndgenError(f"{where}: {FILE} was not written by fndgen")
+        missing = [k for k in REQUIRED if k not in data]
+        if missing:
+            raise FndgenError(f"{where}: incomplete fndgen manifest (no {', '.join(missing)})")
+        known = {f.name for f in dataclasses.fields(cls)}
+        try:
+            values = {k: v for k, v in data.items() if k in known}
+            values["entry_points"] = [EntryPointInfo.from_json(e) for e in data["entry_points"]]
+            if data.get("qp") is not None:
+                values["qp"] = QPSolver(**data["qp"])
+            return cls(**values)
+        except (TypeError, KeyError) as e:
+            raise FndgenError(f"{where}: malformed fndgen manifest ({e})") from None
+
+    @classmethod
+    def load(cls, folder: Path) -> Manifest:
+        folder = Path(folder)
+        path = folder / FILE
+        try:
+            data = json.loads(path.read_text())
+        except OSError:
+            raise FndgenError(f"{folder}: no {FILE}; not an fndgen build folder") from None
+        except ValueError as e:
+            raise FndgenError(f"{path}: not valid JSON ({e})") from None
+        return cls.from_json(data, str(path) if isinstance(data, dict) and data.get("generator") == GENERATOR
+                             else str(folder))
+
+    # ------------------------------------------------------------------------------------ reads
+    def entry(self, name: str) -> EntryPointInfo:
+        for e in self.entry_points:
+            if e.name == name:
+                return e
+        raise FndgenError(f"the build has no entry point '{name}'")
+
+    def gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """Default (K, D) of the tasks file, n x n."""
+        return np.array(self.default_gains["K"], float), np.array(self.default_gains["D"], float)
+
+    def joint_limits(self, key: str, absent: float) -> np.ndarray:
+        """Per joint `lower`, `upper`, `effort` or `velocity`, `absent` where the URDF gives none."""
+        return np.array([absent if j.get(key) is None else j[key] for j in self.joints], float)

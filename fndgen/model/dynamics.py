@@ -1,0 +1,98 @@
+"""Symbolic rigid-body dynamics (1) from Pinocchio's own algorithms on casadi::SX.
+
+The C++ bridge (`fndgen/bridge`, compiled once by `bridge_build`) evaluates Pinocchio's
+`forwardKinematics`/`updateFramePlacements`, `crba`, `computeCoriolisMatrix`,
+`computeGeneralizedGravity`, `aba` (also with symbolic body-inertia factors), `centerOfMass`, the frame
+Jacobians with their time variation (`computeJointJacobiansTimeVariation`,
+`getFrameJacobian[TimeVariation]`, LOCAL_WORLD_ALIGNED) and the centroidal map with its time variation
+(J_com, J̇_com) on SX and saves them as casadi Functions of Pinocchio's configuration. This module runs it and exposes the results as SX expressions in one
+angle or position per joint, q ∈ ℝⁿ, and dq: a continuous joint's angle enters Pinocchio as
+(cos q_i, sin q_i), inside the same graph.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+
+from fndgen.model import bridge_build
+from fndgen.errors import FndgenError
+from fndgen.model.spec import RobotSpec
+
+
+@dataclass
+class SymbolicDynamics:
+    """M(q), C(q, dq), g(q) of (1), frame placements and Jacobians, and forward dynamics."""
+
+    q: ca.SX
+    dq: ca.SX
+    M: ca.SX
+    C: ca.SX
+    g: ca.SX
+    frame_position: dict[str, ca.SX]
+    frame_rotation: dict[str, ca.SX]
+    frame_jacobian: dict[str, ca.SX]      # 6 x n, LOCAL_WORLD_ALIGNED: (ṗ, ω) = J q̇ in world axes
+    frame_jacobian_dot: dict[str, ca.SX]  # its time derivative along (q, dq)
+    com: ca.SX                     # world position of the centre of mass
+    com_jacobian: ca.SX            # 3 x n, and its time derivative:
+    com_jacobian_dot: ca.SX
+    forward_dynamics: ca.Function  # (q, dq, tau) -> ddq, Pinocchio's aba
+    #: (q, dq, tau, factors) -> ddq of aba with body b's mass, centre of mass and I_com scaled by
+    #: factors[3b:3b + 3] (plant.perturbed's model error; bodies in joint order, fixed links merged)
+    forward_dynamics_scaled: ca.Function
+
+
+def configuration(q: ca.SX, continuous: list[bool]) -> ca.SX:
+    """Pinocchio's configuration of the joint angles/positions q: (cos q_i, sin q_i) for a
+    continuous joint, q_i otherwise (q itself when there is no continuous joint)."""
+    if not any(continuous):
+        return q
+    return ca.vertcat(*[ca.vertcat(ca.cos(q[i]), ca.sin(q[i])) if c else q[i] for i, c in enumerate(continuous)])
+
+
+def _run_bridge(spec: RobotSpec, outdir: Path) -> None:
+    args = [str(bridge_build.bridge_executable()), str(spec.urdf_path.resolve()), str(outdir)]
+    args += [repr(float(v)) for v in spec.gravity]
+    args += [str(len(spec.locked_joints))]
+    for name, value in spec.locked_joints.items():
+        args += [name, repr(float(value))]
+    args += [str(len(spec.frames)), *spec.frames]
+    proc = subprocess.run(args, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise FndgenError(f"{spec.urdf_path}: the Pinocchio bridge failed: {proc.stderr.strip()}")
+
+
+def build(spec: RobotSpec) -> SymbolicDynamics:
+    """Run the bridge for `spec` and return SX expressions of the dynamics."""
+    with tempfile.TemporaryDirectory(prefix="fndgen-bridge-") as tmp:
+        _run_bridge(spec, Path(tmp))
+        load = lambda name: ca.Function.load(str(Path(tmp) / f"{name}.casadi"))  # noqa: E731
+        kin, crba, cor, grav, aba, aba_scaled, com, jac = (load(n) for n in (
+            "kinematics", "crba", "coriolis", "gravity", "aba", "aba_scaled", "com", "jacobians"))
+    n, nq = spec.dof, spec.dof + sum(spec.continuous)
+    if crba.size1_out(0) != n or crba.size1_in(0) != nq:
+        raise FndgenError(f"{spec.urdf_path}: the bridge model has nv = {crba.size1_out(0)}, nq = {crba.size1_in(0)}; "
+                          f"expected {n} and {nq}")
+    q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
+    qc = configuration(q, spec.continuous)
+    placements = kin.call([qc]) if spec.frames else []
+    jacobians = jac.call([qc, dq])
+    tau = ca.SX.sym("tau", n)
+    forward = aba if qc is q else ca.Function("aba", [q, dq, tau], [aba(qc, dq, tau)], ["q", "dq", "tau"], ["ddq"])
+    factors = ca.SX.sym("factors", 3 * n)
+    scaled = aba_scaled if qc is q else ca.Function("aba_scaled", [q, dq, tau, factors],
+                                                    [aba_scaled(qc, dq, tau, factors)],
+                                                    ["q", "dq", "tau", "factors"], ["ddq"])
+    return SymbolicDynamics(
+        q=q, dq=dq, M=crba(qc), C=cor(qc, dq), g=grav(qc),
+        frame_position={f: placements[2 * k] for k, f in enumerate(spec.frames)},
+        frame_rotation={f: placements[2 * k + 1] for k, f in enumerate(spec.frames)},
+        frame_jacobian={f: ca.sparsify(jacobians[2 * k]) for k, f in enumerate(spec.frames)},
+        frame_jacobian_dot={f: ca.sparsify(jacobians[2 * k + 1]) for k, f in enumerate(spec.frames)},
+        com=com(qc), com_jacobian=ca.sparsify(jacobians[-2]), com_jacobian_dot=ca.sparsify(jacobians[-1]),
+        forward_dynamics=forward, forward_dynamics_scaled=scaled,
+    )

@@ -1,0 +1,68 @@
+"""Where the robot files are: the shipped robots/ folder and the URDFs of `example-robot-data`.
+
+A checkout keeps robots/ at the top level; an installed package carries the same files as
+`fndgen/robots` (pyproject.toml maps one onto the other). The suite of real robots
+(robots/suite.yaml) names URDFs inside the `example-robot-data` package (`pip install
+example-robot-data`, a test extra), found through its installed file list, not a fixed path.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+from pathlib import Path
+
+import yaml
+
+from fndgen.errors import FndgenError
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+ROBOT_DATA = "example-robot-data"
+_ROBOT_DATA_ROOT = "share/example-robot-data/robots/"
+
+
+def robots_dir() -> Path:
+    """robots/ of the installed package, else of the checkout this module runs from."""
+    for candidate in (_PACKAGE / "robots", _PACKAGE.parent / "robots"):
+        if (candidate / "planar6" / "tasks.yaml").is_file():
+            return candidate
+    raise FndgenError(f"{_PACKAGE}: the robot files are missing (neither fndgen/robots nor robots/ next to it)")
+
+
+def example_robot_data(relative: str) -> Path:
+    """Absolute path of `relative` under example-robot-data's robots/ folder."""
+    try:
+        dist = importlib.metadata.distribution(ROBOT_DATA)
+    except importlib.metadata.PackageNotFoundError:
+        raise FndgenError(f"{relative}: needs the '{ROBOT_DATA}' package (pip install {ROBOT_DATA})") from None
+    for f in dist.files or ():
+        name = f.as_posix()
+        if name.endswith(_ROBOT_DATA_ROOT + relative):
+            path = Path(dist.locate_file(f))
+            if path.is_file():
+                return path
+    raise FndgenError(f"{relative}: not in the installed {ROBOT_DATA} {dist.version}")
+
+
+def suite() -> dict[str, dict]:
+    """robots/suite.yaml: name -> {urdf: path in example-robot-data, tasks: Path, ...}."""
+    root = robots_dir()
+    entries = yaml.safe_load((root / "suite.yaml").read_text())
+    return {name: {**e, "tasks": root / name / "tasks.yaml"} for name, e in entries.items()}
+
+
+def suite_files(name: str) -> tuple[Path, Path]:
+    """(URDF, tasks.yaml) of one suite robot."""
+    entries = suite()
+    if name not in entries:
+        raise FndgenError(f"unknown suite robot '{name}' (robots/suite.yaml has: {', '.join(entries)})")
+    entry = entries[name]
+    return example_robot_data(entry["urdf"]), entry["tasks"]
+
+
+if __name__ == "__main__":
+    import sys
+
+    try:
+        print(*suite_files(sys.argv[1]) if len(sys.argv) == 2 else sys.exit("usage: python -m fndgen.robot_data NAME"))
+    except FndgenError as e:
+        sys.exit(f"fndgen: error: {e}")

@@ -1,0 +1,216 @@
+"""MuJoCo as a second plant: the same URDF through MuJoCo's own URDF compiler, dynamics and integrator.
+
+Nothing here goes through Pinocchio, casadi or the generated C, so it cross-checks both the generated
+dynamics (M(q), C(q, q̇)q̇ + g(q) of (1)) and the Pinocchio plant of `fndgen.plant`. Joints are mapped
+by name to the controller's order; the base is fixed; gravity is the build's. What MuJoCo would add to
+the rigid body of (1) -- joint limits, contacts, damping and friction loss from the URDF, armature -- is
+switched off, so the two plants model the same system (docs/mujoco.md).
+
+`MuJoCoPlant` has the plant interface of `fndgen.plant` (`accel`, `rk4`, `mass_matrix`, `frame_id`,
+`frame_jacobian`); its `rk4` runs MuJoCo's own integrator (RK4 by default, or Euler / implicit) with
+step h, the torque held as `qfrc_applied`.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+
+from fndgen.errors import FndgenError
+from fndgen.sim.plant import rk4
+from fndgen.sim.scenario import MUJOCO_INTEGRATORS
+from fndgen.sim.scenario import find_urdf
+
+#: Lower bound MuJoCo needs on each body's principal inertias (it refuses zero ones, e.g. planar6's point
+#: masses); each revolute joint of a chain of k bodies sees at most k times this in M(q).
+BOUND_INERTIA = 1e-14
+
+#: The compiler element injected into the URDF: keep the visual shapes (for pictures), keep links behind
+#: fixed joints as bodies of their own (frames for wrenches and markers), take masses and inertias only
+#: from <inertial> (never from shapes) as written (no balancing), mesh paths as given (absolute after
+#: `urdf_text`).
+COMPILER = ('<mujoco><compiler discardvisual="false" fusestatic="false" inertiafromgeom="false" '
+            f'balanceinertia="false" boundinertia="{BOUND_INERTIA:g}" strippath="false"/></mujoco>')
+
+INTEGRATORS = MUJOCO_INTEGRATORS
+
+os.environ.setdefault("MUJOCO_GL", "egl")        # headless offscreen rendering; read when mujoco is imported
+
+
+def _mujoco():
+    try:
+        import mujoco
+    except ImportError:
+        raise FndgenError("the MuJoCo plant needs the mujoco package (pip install 'fndgen[mujoco]')") from None
+    return mujoco
+
+
+def urdf_text(urdf, mesh_dir=None) -> str:
+    """The URDF's text with the compiler element injected and every mesh filename made absolute.
+
+    `package://PKG/rest` is looked up as mesh_dir/rest or mesh_dir/PKG/rest when mesh_dir is given; else in
+    the URDF's nearest enclosing folder named PKG, then as rest and PKG/rest beside the URDF and one folder
+    up (the usual PKG/urdf/, PKG/meshes/ layout). A relative name is relative to mesh_dir, else to the
+    URDF's folder."""
+    urdf = Path(urdf)
+    try:
+        text = urdf.read_text()
+    except OSError as e:
+        raise FndgenError(f"{urdf}: cannot read URDF ({e.strerror})") from None
+    try:
+        root = ElementTree.fromstring(text)
+    except ElementTree.ParseError as e:
+        raise FndgenError(f"{urdf}:{e.position[0]}: malformed URDF XML ({str(e).split(':')[0]})") from None
+    if root.tag != "robot":
+        raise FndgenError(f"{urdf}: not a URDF (root element <{root.tag}>, expected <robot>)")
+    if root.find("mujoco") is not None:
+        raise FndgenError(f"{urdf}: has its own <mujoco> element; fndgen sets MuJoCo's compiler options itself")
+    base = Path(mesh_dir) if mesh_dir is not None else urdf.parent
+
+    def resolve(match):
+        name = match.group(2)
+        if name.startswith("package://"):
+            pkg, _, rest = name[len("package://"):].partition("/")
+            if mesh_dir is not None:
+                candidates = [base / rest, base / pkg / rest]
+            else:
+                candidates = [d / rest for d in urdf.resolve().parents if d.name == pkg][:1]
+                candidates += [d / sub for d in (base, base.parent) for sub in (rest, f"{pkg}/{rest}")]
+        else:
+            candidates = [Path(name) if Path(name).is_absolute() else base / name]
+        found = next((c for c in candidates if c.is_file()), None)
+        if found is None:
+            raise FndgenError(f"{urdf}: mesh {name} not found (looked for {', '.join(map(str, candidates))}; "
+                              f"give --mesh-dir)")
+        return f'{match.group(1)}"{found.resolve()}"'
+
+    text = re.sub(r'(<mesh\b[^>]*?\bfilename\s*=\s*)"([^"]*)"', resolve, text)
+    return re.sub(r"(<robot\b[^>]*>)", lambda m: m.group(1) + COMPILER, text, count=1)
+
+
+def load_model(urdf, manifest, mesh_dir=None):
+    """MuJoCo model of `urdf` for the build `manifest`: joints checked against the build's by name, gravity
+    of the build, limits, contacts, armature, damping and friction loss off."""
+    mujoco = _mujoco()
+    urdf = Path(urdf)
+    if not urdf.is_file():
+        raise FndgenError(f"{urdf}: URDF not found")
+    if manifest.locked_joints:
+        raise FndgenError(f"the MuJoCo plant does not model locked joints (the build locks "
+                          f"{', '.join(manifest.locked_joints)})")
+    try:
+        model = mujoco.MjModel.from_xml_string(urdf_text(urdf, mesh_dir))
+    except ValueError as e:
+        msg = " ".join(str(e).replace("Error: ", "").split())
+        raise FndgenError(f"{urdf}: MuJoCo cannot load it ({msg})") from None
+    free = [model.joint(i).name for i in range(model.njnt)
+            if int(model.jnt_type[i]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))]
+    if free:
+        raise FndgenError(f"{urdf}: MuJoCo made joint(s) {', '.join(free)} with more than one degree of freedom "
+                          f"(fixed base, 1-DOF joints only)")
+    names = {model.joint(i).name for i in range(model.njnt)}
+    want = [j["name"] for j in manifest.joints]
+    if names != set(want):
+        raise FndgenError(f"{urdf}: MuJoCo's joints {sorted(names)} do not match the build's {want}")
+    model.opt.gravity[:] = manifest.gravity
+    dis = mujoco.mjtDisableBit
+    for bit in (dis.mjDSBL_CONTACT, dis.mjDSBL_LIMIT, dis.mjDSBL_FRICTIONLOSS, dis.mjDSBL_EQUALITY,
+                dis.mjDSBL_SPRING, dis.mjDSBL_DAMPER):
+        model.opt.disableflags |= int(bit)
+    model.dof_armature[:] = 0.0
+    model.dof_damping[:] = 0.0
+    model.dof_frictionloss[:] = 0.0
+    model.jnt_stiffness[:] = 0.0
+    return model
+
+
+class MuJoCoPlant:
+    """MuJoCo's rigid body of a URDF in the controller's joint order (plant interface of fndgen.plant)."""
+
+    def __init__(self, urdf, manifest, integrator: str = "rk4", mesh_dir=None, model=None):
+        self.mujoco = _mujoco()
+        if integrator not in INTEGRATORS:
+            raise FndgenError(f"unknown MuJoCo integrator {integrator!r} (known: {', '.join(INTEGRATORS)})")
+        self.urdf = Path(urdf)
+        self.model = model if model is not None else load_model(urdf, manifest, mesh_dir)
+        self.model.opt.integrator = int(getattr(self.mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}"))
+        self.integrator = integrator
+        self.data = self.mujoco.MjData(self.model)
+        self.joint_names = [j["name"] for j in manifest.joints]
+        self.n = len(self.joint_names)
+        joints = [self.model.joint(name) for name in self.joint_names]
+        self.qadr = np.array([int(j.qposadr[0]) for j in joints], int)
+        self.vadr = np.array([int(j.dofadr[0]) for j in joints], int)
+
+    def _set(self, q, dq, tau=None):
+        d = self.data
+        d.qpos[self.qadr], d.qvel[self.vadr] = q, dq
+        d.qfrc_applied[:] = 0.0
+        if tau is not None:
+            d.qfrc_applied[self.vadr] = tau
+
+    def accel(self, q, dq, tau) -> np.ndarray:
+        """q̈ of (1) from MuJoCo's forward dynamics."""
+        self._set(q, dq, tau)
+        self.mujoco.mj_forward(self.model, self.data)
+        return self.data.qacc[self.vadr].copy()
+
+    def mass_matrix(self, q) -> np.ndarray:
+        self._set(q, np.zeros(self.n))
+        self.mujoco.mj_forward(self.model, self.data)
+        full = np.zeros((self.model.nv, self.model.nv))
+        self.mujoco.mj_fullM(self.model, self.data, full)
+        return full[np.ix_(self.vadr, self.vadr)]
+
+    def bias(self, q, dq) -> np.ndarray:
+        """C(q, q̇) q̇ + g(q) (MuJoCo's qfrc_bias)."""
+        self._set(q, dq)
+        self.mujoco.mj_forward(self.model, self.data)
+        return self.data.qfrc_bias[self.vadr].copy()
+
+    def gravity(self, q) -> np.ndarray:
+        return self.bias(q, np.zeros(self.n))
+
+    def rk4(self, q, dq, tau, h, steps):
+        """`steps` steps of length h of MuJoCo's own integrator (`self.integrator`) with tau held."""
+        if callable(tau):      # hold: continuous evaluates the law at every stage: fndgen's RK4 on MuJoCo's q̈
+            return rk4(self.accel, q, dq, tau, h, steps)
+        m, d = self.model, self.data
+        m.opt.timestep = h
+        self._set(q, dq, tau)
+        for _ in range(steps):
+            self.mujoco.mj_step(m, d)
+        return d.qpos[self.qadr].copy(), d.qvel[self.vadr].copy()
+
+    def frame_id(self, frame: str, where: str = "") -> int:
+        """MuJoCo body id of a URDF link (frames of fixed joints are bodies of their own: fusestatic off)."""
+        bid = self.mujoco.mj_name2id(self.model, self.mujoco.mjtObj.mjOBJ_BODY, frame)
+        if bid < 0:
+            raise FndgenError(f"{where + ': ' if where else ''}the MuJoCo plant has no link {frame!r}")
+        return bid
+
+    def frame_jacobian(self, frame_id: int, q) -> np.ndarray:
+        """6 x n Jacobian of the link origin's velocity (linear; angular) in world axes."""
+        m, d = self.model, self.data
+        self._set(q, np.zeros(self.n))
+        self.mujoco.mj_kinematics(m, d)
+        self.mujoco.mj_comPos(m, d)
+        jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        self.mujoco.mj_jac(m, d, jp, jr, d.xpos[frame_id].reshape(3, 1), frame_id)
+        return np.vstack([jp, jr])[:, self.vadr]
+
+
+def scenario_plant(ctrl, sc, urdf=None, integrator: str | None = None, mesh_dir=None) -> MuJoCoPlant:
+    """The MuJoCo plant of scenario `sc`: its URDF (or model_error.plant_urdf), integrator `integrator`
+    (default the scenario's plant.integrator); per-body scaled model error is a Pinocchio-plant feature."""
+
+    me = sc.model_error
+    if me is not None and me.plant_urdf is None and me.scale > 0:
+        raise FndgenError(f"{sc.where}: model_error.scale perturbs the Pinocchio plant's bodies; with the MuJoCo "
+                          f"plant give model_error.plant_urdf")
+    path = me.plant_urdf if me is not None and me.plant_urdf is not None else find_urdf(sc, urdf)
+    return MuJoCoPlant(path, ctrl.manifest, integrator=integrator or sc.plant_integrator, mesh_dir=mesh_dir)

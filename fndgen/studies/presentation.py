@@ -1,0 +1,57 @@
+"""Figure and table helpers shared by the reports (`fndgen.report`, `fndgen.experiments`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fndgen.controllers import TABLE_I
+
+
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def ordered(results: dict) -> list:
+    """The runs of `results` (controller -> SimResult), Table I's controllers first in the paper's order."""
+    return [results[c] for c in TABLE_I if c in results] + [r for c, r in results.items() if c not in TABLE_I]
+
+
+def stacked(results: dict, png, series, ylabels: list[str], title: str, row_height: float,
+            mark_stops: bool = False) -> None:
+    """One subplot per row (task, coordinate or joint), one line per controller, legend once;
+    series(r, i) -> y. mark_stops: a cross at the last sample of a run that ended early (e-stop or
+    divergence)."""
+    plt = pyplot()
+    rs = ordered(results)
+    fig, axes = plt.subplots(len(ylabels), 1, figsize=(7, row_height * len(ylabels) + 0.8), sharex=True)
+    axes = np.atleast_1d(axes)
+    for i, (ax, ylabel) in enumerate(zip(axes, ylabels)):
+        for r in rs:
+            y = series(r, i)
+            (line,) = ax.plot(r.t, y, label=r.label)
+            if mark_stops and r.ended_early and len(r.t):
+                ax.plot(r.t[-1], y[-1], "x", color=line.get_color(), ms=7, mew=2)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=len(rs))
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def short(v) -> str:
+    """Three significant digits, '–' for None or a non-finite value."""
+    return "–" if v is None or not np.isfinite(v) else f"{v:.3g}"
+
+
+def cell(text: str) -> str:
+    """`text` for a Markdown table cell: '|' (as in a stop reason "|dq| of r7 > ...") escaped."""
+    return text.replace("|", "\\|")

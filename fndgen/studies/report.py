@@ -1,0 +1,442 @@
+"""Figures, tables and the `fndgen simulate` / `fndgen paper` reports (paper Sec. V).
+
+Every number written here is computed from the simulation results passed in; nothing is copied
+from the paper.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fndgen.model import robot_data
+from fndgen.sim import scenario
+from fndgen.sim import loop as sim
+from fndgen.controllers import LABELS, TABLE_I as ORDER
+from fndgen.errors import FndgenError
+from fndgen.studies.metrics import settling_times
+from fndgen.studies.presentation import cell, ordered, pyplot, short, stacked
+from fndgen.studies.analysis import plot_scaling, scaling_sweep
+from fndgen.build.pipeline import build
+from fndgen.runtime.controller import Controller
+from fndgen.studies import experiments as exps
+from fndgen.studies import maps
+from fndgen.studies.analysis import CONTROLLERS
+
+
+def _force_unit(joint: dict) -> str:
+    return "N" if joint.get("unit") == "m" or joint.get("type") == "prismatic" else "Nm"
+
+
+# ============================================================================ figures
+def plot_storage(results: dict, png, title: str = "") -> None:
+    """Per-task storage V_i of (30): one subplot per task, one line per controller (Figs. 6, 9)."""
+    tasks = ordered(results)[0].task_names
+    stacked(results, png, lambda r, i: r.V[:, i], [f"V_{name} [J]" for name in tasks],
+             title or "Storage functions per task (30)", 1.8)
+
+
+def plot_errors(results: dict, png, units=None, title: str = "") -> None:
+    """Task errors x~ = x - x_d per coordinate, one line per controller (Fig. 7)."""
+    coords = ordered(results)[0].coord_names
+    units = units or [""] * len(coords)
+    stacked(results, png, lambda r, i: r.e[:, i],
+             [f"{name} error [{u}]" if u else f"{name} error" for name, u in zip(coords, units)],
+             title or "Task-space errors", 1.6)
+
+
+def plot_scaling_time(results: dict, png, title: str = "") -> None:
+    """max |element| of the n x n feedback scaling matrix over time (Figs. 8, 10)."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for r in ordered(results):
+        ax.plot(r.t, r.S_max, label=r.label)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("max |S_jk|")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title or "Feedback scaling matrix, max |element|", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def plot_torques(results: dict, png, joints=None, title: str = "") -> None:
+    """Commanded joint forces/torques, one subplot per joint."""
+    names = ordered(results)[0].joint_names
+    joints = joints or [{} for _ in names]
+    stacked(results, png, lambda r, j: r.tau[:, j],
+             [f"τ_{name} [{_force_unit(joint)}]" for name, joint in zip(names, joints)],
+             title or "Commanded joint forces and torques", 1.6)
+
+
+# ============================================================================ tables
+def _fmt(v: float, digits: int = 1) -> str:
+    return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}f}"
+
+
+def torque_table(results: dict, joints: list[dict]) -> str:
+    """Table III layout: one row per controller, max |τ_j| per joint."""
+    head = [f"J{j + 1} [{_force_unit(jt)}]" for j, jt in enumerate(joints)]
+    lines = ["| Controller | " + " | ".join(head) + " | note |", "|---|" + "---:|" * len(head) + "---|"]
+    for r in ordered(results):
+        lines.append(f"| {r.label} | " + " | ".join(_fmt(v) for v in r.max_abs_tau()) + f" | {cell(r.stop_note)} |")
+    return "\n".join(lines)
+
+
+def scaling_table(results: dict) -> str:
+    """max over time of max |S_jk|, and its value at t = 0."""
+    lines = ["| Controller | max \\|S_jk\\| at t = 0 | max \\|S_jk\\| over the run |", "|---|---:|---:|"]
+    for r in ordered(results):
+        lines.append(f"| {r.label} | {_fmt(r.S_max[0], 3)} | {_fmt(np.nanmax(r.S_max), 3)} |")
+    return "\n".join(lines)
+
+
+def settling_table(results: dict, fraction: float = 0.01) -> str:
+    rs = ordered(results)
+    names = rs[0].task_names
+    lines = ["| Controller | " + " | ".join(f"{n} [s]" for n in names) + " |", "|---|" + "---:|" * len(names)]
+    for r in rs:
+        lines.append(f"| {r.label} | " + " | ".join(_fmt(v, 3) for v in settling_times(r, fraction)) + " |")
+    return "\n".join(lines)
+
+
+def error_table(results: dict) -> str:
+    """Per task: max |x~_i| over the run and at the end."""
+    rs = ordered(results)
+    names = rs[0].task_names
+    lines = ["| Controller | " + " | ".join(f"{n} max / final" for n in names) + " |",
+             "|---|" + "---:|" * len(names)]
+    for r in rs:
+        cells = []
+        for i in range(len(names)):
+            e = r.task_error(i)
+            cells.append(f"{short(np.max(e))} / {short(e[-1])}")
+        lines.append(f"| {r.label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+# ============================================================================ simulate
+def write_simulation(ctrl, results: dict, out, title: str = "", description: str = "") -> str:
+    """NPZ/CSV per controller, the four figures and summary.md into `out`; returns the summary text."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for r in results.values():
+        r.save(out)
+    units = [u for t in ctrl.manifest.tasks for u in t.get("units", [""] * t["dim"])]
+    joints = ctrl.manifest.joints
+    any_r = next(iter(results.values()))
+    name = any_r.scenario
+    plot_storage(results, out / "storage.png", f"{title or name}: storage functions per task (30)")
+    plot_errors(results, out / "errors.png", units, f"{title or name}: task-space errors")
+    plot_scaling_time(results, out / "scaling.png", f"{title or name}: max |S_jk| of the feedback scaling matrix")
+    plot_torques(results, out / "torques.png", joints, f"{title or name}: joint forces/torques")
+    text = "\n".join([
+        f"# {title or name}",
+        "",
+        *([description, ""] if description else []),
+        f"Control period {any_r.control_period * 1e3:g} ms ({any_r.hold}), RK4 with {any_r.substeps} substeps, "
+        f"duration {any_r.t[-1] if len(any_r.t) else 0:.3f} s.",
+        "",
+        "## Maximum absolute joint force/torque commands",
+        "",
+        torque_table(results, joints),
+        "",
+        "## Feedback scaling matrix",
+        "",
+        scaling_table(results),
+        "",
+        "## Task errors (norm per task)",
+        "",
+        error_table(results),
+        "",
+        "Figures: storage.png, errors.png, scaling.png, torques.png.",
+        "",
+    ])
+    (out / "summary.md").write_text(text)
+    return text
+
+
+# ============================================================================ paper
+def coupling_runs(ctrl, sc: scenario.Scenario, steps: dict, duration: float = 2.0, hold: str = "zoh",
+                  controllers=ORDER, progress=False) -> dict:
+    """For each task i (key of `steps`, value = the step x_d - x(q_d0) in that task only) and controller:
+    max over time of |x~_j| for every other task j (j != i); nan on the diagonal."""
+    plant = sim.scenario_plant(ctrl, sc)
+    names = ctrl.task_names
+    out = {}
+    for c in controllers:
+        M = np.full((len(names), len(names)), np.nan)
+        for i, task in enumerate(names):
+            if task not in steps:
+                continue
+            v = scenario.step_variant(sc, task, steps[task]).with_(duration=duration)
+            r = sim.simulate(ctrl, v, c, plant=plant, hold=hold, substeps=1 if hold == "continuous" else None,
+                             progress=progress)
+            for j in range(len(names)):
+                if j != i:
+                    M[i, j] = np.max(r.task_error(j)) if not r.diverged else np.inf
+        out[c] = M
+    return out
+
+
+def coupling_summary(coupling: dict, names: list[str]) -> str:
+    """Rows: controller; columns: step in task i -> max cross-task error; plus upward/downward maxima."""
+    lines = ["| Controller | " + " | ".join(f"step in {n}" for n in names)
+             + " | max in higher-priority tasks | max in lower-priority tasks |",
+             "|---|" + "---:|" * (len(names) + 2)]
+    for c in ORDER:
+        if c not in coupling:
+            continue
+        M = coupling[c]
+        up, down = _upward(M), _downward(M)
+        lines.append(f"| {LABELS[c]} | " + " | ".join(short(np.nanmax(M[i])) if np.any(np.isfinite(M[i])) else "–"
+                                                        for i in range(len(names)))
+                     + f" | {short(up)} | {short(down)} |")
+    return "\n".join(lines)
+
+
+def _upward(M):
+    """max error in tasks j < i (higher priority) for steps in task i."""
+    vals = [M[i, j] for i in range(len(M)) for j in range(i) if not np.isnan(M[i, j])]
+    return max(vals) if vals else math.nan
+
+
+def _downward(M):
+    """max error in tasks j > i (lower priority) for steps in task i."""
+    vals = [M[i, j] for i in range(len(M)) for j in range(i + 1, len(M)) if not np.isnan(M[i, j])]
+    return max(vals) if vals else math.nan
+
+
+def _matrix_table(M, names) -> str:
+    lines = ["| step in \\ error of | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
+    for i, n in enumerate(names):
+        lines.append(f"| {n} | " + " | ".join("–" if np.isnan(M[i, j]) else short(M[i, j]) for j in range(len(names)))
+                     + " |")
+    return "\n".join(lines)
+
+
+def _f4(v: float) -> str:
+    """4 decimals, without the sign of a value that rounds to zero."""
+    text = f"{v:.4f}"
+    return "0.0000" if float(text) == 0 else text
+
+
+def _blocks(ctrl, Omega_d) -> list[str]:
+    out = []
+    for t, s in zip(ctrl.manifest.tasks, ctrl.task_slices):
+        B = Omega_d[s, s]
+        unit = "kg" if t["type"] in ("position",) or (t["type"] == "joint" and t["units"] == ["m"]) else "kg m²"
+        if B.shape == (1, 1):
+            out.append(f"| {t['name']} | {t.get('description', '')} | {_f4(B[0, 0])} {unit} |")
+        else:
+            rows = "; ".join(" ".join(_f4(v) for v in row) for row in B)
+            out.append(f"| {t['name']} | {t.get('description', '')} | [{rows}] {unit} |")
+    return out
+
+
+def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = None, scenarios=None,
+          robot_dir=None, quiet: bool = False, experiments: bool = True, stability_maps: bool = True,
+          grids: dict | None = None) -> str:
+    """`fndgen paper`: build planar6, run Sims #1-#3 (and, with `experiments`, the Section VI experiments on
+    upper17: fndgen.experiments; with `stability_maps`, the maps of fndgen.maps on `grids`, default
+    maps.GRIDS: planar6 Sim #2, and upper17 Exp. #1 with the experiments), write README.md with figures
+    and tables."""
+
+    out = Path(out)
+    robot_dir = Path(robot_dir) if robot_dir else robot_data.robots_dir() / "planar6"
+    scenarios = Path(scenarios) if scenarios else robot_dir / "scenarios"
+    urdf, tasks = robot_dir / "planar6.urdf", robot_dir / "tasks.yaml"
+    for p in (urdf, tasks, scenarios / "sim1_tracking.yaml", scenarios / "sim2_regulation.yaml"):
+        if not p.is_file():
+            raise FndgenError(f"{p}: not found (fndgen paper needs the planar6 robot and its scenarios)")
+    if progress is None:
+        progress = sys.stderr.isatty()
+
+    def say(msg):
+        if not quiet:
+            print(f"fndgen: {msg}", file=sys.stderr, flush=True)
+
+    start = time.monotonic()
+    out.mkdir(parents=True, exist_ok=True)
+    build(urdf, tasks, out / "build", quiet=quiet)
+    ctrl = Controller(out / "build")
+    names = ctrl.task_names
+    sims = {}
+    for key, title in (("sim1_tracking", "Simulation #1 (tracking)"), ("sim2_regulation", "Simulation #2 (regulation)")):
+        sc = scenario.Scenario.load(scenarios / f"{key}.yaml")
+        say(f"{title}: {', '.join(ORDER)} ({time.monotonic() - start:.0f} s)")
+        res = sim.run_all(ctrl, sc, ORDER, progress=progress)
+        write_simulation(ctrl, res, out / key, title, sc.description)
+        sims[key] = (sc, res, title)
+    conv = sim.convergence_check(ctrl, sims["sim2_regulation"][0], "fnd")
+
+    # coupling: one-task steps with the Sim #2 gains and the Sim #2 step size of that task
+    sc2 = sims["sim2_regulation"][0]
+    st2 = scenario.resolve(ctrl, sc2)
+    steps = {n: st2.offset[s] for n, s in zip(names, ctrl.task_slices)}
+    say(f"coupling: one-task steps, zero-order hold ({time.monotonic() - start:.0f} s)")
+    coupling = coupling_runs(ctrl, sc2, steps, duration=2.0, hold="zoh")
+    say(f"coupling: steps in {names[0]} and {names[-1]}, continuous-time law ({time.monotonic() - start:.0f} s)")
+    coupling_ct = coupling_runs(ctrl, sc2, {names[0]: steps[names[0]], names[-1]: steps[names[-1]]},
+                                duration=2.0, hold="continuous")
+
+    say(f"Simulation #3: {samples} random configurations ({time.monotonic() - start:.0f} s)")
+    sweep = scaling_sweep(ctrl, samples=samples, seed=seed, progress=progress)
+    plot_scaling(sweep, out / "sim3_scaling.png")
+
+    Omega, Omega_d = ctrl.inertia(np.array(ctrl.manifest.q0))
+    section6 = ""
+    if experiments:
+
+        section6 = exps.section(out, robot_dir.parent / "upper17", build,
+                                lambda m: say(f"{m} ({time.monotonic() - start:.0f} s)"), progress)
+    if stability_maps:
+        section6 += "\n" + _stability_maps(out, ctrl, sc2, robot_dir, experiments, sweep, samples, grids or {},
+                                           lambda m: say(f"{m} ({time.monotonic() - start:.0f} s)"))
+    text = _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samples, seed,
+                   time.monotonic() - start) + ("\n" + section6 if section6 else "")
+    (out / "README.md").write_text(text)
+    say(f"wrote {out / 'README.md'} ({time.monotonic() - start:.0f} s)")
+    return text
+
+
+def _stability_maps(out, ctrl, sc2, robot_dir, experiments, sim3, samples, grids, say) -> str:
+    """Stability maps of planar6 Sim #2 and (with the experiments' build) upper17 Exp. #1 (fndgen.maps)."""
+
+    folder = out / "stability_maps"
+    say("stability map: planar6, Sim #2")
+    smax = {c: float(sim3["max"][c][0]) for c in ORDER}
+    found = {"planar6": ("planar6, Sim #2 (regulation)", maps.run(ctrl, sc2, grids.get("planar6", maps.GRIDS["planar6"]),
+                                                                 folder, "planar6_sim2"),
+                         "stability_maps/planar6_sim2.png", smax,
+                         f"(Sim #3, σ_min(J) ≥ {sim3['thresholds'][0]:g})")}
+    if experiments:
+        say("stability map: upper17, Exp. #1")
+        up = Controller(exps.build_folder(out, "table_iv"))
+        sc1 = scenario.Scenario.load(robot_dir.parent / "upper17" / "scenarios" / f"{exps.EXP1}.yaml")
+        q1 = scenario.resolve(up, sc1).q_init
+        found["upper17"] = ("upper17, Exp. #1 (tracking, Table IV gains)",
+                            maps.run(up, sc1, grids.get("upper17", maps.GRIDS["upper17"]), folder, "upper17_exp1"),
+                            "stability_maps/upper17_exp1.png", maps.scaling_at(up, q1), "at Exp. #1's q(0)")
+    return maps.section(found, sim3, samples)
+
+
+def _sweep_table(sweep: dict) -> str:
+
+    lines = ["| σ_min ≥ | valid | " + " | ".join(f"max {LABELS[c]}" for c in CONTROLLERS)
+             + " | " + " | ".join(f"median {LABELS[c]}" for c in CONTROLLERS) + " |",
+             "|---:|---:|" + "---:|" * (2 * len(CONTROLLERS))]
+    for i, t in enumerate(sweep["thresholds"]):
+        lines.append(f"| {t:g} | {sweep['valid'][i]} | "
+                     + " | ".join(short(sweep["max"][c][i]) for c in CONTROLLERS) + " | "
+                     + " | ".join(short(sweep["median"][c][i]) for c in CONTROLLERS) + " |")
+    return "\n".join(lines)
+
+
+def _rank(values: dict) -> str:
+    items = sorted(values.items(), key=lambda kv: kv[1])
+    return " ≤ ".join(f"{LABELS[c]} ({v:.4g})" for c, v in items)
+
+
+def _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samples, seed, seconds) -> str:
+    names = ctrl.task_names
+    sc1, res1, _ = sims["sim1_tracking"]
+    sc2, res2, _ = sims["sim2_regulation"]
+    joints = ctrl.manifest.joints
+    L = []
+    L += ["# FND control on the planar 6-DOF robot: Simulations #1–#3 (paper Sec. V)", "",
+          "Generated by `fndgen paper`. All numbers below were computed in this run "
+          f"({seconds:.0f} s); none are copied from the paper.", "",
+          "Set-up: the generated C controllers, sampled at "
+          f"{1 / sc2.control_period:g} Hz with zero-order hold; the plant is numeric Pinocchio forward dynamics "
+          f"(aba) of the URDF, RK4 with {sc2.substeps} substeps per control period. RK4 convergence "
+          f"(Sim #2, FND, {conv['substeps'][0]} vs {conv['substeps'][1]} substeps): max |Δq|, |Δq̇| = "
+          f"{conv['max_state_diff']:.2g}. Scenario files: `robots/planar6/scenarios/`; format: "
+          "`docs/scenarios.md`. Orientation errors are wrapped to (−π, π].", ""]
+
+    # natural inertias
+    L += ["## Natural inertias Ω_d(t0) at q_d(0) (19)", "",
+          "Diagonal blocks Ω_ii of Ω = J⁻ᵀMJ⁻¹ at q_d(0) = (0, (1, −1, −1, −1, −1)·π/4). Inverse dynamics #1 "
+          "replaces each by the identity: a block below 1 is scaled up (slower response), above 1 scaled down "
+          "(faster).", "", "| task | description | Ω_ii(q_d(0)) |", "|---|---|---|"]
+    L += _blocks(ctrl, Omega_d)
+    scalar = {n: Omega_d[s, s][0, 0] for n, s in zip(names, ctrl.task_slices) if s.stop - s.start == 1}
+    up = [n for n, v in scalar.items() if v < 1]
+    down = [n for n, v in scalar.items() if v > 1]
+    L += ["", f"Scaled up by inverse dynamics #1 (Ω_ii < 1): {', '.join(up) or 'none'}; "
+          f"scaled down (Ω_ii > 1): {', '.join(down) or 'none'}.", ""]
+
+    for key, (sc, res, title) in sims.items():
+        L += [f"## {title}", "", sc.description, "",
+              f"![storage]({key}/storage.png)", "", f"![errors]({key}/errors.png)", "",
+              f"![scaling]({key}/scaling.png)", "", f"![torques]({key}/torques.png)", "",
+              "Maximum absolute joint force/torque commands"
+              + (" (Table III layout)" if key == "sim2_regulation" else "") + ":", "",
+              torque_table(res, joints), "", "Feedback scaling matrix, max |element|:", "", scaling_table(res), "",
+              "Task errors (Euclidean norm per task, max over the run / final):", "", error_table(res), ""]
+        if key == "sim2_regulation":
+            L += ["Time after which V_i stays below 1 % of its maximum:", "", settling_table(res), ""]
+        L += [f"Data: `{key}/*.npz`, `{key}/*.csv`, `{key}/summary.md`.", ""]
+
+    # coupling
+    step_txt = ", ".join(f"{n}: {np.array2string(np.asarray(v), precision=4)}" for n, v in steps.items())
+    L += ["## Decoupling: one-task steps", "",
+          "Each run starts at rest in q_d(0) with a step in ONE task only (Sim #2 gains, the Sim #2 step size of "
+          f"that task: {step_txt}), so every other task starts at zero error; the table gives the largest error "
+          "(Euclidean norm, m or rad) reached by any other task within 2 s. Higher priority = smaller task index "
+          "(T1 highest, as in the nullspace controller).", "",
+          "Zero-order hold at the control rate (as in Sims #1, #2):", "", coupling_summary(coupling, names), ""]
+    for c in ORDER:
+        L += [f"<details><summary>{LABELS[c]}: per-task matrix</summary>", "", _matrix_table(coupling[c], names),
+              "", "</details>", ""]
+    L += ["Continuous-time law (evaluated at every RK4 stage, no sampling) for steps in "
+          f"{names[0]} and {names[-1]}:", "", coupling_summary(coupling_ct, names), ""]
+
+    # factual comparison
+    cross = {c: np.nanmax(np.where(np.isinf(M), np.nan, M)) for c, M in coupling.items()}
+    cross_ct = {c: np.nanmax(M) for c, M in coupling_ct.items()}
+    step_mag = min(np.linalg.norm(v) for v in steps.values())
+    dec_ct = [c for c in ORDER if cross_ct[c] < 1e-6]
+    up_ct = {c: _upward(M) for c, M in coupling_ct.items()}
+    down_ct = {c: _downward(M) for c, M in coupling_ct.items()}
+    top_down = [c for c in ORDER if c not in dec_ct and up_ct[c] < 1e-6 <= down_ct[c]]
+    coupled = [c for c in ORDER if c not in dec_ct and c not in top_down]
+    smax = {key: {c: float(np.nanmax(r.S_max)) for c, r in res.items()} for key, (_, res, _) in sims.items()}
+    i01 = sweep["thresholds"].index(0.1) if 0.1 in sweep["thresholds"] else None
+    L += ["## Comparison (from the numbers above)", ""]
+    L += [f"- **Decoupling.** With the continuous-time law, a step in {names[0]} or {names[-1]} leaves every other "
+          f"task below 1e-6 for: {', '.join(LABELS[c] for c in dec_ct) or 'none'} (max cross-task error "
+          + ", ".join(f"{LABELS[c]} {short(cross_ct[c])}" for c in dec_ct) + ")."
+          + (f" {', '.join(LABELS[c] for c in top_down)}: steps disturb only lower-priority tasks "
+             f"(max in higher-priority tasks " + ", ".join(short(up_ct[c]) for c in top_down)
+             + ", in lower-priority tasks " + ", ".join(short(down_ct[c]) for c in top_down) + ")." if top_down else "")
+          + (f" Coupled in both directions: {', '.join(LABELS[c] for c in coupled)} (max cross-task error "
+             + ", ".join(short(cross_ct[c]) for c in coupled) + ")." if coupled else ""),
+          f"- **Sampling.** With the 1 kHz zero-order hold the decoupled laws show small residual cross-task errors "
+          "(max over all one-task steps: " + ", ".join(f"{LABELS[c]} {short(cross[c])}" for c in ORDER)
+          + f"; the smallest step is {short(step_mag)}). For the steps rerun with the continuous-time law "
+          f"({names[0]}, {names[-1]}) they drop to "
+          + ", ".join(f"{LABELS[c]} {short(cross_ct[c])}" for c in dec_ct)
+          + ", so they come from the sampling, not from the law.",
+          f"- **Feedback scaling (Sims #1, #2).** max over time of max |S_jk|: Sim #1: {_rank(smax['sim1_tracking'])}; "
+          f"Sim #2: {_rank(smax['sim2_regulation'])}.",
+          f"- **Feedback scaling (Sim #3, {samples} samples, seed {seed}).** max |S_jk| over all configurations "
+          f"with σ_min(J) ≥ {sweep['thresholds'][0]:g} ({sweep['valid'][0]} valid): "
+          + _rank({c: sweep["max"][c][0] for c in ORDER})
+          + (f"; with σ_min(J) ≥ 0.1 ({sweep['valid'][i01]} valid): "
+             + _rank({c: sweep["max"][c][i01] for c in ORDER}) if i01 is not None else "") + ".",
+          "- **Joint torques (Sim #2).** max |τ| over all joints: "
+          + _rank({c: float(np.max(r.max_abs_tau())) for c, r in res2.items()}) + ".",
+          ""]
+    div = [f"{LABELS[c]} in {key} at t = {r.t_diverged:.3f} s ({r.reason})" for key, (_, res, _) in sims.items()
+           for c, r in res.items() if r.diverged]
+    if div:
+        L += ["Diverged runs: " + "; ".join(div) + ".", ""]
+    L += [f"## Simulation #3: feedback scaling over {samples} random configurations (Fig. 11)", "",
+          "![sim3](sim3_scaling.png)", "", _sweep_table(sweep), ""]
+    return "\n".join(L)

@@ -1,0 +1,208 @@
+"""`fndgen check` against the numeric reference: σ_min(J(q0)), Ω_ii(q0), closed-loop modes, warnings, exit codes."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, expect_error, robot_files, run_cli, tasks_text
+
+
+def check_json(urdf, tasks):
+    result = run_cli("check", urdf, tasks, "--json")
+    return result, json.loads(result.stdout)
+
+
+@pytest.mark.parametrize("robot", ["planar6", "lwr7"])
+def test_report_matches_the_reference_at_q0(robot, reference):
+    result, rep = check_json(*robot_files(robot))
+    assert result.returncode == 0, result.stderr
+    ref = reference(robot)
+    Q = ref.quantities(ref.q0, np.zeros(ref.n))
+    s = np.linalg.svd(Q["J"], compute_uv=False)
+    assert rep["ok"] and rep["dof"] == ref.n == rep["task_dims"]
+    assert rep["sigma_min"] == pytest.approx(s[-1], rel=1e-9)
+    assert rep["sigma_max"] == pytest.approx(s[0], rel=1e-9)
+    assert [t["name"] for t in rep["tasks"]] == [t["name"] for t in ref.tasks]
+    assert [(t["start"], t["stop"]) for t in rep["tasks"]] == [(sl.start, sl.stop) for sl in ref.slices]
+    assert [j["name"] for j in rep["joints"]] == list(ref.model.names)[1:]
+    for b, sl in zip(rep["blocks"], ref.slices):
+        Om, K, D = Q["Omega"][sl, sl], ref.K[sl, sl], ref.D[sl, sl]
+        np.testing.assert_allclose(b["Omega"], Om, rtol=1e-8, atol=1e-12)
+        np.testing.assert_allclose(sorted(b["omega_n"]), np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(Om, K)).real)),
+                                   rtol=1e-8)
+        lams = [complex(*v) for v in b["eigenvalues"]]
+        assert len(lams) == 2 * K.shape[0]
+        for lam in lams:  # each is a root of det(Ω λ² + D λ + K)
+            P = Om * lam ** 2 + D * lam + K
+            assert abs(np.linalg.det(P)) <= 1e-9 * np.linalg.norm(P) ** K.shape[0] + 1e-12 * abs(lam) ** (2 * K.shape[0])
+        if K.shape[0] == 1:
+            assert b["zeta"][0] == pytest.approx(D[0, 0] / (2 * np.sqrt(K[0, 0] * Om[0, 0])), rel=1e-9)
+        # the suggested D gives every closed-loop mode the suggested damping ratio
+        Dz = np.array(b["D_for_zeta"])
+        A = np.block([[np.zeros_like(K), np.eye(len(K))], [-np.linalg.solve(Om, K), -np.linalg.solve(Om, Dz)]])
+        ev = np.linalg.eigvals(A)
+        np.testing.assert_allclose(-ev.real / np.abs(ev), 0.7, rtol=1e-6)
+        # the inertia-shaped gains put every mode at the slowest natural frequency with ratio 0.7
+        shaped = b["inertia_shaped"]
+        Ks, Ds = np.array(shaped["K"]), np.array(shaped["D"])
+        A = np.block([[np.zeros_like(K), np.eye(len(K))], [-np.linalg.solve(Om, Ks), -np.linalg.solve(Om, Ds)]])
+        ev = np.linalg.eigvals(A)
+        np.testing.assert_allclose(np.abs(ev), shaped["omega_n"], rtol=1e-6)
+        np.testing.assert_allclose(-ev.real / np.abs(ev), 0.7, rtol=1e-6)
+        A = np.block([[np.zeros_like(K), np.eye(len(K))], [-np.linalg.solve(Om, K), -np.linalg.solve(Om, D)]])
+        too_fast = np.abs(np.linalg.eigvals(A)).max() * 1e-3 > 0.5
+        assert too_fast == any(f"task '{b['task']}': fastest closed-loop pole" in w for w in rep["warnings"])
+    if robot == "lwr7":  # its wrist's tool-axis roll has a tiny inertia: the scalar orientation D is too much
+        assert any("task 'T2': fastest closed-loop pole" in w for w in rep["warnings"])
+    for e, x in zip(rep["euler"], ref.pitches(Q["x"])):
+        assert e["pitch"] == pytest.approx(x, abs=1e-12)
+
+
+def test_human_readable_report_names_everything():
+    result = run_cli("check", *robot_files("lwr7"))
+    assert result.returncode == 0, result.stderr
+    out = result.stdout
+    for word in ("joints", "a1", "revolute", "T1", "position", "euler_xyz", "0:3", "6:7", "sigma_min(J)",
+                 "omega_n", "zeta", "Euler pitch of T2", "a build would succeed"):
+        assert word in out, word
+
+
+def test_singular_q0_fails_like_the_build_and_suggests_a_regular_configuration(tmp_path, reference):
+    urdf, _ = robot_files("planar6")
+    tasks = tmp_path / "t.yaml"
+    tasks.write_text(tasks_text(**{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
+                                   "-0.7853981633974483, -0.7853981633974483]": "q0: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"}))
+    line = expect_error(run_cli("check", urdf, tasks), "singular at q0", "T1")
+    build_line = expect_error(run_cli("build", urdf, tasks, "-o", tmp_path / "out", "-q"))
+    assert line == build_line
+    assert not (tmp_path / "out").exists()
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 2 and not rep["ok"] and rep["errors"] == [line.removeprefix("fndgen: error: ")]
+    q = np.array(rep["suggested_q0"])
+    ref = reference("planar6")
+    lo, hi = ref.model.lowerPositionLimit, ref.model.upperPositionLimit
+    assert np.all(lo <= q) and np.all(q <= hi)
+    _, J, _, _ = ref.tasks_full(q, np.zeros(ref.n))
+    assert np.linalg.svd(J, compute_uv=False)[-1] >= 0.05
+    assert any("a configuration with sigma_min >= 0.05 near it is q0: [" in w for w in rep["warnings"])
+    # the suggestion is a valid q0: check passes with it
+    tasks.write_text(tasks_text(**{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
+                                   "-0.7853981633974483, -0.7853981633974483]": f"q0: {q.tolist()}"}))
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 0 and rep["ok"] and rep["sigma_min"] >= 0.05
+
+
+def test_warnings_for_pitch_damping_and_limits(tmp_path, reference):
+    urdf, tasks = robot_files("lwr7")
+    ref = reference("lwr7")
+    rng = np.random.default_rng(3)
+    lo, hi = ref.model.lowerPositionLimit, ref.model.upperPositionLimit
+    while True:  # a regular q0 whose Euler pitch is near gimbal lock
+        q = rng.uniform(0.9 * lo, 0.9 * hi)
+        q[6] = hi[6]
+        x, J, _, _ = ref.tasks_full(q, np.zeros(ref.n))
+        if 1.3 < abs(ref.pitches(x)[0]) < 1.5 and np.linalg.svd(J, compute_uv=False)[-1] > 0.01:
+            break
+    text = tasks.read_text()
+    start = text.index("q0:")
+    text = text[:start] + f"q0: {q.tolist()}\n" + text[text.index("\n", start) + 1:]
+    assert "D: 10.0" in text
+    bad = tmp_path / "t.yaml"
+    bad.write_text(text.replace("D: 10.0", "D: 0.1", 1))
+    result, rep = check_json(urdf, bad)
+    assert result.returncode == 0, result.stderr
+    w = " | ".join(rep["warnings"])
+    assert "task 'T2': Euler pitch at q0" in w
+    assert rep["euler"][0]["pitch"] == pytest.approx(ref.pitches(ref.tasks_full(q, np.zeros(ref.n))[0])[0], abs=1e-12)
+    assert "task 'T2': damping ratio" in w and "gives 0.7 in every mode" in w
+    assert "joint 'a7'" in w and "from a limit" in w
+
+
+def test_check_compiles_nothing(monkeypatch, capsys):
+    from fndgen.build import check
+    from fndgen.codegen import controller as codegen
+    from fndgen import toolchain
+
+    def fail(*a, **k):
+        raise AssertionError("check compiled C")
+
+    monkeypatch.setattr(toolchain.Artefact, "build", fail)
+    monkeypatch.setattr(codegen, "generate", fail)
+    report = check.run(*robot_files("planar6"), as_json=True)
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(report))
+
+
+def test_input_errors_are_the_builds(tmp_path):
+    urdf, _ = robot_files("planar6")
+    bad = tmp_path / "t.yaml"
+    bad.write_text(tasks_text(**{"joints: [j3]": "joints: [j9]"}))
+    line = expect_error(run_cli("check", urdf, bad), "unknown joint 'j9'")
+    assert line == expect_error(run_cli("build", urdf, bad, "-o", tmp_path / "o", "-q"))
+    result = run_cli("check", urdf, bad, "--json")
+    assert result.returncode == 2 and json.loads(result.stdout) == {"ok": False, "errors": [line[len("fndgen: error: "):]],
+                                                                    "warnings": []}
+
+
+CONT6 = ROOT / "tests" / "robots" / "cont6"
+LOCK_Q0 = "q0: [0.0, 0.3, 0.8, 0.0, 1.5707963267948966, 0.0]"   # wrist's euler_zyx pitch at π/2
+
+
+def test_euler_pitch_singularity_at_q0_is_reported_and_a_nearby_q0_suggested(tmp_path):
+    from reference import Reference
+
+    urdf, tasks = CONT6 / "cont6.urdf", tmp_path / "t.yaml"
+    tasks.write_text((CONT6 / "com.yaml").read_text().replace("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]", LOCK_Q0))
+    line = expect_error(run_cli("check", urdf, tasks), "task 'wrist': the Euler pitch at q0 is 1.5708 rad")
+    assert line == expect_error(run_cli("build", urdf, tasks, "-o", tmp_path / "out", "-q"))
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 2 and rep["errors"] == [line.removeprefix("fndgen: error: ")]
+    assert rep["sigma_min"] is None and rep["blocks"] == [] and rep["singular_tasks"] == []
+    assert any("Euler-pitch singularity of 'wrist'" in w for w in rep["warnings"])
+    assert "J(q0) cannot be used" in run_cli("check", urdf, tasks).stdout
+    ref, q = Reference(urdf, tasks), np.array(rep["suggested_q0"])
+    x, J, _, _ = ref.tasks_full(q, np.zeros(ref.n))
+    assert np.linalg.svd(J, compute_uv=False)[-1] >= 0.05 and abs(ref.pitches(x)[0]) <= 1.25
+    assert np.all(ref.lower <= q) and np.all(q <= ref.upper)
+
+
+def test_tasks_not_finite_at_q0_are_reported(tmp_path):
+    """A massless robot's centre of mass is 0/0: x(q0) is NaN; check says so instead of failing."""
+    text = (CONT6 / "cont6.urdf").read_text()
+    massless = re.sub(r'<inertia [^>]*/>', '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+                      re.sub(r'<mass value="[^"]*"/>', '<mass value="0"/>', text))
+    assert massless != text
+    urdf, tasks = tmp_path / "massless.urdf", tmp_path / "t.yaml"
+    urdf.write_text(massless)
+    tasks.write_text("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]\ntasks:\n  - {name: com, type: com, K: 10.0, D: 2.0}\n"
+                     "  - {name: wrist, type: joint, joints: [j4, j5, j6], K: 10.0, D: 2.0}\n")
+    line = expect_error(run_cli("check", urdf, tasks), "x(q0) or J(q0) is not finite")
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 2 and rep["errors"] == [line.removeprefix("fndgen: error: ")]
+    assert rep["sigma_min"] is None and any("is not finite; no configuration" in w for w in rep["warnings"])
+
+
+def test_ratio_damped_tasks_in_the_report(tmp_path, reference):
+    """T1 (K = 200 I) and T2 damped by ratio: D_ii = ζ(Ω_ii^½K_ii^½ + K_ii^½Ω_ii^½) at q0 (numpy reference), every
+    mode at that ratio, `zeta` in the table, no damping warning."""
+    urdf, _ = robot_files("planar6")
+    tasks = tmp_path / "t.yaml"
+    tasks.write_text(tasks_text(**{"D: 40.0": "damping_ratio: 0.7", "coordinates: z\n    K: 50.0\n    D: 5.0":
+                                   "coordinates: z\n    K: 50.0\n    damping_ratio: 0.1"}))
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 0, result.stderr
+    from reference import Reference
+
+    ref = Reference(urdf, tasks)
+    Q = ref.quantities(ref.q0, np.zeros(ref.n))
+    D = ref.ratio_damping(ref.K, Q["Omega_d"])
+    for t, b, sl, z in zip(rep["tasks"], rep["blocks"], ref.slices, (0.7, 0.1, None, None, None)):
+        assert t["damping_ratio"] == z
+        np.testing.assert_allclose(t["D"], D[sl, sl], rtol=1e-8, atol=1e-12)
+        if z is not None:
+            np.testing.assert_allclose(b["zeta"], z, rtol=1e-8)
+    w = " | ".join(rep["warnings"])
+    assert "task 'T1'" not in w and "task 'T2': damping ratio 0.1" in w and "damping_ratio: 0.7 gives" in w
+    out = run_cli("check", urdf, tasks).stdout
+    assert "zeta 0.7" in out and "zeta 0.1" in out

@@ -1,0 +1,281 @@
+"""Bad input: one line naming the problem, exit code 2, no traceback, earlier output untouched."""
+
+import hashlib
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT, expect_error, robot_files, run_cli, tasks_text
+
+URDF, TASKS = robot_files("planar6")
+
+
+def tree_digest(folder: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(folder.rglob("*")):
+        h.update(str(p.relative_to(folder)).encode())
+        if p.is_file():
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+@pytest.fixture(scope="module")
+def previous_build(built, tmp_path_factory):
+    """A copy of a real earlier build, used as the -o folder that must survive every failure."""
+    out = tmp_path_factory.mktemp("prev") / "planar6"
+    shutil.copytree(built("planar6"), out)
+    return out
+
+
+CASES = {
+    "missing urdf": (lambda d: (d / "none.urdf", TASKS), ["none.urdf", "not found"]),
+    "malformed urdf": (lambda d: (_write(d / "bad.urdf", "<robot name='x'>\n<link name='a'>\n</robot>\n"), TASKS),
+                       ["bad.urdf:3", "malformed URDF"]),
+    "missing yaml": (lambda d: (URDF, d / "none.yaml"), ["none.yaml", "cannot read"]),
+    "malformed yaml": (lambda d: (URDF, _write(d / "t.yaml", "tasks:\n  - name: T1\n    K: [1, 2\n")),
+                       ["t.yaml:", "malformed YAML"]),
+    "unknown frame": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"frame: tcp\n    axes": "frame: hand\n    axes"}))),
+                      ["t.yaml:8", "unknown frame 'hand'"]),
+    "unknown joint": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"joints: [j3]": "joints: [j9]"}))),
+                      ["unknown joint 'j9'"]),
+    "duplicate task": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"name: T5": "name: T4"}))),
+                       ["duplicate task name 'T4'"]),
+    "dimensions": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"axes: [x, y]": "axes: [x]"}))),
+                   ["add up to 5", "6 DOF"]),
+    "K not SPD": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"K: 50.0": "K: -50.0"}))),
+                  ["K of task 'T2'", "not symmetric positive definite"]),
+    "D not symmetric": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"D: 40.0": "D: [[40, 1], [0, 40]]"}))),
+                        ["D of task 'T1'", "not symmetric"]),
+    "relative to itself": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"type: position\n    frame: tcp": "type: relative_position\n    frame: tcp\n    relative_to: tcp"}))),
+                           ["t.yaml:9", "task 'T1': relative_to is the task's own frame 'tcp'"]),
+    "D and damping_ratio": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"D: 40.0": "D: 40.0\n    damping_ratio: 0.7"}))), ["t.yaml:12", "both D and damping_ratio"]),
+    "damping_ratio negative": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"D: 40.0": "damping_ratio: -0.5"}))),
+                               ["t.yaml:11", "damping_ratio of task 'T1' must be a positive number"]),
+    "joint name not a string": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"joints: [j3]": "joints: [[j3]]"}))),
+                                ["t.yaml:22", "task 'T3': 'joints' must be a list of distinct joint names"]),
+    "list as a key": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"name: planar6": "[name]: planar6"}))),
+                      ["t.yaml:1", "a key must be a name, got ['name']"]),
+    "K infinite": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"K: 200.0": "K: .inf"}))),
+                   ["t.yaml:10", "K of task 'T1' must be finite"]),
+    "D not finite": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"D: 40.0": "D: [.nan, 40]"}))),
+                     ["t.yaml:11", "D of task 'T1' must be finite"]),
+    "K boolean": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"K: 200.0": "K: true"}))),
+                  ["t.yaml:10", "K of task 'T1' must be numbers, got True"]),
+    "K string": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"K: 200.0": "K: '200'"}))),
+                 ["t.yaml:10", "K of task 'T1' must be numbers, got '200'"]),
+    "q0 boolean": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"q0: [0.0,": "q0: [false,"}))),
+                   ["t.yaml:3", "'q0' must be a list of 6 numbers"]),
+    "task name a number": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"name: T1": "name: 5"}))),
+                           ["t.yaml:5", "a task name must be a non-empty string, got 5"]),
+    "robot name a number": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"name: planar6": "name: 5"}))),
+                            ["t.yaml:1", "name must be a string (a C identifier), got 5"]),
+    "locked joint NaN": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"name: planar6": "name: planar6\nlocked_joints:\n  j6: 0.0\n  j5: .nan"}))),
+                         ["t.yaml:4", "locked joint 'j5' needs a finite numeric value, got nan"]),
+    "locked joint outside limits": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"name: planar6": "name: planar6\nlocked_joints:\n  j6: 0.0\n  j5: 7.0"}))),
+                                    ["t.yaml:4", "locked joint 'j5' = 7.0 is outside its limits"]),
+    "singular q0": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
+           "-0.7853981633974483]": "q0: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"}))),
+                    ["singular at q0", "sigma_min", "T1"]),
+}
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_bad_input_is_one_line_exit_2_and_keeps_previous_build(case, tmp_path, previous_build):
+    make, fragments = CASES[case]
+    urdf, tasks = make(tmp_path)
+    before = tree_digest(previous_build)
+    expect_error(run_cli("build", urdf, tasks, "-o", previous_build, "-q"), *fragments)
+    assert tree_digest(previous_build) == before
+    assert not [p for p in previous_build.parent.iterdir() if p.name.startswith(".")], "temporary folder left behind"
+
+
+def test_output_is_a_file(tmp_path):
+    target = _write(tmp_path / "out", "keep me")
+    expect_error(run_cli("build", URDF, TASKS, "-o", target, "-q"), "not a folder")
+    assert target.read_text() == "keep me"
+
+
+def test_output_folder_with_foreign_content_is_refused(tmp_path):
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    _write(folder / "notes.txt", "precious")
+    expect_error(run_cli("build", URDF, TASKS, "-o", folder, "-q"), "holds no earlier fndgen build")
+    assert (folder / "notes.txt").read_text() == "precious"
+
+
+def test_output_not_writable(tmp_path):
+    if hasattr(__import__("os"), "geteuid") and __import__("os").geteuid() == 0:
+        target = Path("/proc/fndgen-out")  # not writable even for root
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir(mode=0o500)
+        target = ro / "out"
+    expect_error(run_cli("build", URDF, TASKS, "-o", target, "-q"), "not writable")
+
+
+def test_rebuild_replaces_an_earlier_build(tmp_path, previous_build):
+    out = tmp_path / "planar6"
+    shutil.copytree(previous_build, out)
+    (out / "manifest.json").write_text((out / "manifest.json").read_text().replace('"dof": 6', '"dof": 6 '))
+    result = run_cli("build", URDF, TASKS, "-o", out, "-q", "--no-compile")
+    assert result.returncode == 0, result.stderr
+    assert (out / "manifest.json").read_text() == (previous_build / "manifest.json").read_text()
+
+
+# ----------------------------------------------------------------------------- every subcommand, in process
+def main_error(capsys, *args, fragments=()):
+    from fndgen import cli
+
+    try:
+        rc = cli.main([str(a) for a in args])
+    except SystemExit as e:  # argparse
+        rc = e.code
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert rc == 2, captured.err
+    assert len(lines) == 1, captured.err
+    for f in fragments:
+        assert f in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def broken_builds(previous_build, tmp_path_factory):
+    """Build folders a user may point at by mistake."""
+    root = tmp_path_factory.mktemp("broken")
+    (root / "foreign").mkdir()
+    _write(root / "foreign" / "notes.txt", "precious")
+    (root / "corrupt").mkdir()
+    _write(root / "corrupt" / "manifest.json", "{not json")
+    (root / "alien").mkdir()
+    _write(root / "alien" / "manifest.json", '{"generator": "someone else"}')
+    (root / "partial").mkdir()
+    _write(root / "partial" / "manifest.json", '{"generator": "fndgen", "name": "x"}')
+    shutil.copytree(previous_build, root / "nosources")
+    for p in [*(root / "nosources").glob("*.so"), *(root / "nosources").glob("planar6_fnd.c")]:
+        p.unlink()
+    _write(root / "a_file", "not a folder")
+    return root
+
+
+BUILD_DIR_CASES = {
+    "missing": ("missing", ["no such build folder"]),
+    "foreign": ("foreign", ["no manifest.json"]),
+    "corrupt manifest": ("corrupt", ["manifest.json", "not valid JSON"]),
+    "other generator": ("alien", ["not written by fndgen"]),
+    "incomplete manifest": ("partial", ["incomplete fndgen manifest", "library"]),
+    "sources removed": ("nosources", ["build folder is incomplete", "planar6_fnd.c"]),
+    "a file": ("a_file", ["no such build folder"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BUILD_DIR_CASES))
+@pytest.mark.parametrize("command", ["scaling", "simulate", "robustness"])
+def test_bad_build_folders(command, case, capsys, broken_builds, tmp_path):
+    folder, fragments = BUILD_DIR_CASES[case]
+    scenario = ROOT / "robots/planar6/scenarios/sim2_regulation.yaml"
+    extra = {"scaling": ["--samples", 10], "simulate": ["--scenario", scenario, "-o", tmp_path / "sim", "-q"],
+             "robustness": ["--scenario", scenario, "--json", tmp_path / "sim", "-q"]}[command]
+    before = tree_digest(broken_builds)
+    main_error(capsys, command, broken_builds / folder, *extra, fragments=fragments)
+    assert tree_digest(broken_builds) == before
+    assert not (tmp_path / "sim").exists()
+
+
+@pytest.mark.parametrize("args, fragments", [
+    (["scaling", "B", "--samples", "0"], ["--samples", "positive integer", "got 0"]),
+    (["scaling", "B", "--samples", "-5"], ["--samples", "positive integer", "got -5"]),
+    (["scaling", "B", "--samples", "many"], ["--samples", "'many'"]),
+    (["scaling", "B", "--seed", "-1"], ["--seed", "non-negative"]),
+    (["paper", "--samples", "0"], ["paper", "--samples", "positive integer"]),
+    (["paper", "--samples", "1e3"], ["paper", "'1e3'"]),
+    ([], ["required", "command"]),
+    (["bogus"], ["invalid choice: 'bogus'"]),
+    (["build"], ["build", "urdf, tasks"]),
+    (["build", "U", "T", "--bogus"], ["unrecognized arguments: --bogus"]),
+    (["build", "U", "T", "--qp-instances", "0"], ["--qp-instances", "positive integer", "got 0"]),
+    (["build", "U", "T", "-o", "B", "--qp-solver", "daqp", "--qp-instances", "2"], ["--qp-instances is for the OSQP backend"]),
+    (["check", "U"], ["check", "tasks"]),
+    (["simulate", "B"], ["--scenario"]),
+    (["simulate", "B", "--scenario", "S", "--controller", "fnd,nope"], ["unknown controller nope"]),
+    (["robustness", "B"], ["--scenario"]),
+    (["robustness", "B", "--scenario", "missing.yaml"], ["missing.yaml", "cannot read scenario"]),
+    (["robustness", "B", "--scenario", "S", "--runs-per-cell", "0"], ["--runs-per-cell", "positive integer"]),
+])
+def test_bad_arguments(args, fragments, capsys, previous_build):
+    subst = {"B": previous_build, "U": URDF, "T": TASKS, "S": ROOT / "robots/planar6/scenarios/sim2_regulation.yaml"}
+    main_error(capsys, *[subst.get(a, a) for a in args], fragments=fragments)
+
+
+@pytest.mark.parametrize("option", ["--json", "--plot"])
+def test_scaling_outputs_that_cannot_be_written_fail_before_the_sweep(option, capsys, previous_build, tmp_path):
+    keep = _write(tmp_path / "keep.json", "keep me")
+    for target, fragment in ((tmp_path, "is a folder"), (tmp_path / "nowhere" / "x.out", "does not exist"),
+                             (Path("/proc/fndgen-x.out"), "not writable")):
+        main_error(capsys, "scaling", previous_build, "--samples", 10, option, target, "-q", fragments=[fragment])
+    # a failing run leaves an existing output file alone
+    main_error(capsys, "scaling", tmp_path / "missing", "--samples", 10, option, keep, fragments=["missing"])
+    assert keep.read_text() == "keep me"
+
+
+@pytest.mark.parametrize("command", ["simulate", "paper"])
+def test_output_folders_that_cannot_be_written(command, capsys, previous_build, tmp_path):
+    a_file = _write(tmp_path / "a_file", "keep me")
+    pre = (["simulate", previous_build, "--scenario", ROOT / "robots/planar6/scenarios/sim2_regulation.yaml"]
+           if command == "simulate" else ["paper", "--samples", 10])
+    main_error(capsys, *pre, "-o", a_file, "-q", fragments=["not a folder"])
+    main_error(capsys, *pre, "-o", Path("/proc/fndgen-out"), "-q", fragments=["not writable"])
+    assert a_file.read_text() == "keep me"
+
+
+def test_check_bad_input_matches_build(capsys, tmp_path):
+    for urdf, tasks in ((tmp_path / "none.urdf", TASKS), (URDF, tmp_path / "none.yaml")):
+        line = main_error(capsys, "check", urdf, tasks)
+        assert line == main_error(capsys, "build", urdf, tasks, "-o", tmp_path / "out", "-q")
+    assert not (tmp_path / "out").exists()
+
+
+# ----------------------------------------------------------------------------- Python calls
+def test_python_calls_name_the_argument_and_shape(controller):
+    import numpy as np
+
+    from fndgen.studies.analysis import scaling_sweep
+
+    ctrl = controller("planar6")
+    z = np.zeros(6)
+    cases = [
+        (lambda: ctrl.fnd(np.zeros(5), z, z, z, z), "fnd: 'q' must have shape (6,), got (5,)"),
+        (lambda: ctrl.fnd(z, z, np.zeros((6, 2)), z, z), "'x_d' must have shape (6,), got (6, 2)"),
+        (lambda: ctrl.fnd(z, z, z, z, z, F_ext=np.zeros(3)), "'F_ext' must have shape (6,), got (3,)"),
+        (lambda: ctrl.fnd(z, z, z, z, z, K=np.eye(5)), "K must have shape (6, 6), got (5, 5)"),
+        (lambda: ctrl.fnd(z, z, z, z, z, D="stiff"), "D must be an 6x6 matrix of numbers"),
+        (lambda: ctrl.dynamics("q", z), "dynamics: 'q' must be numbers"),
+        (lambda: ctrl.tasks(z, np.zeros(7)), "tasks: 'dq' must have shape (6,), got (7,)"),
+        (lambda: ctrl.inertia([[0.0] * 6] * 2), "inertia: 'q' must have shape (6,), got (2, 6)"),
+        (lambda: ctrl.id2(z, z, z, z, z, Omega_d_ref=np.eye(3)), "'Omega_d_ref' must have shape (6, 6), got (3, 3)"),
+        (lambda: ctrl.scaling("fnd", np.zeros(4)), "scaling_fnd: 'q' must have shape (6,), got (4,)"),
+        (lambda: ctrl.functions["tasks"].batch(np.zeros((3, 5)), z), "'q' must have shape (count, 6), got (3, 5)"),
+        (lambda: ctrl.functions["tasks"].batch(np.zeros(6), z), "'q' must have shape (count, 6), got (6,)"),
+        (lambda: ctrl.fnd(z, z, z, z, z, alpha=2), "alpha must be 0 or 1"),
+        (lambda: scaling_sweep(ctrl, samples=0, progress=False), "samples must be a positive integer, got 0"),
+        (lambda: scaling_sweep(ctrl, samples=-3, progress=False), "samples must be a positive integer, got -3"),
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError) as info:
+            call()
+        assert message in str(info.value), (message, str(info.value))
+    with pytest.raises(TypeError, match="fnd takes 10 inputs"):
+        ctrl.functions["fnd"](z, z)
