@@ -8,8 +8,14 @@ import sys
 import tempfile
 from pathlib import Path
 
-from . import controllers, scenario
-from .errors import FndgenError
+from fndgen import controllers
+from fndgen.build import check, pipeline
+from fndgen.errors import FndgenError
+from fndgen.runtime.controller import Controller
+from fndgen.sim import batch as closed_loop
+from fndgen.sim import loop as sim
+from fndgen.sim import mujoco_plant, scenario
+from fndgen.studies import analysis, render, report, robustness
 
 
 class _Parser(argparse.ArgumentParser):
@@ -72,36 +78,27 @@ def writable_folder(path) -> None:
 
 
 def _build(args) -> int:
-    from .pipeline import build
-
     out = args.output or Path("generated") / Path(args.urdf).stem
-    build(args.urdf, args.tasks, out, compile=not args.no_compile, quiet=args.quiet,
+    pipeline.build(args.urdf, args.tasks, out, compile=not args.no_compile, quiet=args.quiet,
           qp=args.qp or args.qp_solver is not None or args.qp_instances is not None,
           qp_solver=args.qp_solver or "osqp", qp_instances=1 if args.qp_instances is None else args.qp_instances)
     return 0
 
 
 def _check(args) -> int:
-    from .check import run
-
-    run(args.urdf, args.tasks, as_json=args.json, quiet=True)
+    check.run(args.urdf, args.tasks, as_json=args.json, quiet=True)
     return 0
 
 
 def _scaling(args) -> int:
-    from .analysis import run
-
     for path in (args.json, args.plot):
         if path is not None:
             writable_file(path)
-    run(args.build_dir, args.samples, args.seed, args.json, args.plot, progress=not args.quiet)
+    analysis.run(args.build_dir, args.samples, args.seed, args.json, args.plot, progress=not args.quiet)
     return 0
 
 
 def _simulate(args) -> int:
-    from . import report, scenario, sim
-    from .runtime import Controller
-
     if args.scenario is None:
         raise FndgenError("simulate: --scenario SCENARIO.yaml is required")
     sc = scenario.Scenario.load(args.scenario)
@@ -119,31 +116,22 @@ def _simulate(args) -> int:
     out = args.output or Path("sim") / sc.name
     writable_folder(out)
     if args.video is not None:
-        from .render import check
-
-        check()
+        render.check()
     if args.plant is not None or args.mujoco_integrator is not None:
         sc = sc.with_(plant=args.plant or sc.plant, plant_integrator=args.mujoco_integrator or sc.plant_integrator)
     plant = None
     if sc.plant == "mujoco":
-        from .mujoco_plant import scenario_plant
-
-        plant = scenario_plant(ctrl, sc, args.urdf, mesh_dir=args.mesh_dir)
+        plant = mujoco_plant.scenario_plant(ctrl, sc, args.urdf, mesh_dir=args.mesh_dir)
     results = sim.run_all(ctrl, sc, names, urdf=args.urdf, progress=False if args.quiet else None, plant=plant)
     print(report.write_simulation(ctrl, results, out, sc.name, sc.description))
     if args.video is not None:
-        from .render import video
-
-        video(args.video, scenario.find_urdf(sc, args.urdf), ctrl.manifest, results, mesh_dir=args.mesh_dir)
+        render.video(args.video, scenario.find_urdf(sc, args.urdf), ctrl.manifest, results, mesh_dir=args.mesh_dir)
     if not args.quiet:
         print(f"fndgen: wrote {out}" + (f" and {args.video}" if args.video is not None else ""), file=sys.stderr)
     return 0
 
 
 def _robustness(args) -> int:
-    from . import closed_loop, robustness, scenario
-    from .runtime import Controller
-
     for path in (args.json, args.plot):
         if path is not None:
             writable_file(path)
@@ -182,11 +170,9 @@ def _robustness(args) -> int:
 
 
 def _paper(args) -> int:
-    from .report import paper
-
     writable_folder(args.output)
-    paper(args.output, samples=args.samples, seed=args.seed, progress=False if args.quiet else None,
-          quiet=args.quiet, experiments=not args.no_experiments, stability_maps=not args.no_maps)
+    report.paper(args.output, samples=args.samples, seed=args.seed, progress=False if args.quiet else None,
+                 quiet=args.quiet, experiments=not args.no_experiments, stability_maps=not args.no_maps)
     return 0
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import FndgenError
+from fndgen.errors import FndgenError
 
 
 @dataclass(frozen=True)

@@ -1,17 +1,33 @@
-"""Locate the pip wheels' headers and libraries, and compile C/C++ with them."""
+"""The compilers under every stage: the pip wheels' headers and libraries, compile commands, and the one
+lifecycle of every compiled artefact (`Artefact`: units -> objects -> linked file, built into a target or
+into the cache keyed by what went in), as Pinocchio's `CodeGenBase` gives its generated libraries one."""
 
 from __future__ import annotations
 
+import fcntl
 import functools
+import hashlib
 import importlib.metadata
 import os
 import shutil
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import FndgenError
+from fndgen.errors import FndgenError
+
+#: Flags of the shared library behind the Python callables (real-time users pick theirs in CMake).
+C_FLAGS = ["-std=c99", "-fPIC"]
+#: gcc's optimisation passes grow superlinearly on multi-megabyte straight-line kernels: those are
+#: compiled at -O0 (seconds instead of minutes), the rest at -O1.
+LARGE_SOURCE_BYTES = 600_000
+
+
+def optimisation_flag(source: Path) -> str:
+    return "-O0" if source.stat().st_size > LARGE_SOURCE_BYTES else "-O1"
+
 
 #: Distributions whose exact versions key every cache (pyproject pins them).
 PINNED_DISTRIBUTIONS = ("pin", "libpinocchio", "casadi", "cmeel-eigen", "cmeel-boost", "cmeel-urdfdom")
@@ -100,19 +116,84 @@ def compile_parallel(jobs: list[tuple[list[str], str]], workers: int | None = No
             fut.result()
 
 
-def build_shared_library(commands: list[tuple[list[str], Path]], target: Path, what: str, progress=None) -> Path:
-    """Compile each (compiler command, source) into a private object folder, one process per core,
-    longest source first, then link them into `target`, replaced atomically."""
-    objdir = target.parent / f".obj-{target.name}-{os.getpid()}"
-    objdir.mkdir(parents=True, exist_ok=True)
-    try:
-        ordered = sorted(commands, key=lambda c: -Path(c[1]).stat().st_size)
-        objects = [objdir / f"{k:03d}_{Path(src).stem}.o" for k, (_, src) in enumerate(ordered)]
-        compile_parallel([([*cmd, "-c", str(src), "-o", str(obj)], f"compiling {Path(src).name}")
-                          for (cmd, src), obj in zip(ordered, objects)], progress=progress)
-        tmp = target.with_name(target.name + f".tmp{os.getpid()}")
-        run([compiler("c"), "-shared", *map(str, objects), "-o", str(tmp), "-lm"], f"linking {what}")
-        os.replace(tmp, target)
-    finally:
-        shutil.rmtree(objdir, ignore_errors=True)
-    return target
+def text_digest(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """`path` holds either its old content or all of `text`, never a part."""
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def cache_root() -> Path:
+    """$FNDGEN_CACHE_DIR, else $XDG_CACHE_HOME/fndgen (default ~/.cache/fndgen)."""
+    root = os.environ.get("FNDGEN_CACHE_DIR")
+    if root:
+        return Path(root)
+    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "fndgen"
+
+
+@dataclass
+class Artefact:
+    """One compiled file: its translation units (compile command without -c/-o, source), compiled in
+    parallel into private objects, then linked as `link[0] objects... link[1]`. The cache key hashes the
+    `inputs` (default: the sources) by name and bytes, the pinned wheel versions, the compiler, the
+    Python version and `extra` (e.g. the commands)."""
+
+    name: str
+    units: list[tuple[list[str], Path]]
+    link: tuple[list[str], list[str]]
+    what: str
+    inputs: list[Path] = field(default_factory=list)
+    extra: str = ""
+
+    def key(self) -> str:
+        h = hashlib.sha256()
+        for path in self.inputs or [Path(src) for _, src in self.units]:
+            h.update(path.name.encode())
+            h.update(path.read_bytes())
+        h.update(repr(sorted(versions().items())).encode())
+        h.update(self.link[0][0].encode())
+        h.update(sys.version.encode())
+        h.update(self.extra.encode())
+        return h.hexdigest()[:16]
+
+    def build(self, target: Path, progress=None) -> Path:
+        """Compile and link into `target` (replaced atomically; objects in a private folder, longest source
+        first, one process per core)."""
+        target.parent.mkdir(parents=True, exist_ok=True)
+        objdir = target.parent / f".obj-{target.name}-{os.getpid()}"
+        objdir.mkdir(parents=True, exist_ok=True)
+        try:
+            ordered = sorted(self.units, key=lambda c: -Path(c[1]).stat().st_size)
+            objects = [objdir / f"{k:03d}_{Path(src).stem}.o" for k, (_, src) in enumerate(ordered)]
+            compile_parallel([([*cmd, "-c", str(src), "-o", str(obj)], f"compiling {Path(src).name}")
+                              for (cmd, src), obj in zip(ordered, objects)], progress=progress)
+            tmp = target.with_name(target.name + f".tmp{os.getpid()}")
+            run([*self.link[0], *map(str, objects), "-o", str(tmp), *self.link[1]], f"linking {self.what}")
+            os.replace(tmp, target)
+        finally:
+            shutil.rmtree(objdir, ignore_errors=True)
+        return target
+
+    def cached(self, label: str, progress=None, on_build=None) -> Path:
+        """The artefact in `cache_root()/<label>-<key>/`, built once (under a lock) on first use;
+        `on_build()` is called just before a build."""
+        target = cache_root() / f"{label}-{self.key()}" / self.name
+        if target.exists():
+            return target
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with open(target.parent.with_name(target.parent.name + ".lock"), "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if not target.exists():
+                if on_build:
+                    on_build()
+                self.build(target, progress)
+        return target
+
+
+def shared_library(name: str, commands: list[tuple[list[str], Path]], what: str, extra: str = "") -> Artefact:
+    """A C shared library of `commands` (hidden symbols are the commands' business), linked with libm."""
+    return Artefact(name, commands, ([compiler("c"), "-shared"], ["-lm"]), what, extra=extra)

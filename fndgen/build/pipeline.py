@@ -14,10 +14,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from . import codegen, dynamics, spec as spec_mod, tasks as tasks_mod
-from .errors import FndgenError
-from .laws import LawInputs, TaskSpaceDynamics, entry_points, observer
-from .manifest import Manifest
+from fndgen.codegen import controller as codegen
+from fndgen.codegen import qp as qp_mod
+from fndgen.model import dynamics
+from fndgen.model import spec as spec_mod
+from fndgen.model import tasks as tasks_mod
+from fndgen.errors import FndgenError
+from fndgen.laws import LawInputs, TaskSpaceDynamics, entry_points, observer
+from fndgen.codegen.manifest import Manifest
 
 #: σ_min(J(q0)) below this is reported as a singular reference configuration.
 SINGULAR_THRESHOLD = 1e-6
@@ -108,8 +112,6 @@ def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, 
     from both parts."""
     manifest, ctx = codegen.generate(spec, entries, observer_kernels, outdir)
     if qp:
-        from . import qp as qp_mod
-
         manifest = dataclasses.replace(manifest, qp=qp_mod.emit_solver(outdir, spec, ctx, manifest,
                                                                        backend=qp_solver,
                                                                        instances=qp_instances))
@@ -126,10 +128,8 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
     out = Path(out)
     start = time.monotonic()
     check_output_folder(out)
-    from .qp import check_backend, check_instances
-
-    check_backend(qp_solver)
-    check_instances(qp_instances, qp_solver)
+    qp_mod.check_backend(qp_solver)
+    qp_mod.check_instances(qp_instances, qp_solver)
     spec = spec_mod.load(urdf, tasks_file)
     tmp = _make_staging_folder(out)
     try:
@@ -143,12 +143,10 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
                             qp_instances=qp_instances)
         if compile:
             _say(f"compiling {len(manifest.sources)} C files ({time.monotonic() - start:.1f} s)", quiet)
-            codegen.compile_library(tmp, manifest, optimisation=optimisation)
+            codegen.library(tmp, manifest, optimisation).build(tmp / manifest.library)
             if qp:
-                from . import qp as qp_mod
-
                 _say(f"compiling the embedded {qp_solver.upper()} solver ({time.monotonic() - start:.1f} s)", quiet)
-                qp_mod.compile_qp_library(tmp, manifest)
+                qp_mod.library(tmp, manifest).build(tmp / manifest.qp.library)
         _swap_in(tmp, out)
     except OSError as e:
         shutil.rmtree(tmp, ignore_errors=True)

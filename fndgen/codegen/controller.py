@@ -8,39 +8,29 @@ no heap, no mutable globals, re-entrant.
 
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 from pathlib import Path
 
 import casadi as ca
 
-from . import __version__, templating, toolchain
-from .laws import EntryPoint
-from .laws.observer import ObserverKernels
+from fndgen import __version__
+from fndgen.codegen import templating
+from fndgen import status, toolchain
+from fndgen.laws import EntryPoint
+from fndgen.laws.observer import ObserverKernels
 # MANIFEST and GENERATOR are re-exported for the pipeline and the runtime.
-from .manifest import FILE as MANIFEST, GENERATOR, EntryPointInfo, Manifest, Port  # noqa: F401
-from .spec import RobotSpec
+from fndgen.codegen.manifest import FILE as MANIFEST, GENERATOR, EntryPointInfo, Manifest, Port  # noqa: F401
+from fndgen.model.spec import RobotSpec
 
 #: Options of the generated kernels: double precision, one shared CSE pass per function.
 FUNCTION_OPTIONS = {"cse": True}
 CODEGEN_OPTIONS = {"with_header": True, "casadi_int": "int", "verbose": False}
-#: Flags of the shared library behind the Python callables (real-time users pick theirs in CMake).
-C_FLAGS = ["-std=c99", "-fPIC"]
 #: Flags of the CMake target (gcc/clang): FMA contraction where the CPU has it, no errno from libm,
 #: no trap assumptions. NaN/Inf still propagate, which the status checks rely on (no -ffast-math).
 #: A frame pointer makes the kernels' many spill slots rbp- instead of rsp-relative (no SIB byte:
 #: about 5 % less code, which these straight-line kernels are bound by; docs/latency.md).
 RT_C_FLAGS = ["-ffp-contract=fast", "-fno-math-errno", "-fno-trapping-math", "-fno-omit-frame-pointer"]
-#: gcc's optimisation passes grow superlinearly on multi-megabyte straight-line kernels: those are
-#: compiled at -O0 (seconds instead of minutes), the rest at -O1.
-LARGE_SOURCE_BYTES = 600_000
-
-
-def optimisation_flag(source: Path) -> str:
-    return "-O0" if source.stat().st_size > LARGE_SOURCE_BYTES else "-O1"
-
-
 def _kernel(spec: RobotSpec, e: EntryPoint) -> ca.Function:
     outputs = e.outputs + ([e.guard] if e.guard is not None else [])
     return ca.Function(e.kernel_name(spec), [p.expr for p in e.inputs],
@@ -48,13 +38,6 @@ def _kernel(spec: RobotSpec, e: EntryPoint) -> ca.Function:
                        [p.name for p in e.inputs], [p.name for p in outputs], FUNCTION_OPTIONS)
 
 
-#: Status codes of the guarded (control law) entry points, `<ROBOT>_<CODE>` in the header.
-STATUS_CODES = {
-    "OK": (0, "torque computed"),
-    "NONFINITE_INPUT": (1, "an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero"),
-    "SINGULAR": (2, "augmented Jacobian numerically singular (1/||J^-1||_F < <ROBOT>_SIGMA_MIN); output: g(q)"),
-    "NUMERICAL": (3, "the law produced NaN/Inf; output: g(q)"),
-}
 #: Default singularity threshold on the estimate 1/||J⁻¹||_F ≤ σ_min(J) ≤ √n/||J⁻¹||_F.
 SIGMA_MIN_DEFAULT = 1e-6
 
@@ -93,13 +76,13 @@ def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Functio
     """The plain values every controller template is rendered from (fndgen/templates/robot.*.in,
     observer.*.in, CMakeLists.txt.in, closed_loop.c.in)."""
     K, D = spec.default_gains()
-    code, meaning = OBSERVER_STATUS_CODES["BAD_ARGUMENT"]
+    code, meaning = status.OBSERVER["BAD_ARGUMENT"]
     return {
         "robot": spec.name, "ROBOT": spec.name.upper(), "n": spec.dof, "version": __version__,
         "urdf": spec.urdf_path.name, "tasks_file": spec.tasks_path.name,
         "tasks": [{"name": t.name, "kind": t.kind, "damping_ratio": t.damping_ratio, "start": s.start, "stop": s.stop}
                   for t, s in zip(spec.tasks, spec.task_slices())],
-        "status_codes": [{"code": c, "value": v, "meaning": m} for c, (v, m) in STATUS_CODES.items()],
+        "status_codes": [{"code": c, "value": v, "meaning": m} for c, (v, m) in status.CONTROLLER.items()],
         "sigma_min": SIGMA_MIN_DEFAULT,
         "entries": [{"name": e.name, "doc": e.doc, "kernel": e.kernel_name(spec), "batch": e.batch,
                      "inputs": [_port(p) for p in e.inputs], "outputs": [_port(p) for p in e.outputs],
@@ -117,15 +100,6 @@ EXAMPLE = "examples/closed_loop.c"
 
 
 OBSERVER_STATE_FIELDS = ("p", "beta", "tau_ext", "F_ext")
-#: Status codes of `<robot>_observer_step`: the values of STATUS_CODES, and BAD_ARGUMENT.
-OBSERVER_STATUS_CODES = {
-    "OK": (0, "estimate updated"),
-    "NONFINITE_INPUT": (1, "an input is NaN or Inf; output: the last estimate, the state is unchanged"),
-    "SINGULAR": (2, "J numerically singular; tau_ext_hat updated, F_ext_hat holds its last value"),
-    "NUMERICAL": (3, "the update produced NaN/Inf; output: the last estimate, the state is unchanged"),
-    "BAD_ARGUMENT": (4, "dt not positive or a gain K_O negative; output: the last estimate, the state is unchanged"),
-}
-
 
 def observer_state_bytes(n: int) -> int:
     """sizeof(<ROBOT>_observer_state): n doubles per field and the time (checked at C compile time)."""
@@ -160,7 +134,7 @@ def _observer_manifest(spec: RobotSpec, functions: list[ca.Function]) -> dict:
         "step_inputs": vec("q", "dq", "tau", "dt", "K_O"),
         "step_outputs": vec("tau_ext_hat", "F_ext_hat"),
         "work": {kind: _work(f) for kind, f in zip(("init", "step"), functions)},
-        "status_codes": {code: {"value": v, "meaning": m} for code, (v, m) in OBSERVER_STATUS_CODES.items()},
+        "status_codes": {code: {"value": v, "meaning": m} for code, (v, m) in status.OBSERVER.items()},
     }
 
 
@@ -196,7 +170,7 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
         default_gains={"K": K.tolist(), "D": D.tolist()},
         layout="matrices are column-major; every entry point returns 0 on success",
         status_codes={code: {"value": v, "meaning": m.replace("<ROBOT>_", "")}
-                      for code, (v, m) in STATUS_CODES.items()},
+                      for code, (v, m) in status.CONTROLLER.items()},
         sigma_min_default=SIGMA_MIN_DEFAULT,
         entry_points=[
             EntryPointInfo(name=e.name, c_name=f"{spec.name}_{e.name}", doc=e.doc,
@@ -227,33 +201,25 @@ def generate(spec: RobotSpec, entries: list[EntryPoint], observer: ObserverKerne
     sources = [_casadi_sources(f"{spec.name}_{e.name}", [f], outdir) for e, f in zip(entries, kernels)]
     observer_functions = _observer_functions(spec, observer)
     ctx = context(spec, entries, kernels, observer_functions)
-    templating.write(outdir / f"{spec.name}.h", "robot.h.in", ctx)
-    templating.write(outdir / f"{spec.name}.c", "robot.c.in", ctx)
+    templating.write(outdir / f"{spec.name}.h", "controller/robot.h.in", ctx)
+    templating.write(outdir / f"{spec.name}.c", "controller/robot.c.in", ctx)
     sources.append(f"{spec.name}.c")
     sources.append(_casadi_sources(f"{spec.name}_observer_kernels", observer_functions, outdir))
-    templating.write(outdir / f"{spec.name}_observer.h", "observer.h.in", ctx)
-    templating.write(outdir / f"{spec.name}_observer.c", "observer.c.in", ctx)
+    templating.write(outdir / f"{spec.name}_observer.h", "observer/observer.h.in", ctx)
+    templating.write(outdir / f"{spec.name}_observer.c", "observer/observer.c.in", ctx)
     sources.append(f"{spec.name}_observer.c")
     ctx["sources"] = sources
-    templating.write(outdir / "CMakeLists.txt", "CMakeLists.txt.in", ctx)
+    templating.write(outdir / "CMakeLists.txt", "controller/CMakeLists.txt.in", ctx)
     (outdir / "examples").mkdir(exist_ok=True)
-    templating.write(outdir / EXAMPLE, "closed_loop.c.in", ctx)
+    templating.write(outdir / EXAMPLE, "controller/closed_loop.c.in", ctx)
     return _manifest(spec, entries, kernels, sources, _observer_manifest(spec, observer_functions)), ctx
 
 
-def sources_digest(outdir: Path, sources: list[str]) -> str:
-    h = hashlib.sha256()
-    for s in sources:
-        h.update((outdir / s).read_bytes())
-    return h.hexdigest()[:16]
-
-
-def compile_library(outdir: Path, manifest: Manifest, target: Path | None = None, progress=None,
-                    optimisation: str | None = None) -> Path:
-    """Compile the C sources into the shared library behind the Python callables; `optimisation`
-    (e.g. "-O0" for tests) overrides the per-file choice of `optimisation_flag`."""
+def library(outdir: Path, manifest: Manifest, optimisation: str | None = None) -> toolchain.Artefact:
+    """The shared library behind the Python callables; `optimisation` (e.g. "-O0" for tests) overrides
+    the per-file choice of `optimisation_flag`."""
     cc = toolchain.compiler("c")
-    commands = [([cc, *C_FLAGS, optimisation or optimisation_flag(outdir / s), "-I", str(outdir)], outdir / s)
-                for s in manifest.sources]
-    return toolchain.build_shared_library(commands, target or outdir / manifest.library,
-                                          "the controller library", progress)
+    flags = {s: [*toolchain.C_FLAGS, optimisation or toolchain.optimisation_flag(outdir / s)] for s in manifest.sources}
+    return toolchain.shared_library(manifest.library, [([cc, *f, "-I", str(outdir)], outdir / s)
+                                                       for s, f in flags.items()],
+                                    "the controller library", extra=repr(flags))

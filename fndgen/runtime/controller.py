@@ -1,4 +1,4 @@
-"""Thin ctypes wrapper that runs the compiled C of a build folder.
+"""The generated controllers of one build folder as Python callables that run the compiled C.
 
 `Controller(path)` reads `manifest.json`, loads `lib<name>.so` (compiling it from the C sources
 into a cache folder when the build folder has none, e.g. the committed `generated/`), and
@@ -13,209 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import codegen, controllers
-from .bridge_build import cache_root
-from .errors import ControllerStatusError, FndgenError
-from .manifest import EntryPointInfo, Manifest
-
-_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
-
-
-def _library_path(folder: Path, manifest: Manifest) -> Path:
-    lib = folder / manifest.library
-    sources = [folder / s for s in manifest.sources]
-    if lib.exists() and all(not s.exists() or lib.stat().st_mtime >= s.stat().st_mtime for s in sources):
-        return lib
-    digest = codegen.sources_digest(folder, manifest.sources)
-    cached = cache_root() / "libs" / f"{manifest.name}-{digest}" / manifest.library
-    if not cached.exists():
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        codegen.compile_library(folder, manifest, target=cached)
-    return cached
-
-
-def raise_for_status(status: int, what: str, status_names: dict, outs=None) -> None:
-    """ControllerStatusError naming `what` and the meaning of a non-zero `status` (the safe output in `outs`)."""
-    if status != 0:
-        raise ControllerStatusError(f"{what} returned status {status} ({status_names.get(status, 'error')})",
-                                    status, outs)
-
-
-class EntryPoint:
-    """One compiled function: inputs (arrays or scalars) -> outputs (numpy arrays)."""
-
-    def __init__(self, lib: ctypes.CDLL, info: EntryPointInfo, status_names: dict | None = None):
-        self.name, self.c_name = info.name, info.c_name
-        self.status_names = status_names or {}
-        self.inputs = [(p.name, tuple(p.shape)) for p in info.inputs]
-        self.outputs = [(p.name, tuple(p.shape)) for p in info.outputs]
-        self._fn = getattr(lib, self.c_name)
-        self._fn.restype = ctypes.c_int
-        self._fn.argtypes = [ctypes.c_double if shape == (1, 1) else _DOUBLE_P for _, shape in self.inputs] + \
-                            [_DOUBLE_P] * len(self.outputs)
-        self._batch = None
-        if info.batch:
-            self._batch = getattr(lib, self.c_name + "_batch")
-            self._batch.restype = ctypes.c_int
-            self._batch.argtypes = [ctypes.c_int] + self._fn.argtypes
-
-    def _prepare(self, name: str, shape: tuple, value):
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.name}: '{name}' must be numbers, got {type(value).__name__} {value!r:.60}") from None
-        if shape == (1, 1):
-            if arr.size != 1:
-                raise ValueError(f"{self.name}: '{name}' must be a scalar, got shape {arr.shape}")
-            return float(arr.reshape(-1)[0]), None
-        rows, cols = shape
-        want = (rows,) if cols == 1 else (rows, cols)
-        if arr.shape != want and not (cols == 1 and arr.shape == (rows, 1)):
-            raise ValueError(f"{self.name}: '{name}' must have shape {want}, got {arr.shape}")
-        arr = np.asfortranarray(arr)
-        return arr.ctypes.data_as(_DOUBLE_P), arr
-
-    def __call__(self, *args):
-        outs, status = self.call_with_status(*args)
-        raise_for_status(status, self.c_name, self.status_names, outs)
-        return outs
-
-    def call_with_status(self, *args):
-        """(outputs, status) without raising; guarded laws give a finite safe output on error."""
-        if len(args) != len(self.inputs):
-            raise TypeError(f"{self.name} takes {len(self.inputs)} inputs "
-                            f"({', '.join(n for n, _ in self.inputs)}), got {len(args)}")
-        c_args, keep = [], []
-        for (name, shape), value in zip(self.inputs, args):
-            ptr, arr = self._prepare(name, shape, value)
-            c_args.append(ptr)
-            keep.append(arr)
-        outs = [np.zeros(shape if shape[1] != 1 else shape[0], order="F") for _, shape in self.outputs]
-        status = self._fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
-        return (outs[0] if len(outs) == 1 else tuple(outs)), status
-
-    def bind(self, fixed: dict):
-        """fn(*others) -> outputs: this entry point with the inputs named in `fixed` checked and converted
-        once; the others are given positionally in input order. Raises on a non-zero status like a call."""
-        slots = [self._prepare(name, shape, fixed[name]) if name in fixed else None for name, shape in self.inputs]
-        free = [(i, name, shape) for i, (name, shape) in enumerate(self.inputs) if name not in fixed]
-        out_shapes = [shape if shape[1] != 1 else shape[0] for _, shape in self.outputs]
-        fn, prepare, status_names, c_name = self._fn, self._prepare, self.status_names, self.c_name
-
-        def call(*args):
-            if len(args) != len(free):
-                raise TypeError(f"{self.name} (bound) takes {', '.join(n for _, n, _ in free)}, got {len(args)} inputs")
-            c_args = [s[0] if s is not None else None for s in slots]
-            keep = []
-            for (i, name, shape), value in zip(free, args):
-                c_args[i], arr = prepare(name, shape, value)
-                keep.append(arr)
-            outs = [np.zeros(shape, order="F") for shape in out_shapes]
-            status = fn(*c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
-            res = outs[0] if len(outs) == 1 else tuple(outs)
-            raise_for_status(status, c_name, status_names, res)
-            return res
-
-        call.keep = slots
-        return call
-
-    @property
-    def input_names(self) -> list[str]:
-        return [name for name, _ in self.inputs]
-
-    def batch(self, first, *shared):
-        """Evaluate for every row of `first` (items x size of the first input) in one C loop; the
-        other inputs are shared. Outputs get a leading item axis."""
-        if self._batch is None:
-            raise ValueError(f"{self.name} has no batch entry point")
-        if len(shared) != len(self.inputs) - 1:
-            raise TypeError(f"{self.name}.batch takes {len(self.inputs)} inputs, got {len(shared) + 1}")
-        name, (rows, cols) = self.inputs[0]
-        try:
-            items = np.ascontiguousarray(first, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.name}.batch: '{name}' must be numbers, got {type(first).__name__}") from None
-        if items.ndim != 2 or items.shape[1] != rows * cols:
-            raise ValueError(f"{self.name}.batch: '{name}' must have shape (count, {rows * cols}), got {items.shape}")
-        count = items.shape[0]
-        c_args, keep = [items.ctypes.data_as(_DOUBLE_P)], [items]
-        for (pname, shape), value in zip(self.inputs[1:], shared):
-            ptr, arr = self._prepare(pname, shape, value)
-            c_args.append(ptr)
-            keep.append(arr)
-        outs = [np.empty((count, c, r)) for _, (r, c) in self.outputs]
-        status = self._batch(count, *c_args, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
-        if status != 0:
-            raise FndgenError(f"{self.c_name}_batch returned status {status}")
-        outs = [o[:, 0, :] if o.shape[1] == 1 else o.transpose(0, 2, 1) for o in outs]
-        return outs[0] if len(outs) == 1 else tuple(outs)
-
-
-class Observer:
-    """The generated momentum observer (docs/observer.md): `<robot>_observer_init/_step` on a state
-    buffer owned by this object, K_O (per joint, a scalar is broadcast) and dt fixed at construction."""
-
-    def __init__(self, lib: ctypes.CDLL, manifest: Manifest, K_O, dt: float, status_names: dict):
-        info, n = manifest.observer, manifest.dof
-        self.n, self.status_names = n, status_names
-        self.K_O = np.ascontiguousarray(np.broadcast_to(np.asarray(K_O, dtype=float), (n,)))
-        self.dt = float(dt)
-        if not (np.all(np.isfinite(self.K_O)) and np.all(self.K_O >= 0)):
-            raise ValueError(f"K_O must be finite and non-negative, got {K_O!r}")
-        if not (np.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"dt must be positive, got {dt!r}")
-        self._init, self._step = getattr(lib, info["init"]), getattr(lib, info["step"])
-        size = getattr(lib, info["init"].replace("_init", "_state_bytes"))
-        size.restype = ctypes.c_int
-        if size() != info["state_bytes"]:
-            raise FndgenError(f"{info['state_type']} has {size()} bytes, the manifest says {info['state_bytes']}")
-        self._state = ctypes.create_string_buffer(info["state_bytes"])
-        self._init.restype = self._step.restype = ctypes.c_int
-        self._init.argtypes = [ctypes.c_char_p, _DOUBLE_P, _DOUBLE_P]
-        self._step.argtypes = [ctypes.c_char_p, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_double, _DOUBLE_P,
-                               _DOUBLE_P, _DOUBLE_P]
-        self.ready = False
-
-    def _vector(self, name, value):
-        arr = np.ascontiguousarray(value, dtype=float)
-        if arr.shape != (self.n,):
-            raise ValueError(f"observer: '{name}' must have shape ({self.n},), got {arr.shape}")
-        return arr
-
-    def _check(self, status, what, outs=None):
-        raise_for_status(status, what, self.status_names, outs)
-
-    def reset(self, q, dq):
-        """Start at the sample (q, q̇) with r = 0."""
-        q, dq = self._vector("q", q), self._vector("dq", dq)
-        self._check(self._init(self._state, q.ctypes.data_as(_DOUBLE_P), dq.ctypes.data_as(_DOUBLE_P)),
-                    "observer_init")
-        self.ready = True
-
-    def step_with_status(self, q, dq, tau):
-        """((τ̂_ext, F̂_ext), status) for the new sample (q, q̇), τ applied since the previous one."""
-        if not self.ready:
-            raise FndgenError("observer: call reset(q, dq) before step")
-        args = [self._vector(k, v) for k, v in (("q", q), ("dq", dq), ("tau", tau))]
-        tau_ext, F_ext = np.zeros(self.n), np.zeros(self.n)
-        p = [a.ctypes.data_as(_DOUBLE_P) for a in args]
-        status = self._step(self._state, *p, self.dt, self.K_O.ctypes.data_as(_DOUBLE_P),
-                            tau_ext.ctypes.data_as(_DOUBLE_P), F_ext.ctypes.data_as(_DOUBLE_P))
-        return (tau_ext, F_ext), status
-
-    def step(self, q, dq, tau):
-        """(τ̂_ext, F̂_ext); a non-zero status raises ControllerStatusError holding the last estimate."""
-        outs, status = self.step_with_status(q, dq, tau)
-        self._check(status, "observer_step", outs)
-        return outs
-
-    @property
-    def state(self) -> dict:
-        """A copy of the C state: p, beta, tau_ext, F_ext (n each) and t."""
-        flat = np.frombuffer(self._state.raw, dtype=np.float64)
-        return {k: flat[i * self.n:(i + 1) * self.n].copy() for i, k in enumerate(codegen.OBSERVER_STATE_FIELDS)} | {
-            "t": float(flat[-1])}
-
+from fndgen.codegen import controller as codegen
+from fndgen import controllers
+from fndgen.errors import FndgenError
+from fndgen.codegen.manifest import Manifest
+from fndgen.runtime import qp
+from fndgen.runtime.binding import EntryPoint, library_path
+from fndgen.runtime.observer import Observer
 
 class Controller:
     """The generated controllers of one build folder, run through the compiled C."""
@@ -230,7 +34,7 @@ class Controller:
         if lost and not (self.path / self.manifest.library).is_file():
             raise FndgenError(f"{self.path}: build folder is incomplete: {', '.join(lost[:3])}"
                               f"{' ...' if len(lost) > 3 else ''} missing and no {self.manifest.library}")
-        self.library_path = _library_path(self.path, self.manifest)
+        self.library_path = library_path(self.path, self.manifest)
         try:
             self._lib = ctypes.CDLL(os.fspath(self.library_path))
             names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.status_codes.items()}
@@ -326,8 +130,6 @@ class Controller:
         tau_ext, alpha, K, D) -> (tau, status)`: metric "fnd" (W = Omega_d) or "identity" (W = I); solver
         "embedded" (the C of a --qp build), "osqp" (Python OSQP on the compiled QP data) or "auto"
         (embedded when the build has it). Options: settings, warm_start, polish, joint_limits."""
-        from . import qp
-
         return qp.make(self, metric, solver, **options)
 
     def observer(self, K_O, dt):

@@ -38,24 +38,25 @@ from pathlib import Path
 
 import numpy as np
 
-from . import controllers, plant as plants
-from .errors import FndgenError
-from .plant import ActuatedPlant, Actuator, PinocchioPlant
-from .progress import Progress
-from .scenario import HOLDS, Scenario, Setup, find_urdf, resolve
+from fndgen import controllers
+from fndgen.sim import plant as plants
+from fndgen.errors import FndgenError
+from fndgen.sim.plant import ActuatedPlant, Actuator, PinocchioPlant
+from fndgen.progress import Progress
+from fndgen.runtime.qp import default_tau_limits
+from fndgen.status import DQ_LIMIT, ERROR_LIMIT, LOOP_REASONS
+from fndgen.sim.scenario import HOLDS, Scenario, Setup, find_urdf, resolve
+from fndgen.sim.mujoco_plant import scenario_plant as mujoco_scenario_plant
 
-#: Divergence thresholds on |dq| (rad/s | m/s) and on |x~| (rad | m).
-DQ_LIMIT = 1e3
-ERROR_LIMIT = 1e3
 
 RECORDS = ("full", "lean")
+_REASON_TEXT = dict(LOOP_REASONS.values())
 
 
 def scenario_plant(ctrl, sc: Scenario, urdf=None) -> PinocchioPlant:
     """The rigid plant of `sc`: the URDF's model, or its model-error variant (scenario `model_error`);
     MuJoCo's for scenario `plant: mujoco` (fndgen.mujoco_plant)."""
     if sc.plant == "mujoco":
-        from .mujoco_plant import scenario_plant as mujoco_scenario_plant
 
         return mujoco_scenario_plant(ctrl, sc, urdf)
     return plants.build(find_urdf(sc, urdf), ctrl.manifest, sc.model_error, sc.where)
@@ -394,7 +395,6 @@ def limited_law(ctrl, controller: str, tau_min=None, tau_max=None):
     the solver status to `statuses` (-1 for fnd_clipped). Bounds default to +-effort of the URDF. The QPs
     use the embedded C solver of a `--qp` build (warm started, one instance per build), else Python OSQP.
     """
-    from .qp import default_tau_limits
 
     metric = controllers.get(controller).metric
     lo0, hi0 = default_tau_limits(ctrl.manifest)
@@ -451,14 +451,13 @@ def _angle_coordinates(ctrl):
 
 
 def _divergence(q, dq, e, tau) -> str:
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-        return "non-finite state"
-    if not np.all(np.isfinite(tau)):
-        return "non-finite torque"
-    if np.max(np.abs(dq)) > DQ_LIMIT:
-        return f"|dq| > {DQ_LIMIT:g}"
-    if not np.all(np.isfinite(e)) or np.max(np.abs(e)) > ERROR_LIMIT:
-        return f"|x error| > {ERROR_LIMIT:g}"
+    """The text of the first divergence (fndgen.status.LOOP_REASONS, as the C batch loop), or ""."""
+    for reason, hit in (("NONFINITE_STATE", lambda: not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq)))),
+                        ("NONFINITE_TORQUE", lambda: not np.all(np.isfinite(tau))),
+                        ("DQ_LIMIT", lambda: np.max(np.abs(dq)) > DQ_LIMIT),
+                        ("ERROR_LIMIT", lambda: not np.all(np.isfinite(e)) or np.max(np.abs(e)) > ERROR_LIMIT)):
+        if hit():
+            return _REASON_TEXT[reason]
     return ""
 
 

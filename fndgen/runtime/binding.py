@@ -1,0 +1,151 @@
+"""The one ctypes layer over the compiled C: the library of a build (from the folder or the cache), C
+signatures, one entry point as a numpy-in/numpy-out callable, a non-zero status as an error."""
+
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+
+import numpy as np
+
+from fndgen.codegen import controller as codegen
+from fndgen.codegen.manifest import EntryPointInfo, Manifest
+from fndgen.errors import ControllerStatusError, FndgenError
+
+DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+def library_path(folder: Path, manifest: Manifest) -> Path:
+    """The build folder's `lib<name>.so` when it is newer than every source, else the same sources compiled
+    once into the cache (e.g. the committed generated/, which holds no library)."""
+    lib = folder / manifest.library
+    sources = [folder / s for s in manifest.sources]
+    if lib.exists() and all(not s.exists() or lib.stat().st_mtime >= s.stat().st_mtime for s in sources):
+        return lib
+    return codegen.library(folder, manifest).cached(f"libs/{manifest.name}")
+
+
+def c_function(lib: ctypes.CDLL, name: str, restype, argtypes):
+    """`lib.name` with its C signature set."""
+    f = getattr(lib, name)
+    f.restype, f.argtypes = restype, list(argtypes)
+    return f
+
+
+def raise_for_status(status: int, what: str, status_names: dict, outs=None) -> None:
+    """ControllerStatusError naming `what` and the meaning of a non-zero `status` (the safe output in `outs`)."""
+    if status != 0:
+        raise ControllerStatusError(f"{what} returned status {status} ({status_names.get(status, 'error')})",
+                                    status, outs)
+
+
+class EntryPoint:
+    """One compiled function: inputs (arrays or scalars) -> outputs (numpy arrays)."""
+
+    def __init__(self, lib: ctypes.CDLL, info: EntryPointInfo, status_names: dict | None = None):
+        self.name, self.c_name = info.name, info.c_name
+        self.status_names = status_names or {}
+        self.inputs = [(p.name, tuple(p.shape)) for p in info.inputs]
+        self.outputs = [(p.name, tuple(p.shape)) for p in info.outputs]
+        self._fn = getattr(lib, self.c_name)
+        self._fn.restype = ctypes.c_int
+        self._fn.argtypes = [ctypes.c_double if shape == (1, 1) else DOUBLE_P for _, shape in self.inputs] + \
+                            [DOUBLE_P] * len(self.outputs)
+        self._batch = None
+        if info.batch:
+            self._batch = getattr(lib, self.c_name + "_batch")
+            self._batch.restype = ctypes.c_int
+            self._batch.argtypes = [ctypes.c_int] + self._fn.argtypes
+
+    def _prepare(self, name: str, shape: tuple, value):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.name}: '{name}' must be numbers, got {type(value).__name__} {value!r:.60}") from None
+        if shape == (1, 1):
+            if arr.size != 1:
+                raise ValueError(f"{self.name}: '{name}' must be a scalar, got shape {arr.shape}")
+            return float(arr.reshape(-1)[0]), None
+        rows, cols = shape
+        want = (rows,) if cols == 1 else (rows, cols)
+        if arr.shape != want and not (cols == 1 and arr.shape == (rows, 1)):
+            raise ValueError(f"{self.name}: '{name}' must have shape {want}, got {arr.shape}")
+        arr = np.asfortranarray(arr)
+        return arr.ctypes.data_as(DOUBLE_P), arr
+
+    def __call__(self, *args):
+        outs, status = self.call_with_status(*args)
+        raise_for_status(status, self.c_name, self.status_names, outs)
+        return outs
+
+    def call_with_status(self, *args):
+        """(outputs, status) without raising; guarded laws give a finite safe output on error."""
+        if len(args) != len(self.inputs):
+            raise TypeError(f"{self.name} takes {len(self.inputs)} inputs "
+                            f"({', '.join(n for n, _ in self.inputs)}), got {len(args)}")
+        c_args, keep = [], []
+        for (name, shape), value in zip(self.inputs, args):
+            ptr, arr = self._prepare(name, shape, value)
+            c_args.append(ptr)
+            keep.append(arr)
+        outs = [np.zeros(shape if shape[1] != 1 else shape[0], order="F") for _, shape in self.outputs]
+        status = self._fn(*c_args, *[o.ctypes.data_as(DOUBLE_P) for o in outs])
+        return (outs[0] if len(outs) == 1 else tuple(outs)), status
+
+    def bind(self, fixed: dict):
+        """fn(*others) -> outputs: this entry point with the inputs named in `fixed` checked and converted
+        once; the others are given positionally in input order. Raises on a non-zero status like a call."""
+        slots = [self._prepare(name, shape, fixed[name]) if name in fixed else None for name, shape in self.inputs]
+        free = [(i, name, shape) for i, (name, shape) in enumerate(self.inputs) if name not in fixed]
+        out_shapes = [shape if shape[1] != 1 else shape[0] for _, shape in self.outputs]
+        fn, prepare, status_names, c_name = self._fn, self._prepare, self.status_names, self.c_name
+
+        def call(*args):
+            if len(args) != len(free):
+                raise TypeError(f"{self.name} (bound) takes {', '.join(n for _, n, _ in free)}, got {len(args)} inputs")
+            c_args = [s[0] if s is not None else None for s in slots]
+            keep = []
+            for (i, name, shape), value in zip(free, args):
+                c_args[i], arr = prepare(name, shape, value)
+                keep.append(arr)
+            outs = [np.zeros(shape, order="F") for shape in out_shapes]
+            status = fn(*c_args, *[o.ctypes.data_as(DOUBLE_P) for o in outs])
+            res = outs[0] if len(outs) == 1 else tuple(outs)
+            raise_for_status(status, c_name, status_names, res)
+            return res
+
+        call.keep = slots
+        return call
+
+    @property
+    def input_names(self) -> list[str]:
+        return [name for name, _ in self.inputs]
+
+    def batch(self, first, *shared):
+        """Evaluate for every row of `first` (items x size of the first input) in one C loop; the
+        other inputs are shared. Outputs get a leading item axis."""
+        if self._batch is None:
+            raise ValueError(f"{self.name} has no batch entry point")
+        if len(shared) != len(self.inputs) - 1:
+            raise TypeError(f"{self.name}.batch takes {len(self.inputs)} inputs, got {len(shared) + 1}")
+        name, (rows, cols) = self.inputs[0]
+        try:
+            items = np.ascontiguousarray(first, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.name}.batch: '{name}' must be numbers, got {type(first).__name__}") from None
+        if items.ndim != 2 or items.shape[1] != rows * cols:
+            raise ValueError(f"{self.name}.batch: '{name}' must have shape (count, {rows * cols}), got {items.shape}")
+        count = items.shape[0]
+        c_args, keep = [items.ctypes.data_as(DOUBLE_P)], [items]
+        for (pname, shape), value in zip(self.inputs[1:], shared):
+            ptr, arr = self._prepare(pname, shape, value)
+            c_args.append(ptr)
+            keep.append(arr)
+        outs = [np.empty((count, c, r)) for _, (r, c) in self.outputs]
+        status = self._batch(count, *c_args, *[o.ctypes.data_as(DOUBLE_P) for o in outs])
+        if status != 0:
+            raise FndgenError(f"{self.c_name}_batch returned status {status}")
+        outs = [o[:, 0, :] if o.shape[1] == 1 else o.transpose(0, 2, 1) for o in outs]
+        return outs[0] if len(outs) == 1 else tuple(outs)
+
+

@@ -1,0 +1,116 @@
+"""Scenarios as rows of the C batch loop (`fndgen.runtime.batch.ClosedLoop`): `encode` turns a scenario and a
+law into one parameter row; measurement noise is drawn in Python exactly as `fndgen.sim.loop.simulate` draws it
+(numpy default_rng(noise.seed), q then dq each step) and passed in as arrays.
+
+Model error (`model_error.scale`) is the build's `forward_dynamics_scaled`: aba with each body's mass,
+centre of mass and I_com scaled by the factors `plant.perturbed` draws (`plant.model_error_factors`),
+passed per run. Not in the C path (`encode` refuses such scenarios): a `model_error.plant_urdf`,
+external disturbances, the observer and F_ext feedback, torque-limited controllers and
+`hold: continuous` and `plant: mujoco`.
+
+This is also the public `fndgen.closed_loop`: `ClosedLoop(build).run(rows)` returns one `Summary` per run,
+`map_chunks` spreads rows over local worker processes or a Dask cluster.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fndgen import controllers
+from fndgen.codegen.closed_loop import LAWS, LOOPS, MAX_DELAY, MAX_TERMS, layout
+from fndgen.errors import FndgenError
+from fndgen.runtime.batch import ClosedLoop, Summary, decode  # noqa: F401  (the public fndgen.closed_loop)
+from fndgen.runtime.parallel import map_chunks, progress_bar, run_chunk  # noqa: F401
+from fndgen.sim import plant as plants
+from fndgen.sim.scenario import Scenario, Setup, resolve
+
+
+def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = None,
+           model_error_seed: int | None = None) -> np.ndarray:
+    """One parameter row for the C loop: scenario `sc` (resolved as `setup`, default resolve(ctrl, sc))
+    with controller `controller`; FndgenError for what the C path does not model. With
+    model_error.scale the plant's body factors are plant.perturbed's draw for model_error.seed (or
+    `model_error_seed`)."""
+    where = sc.where
+    if controller not in LAWS:
+        info = controllers.get(controller, where)
+        raise FndgenError(f"{where}: the C closed loop runs the Table I laws ({', '.join(LAWS)}), not {info.name}")
+    unsupported = [what for what, present in (
+        ("model_error.plant_urdf", sc.model_error is not None and sc.model_error.plant_urdf is not None),
+        ("disturbance", sc.disturbance is not None and (sc.disturbance.wrenches or sc.disturbance.joint_torques)),
+        ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous"),
+        (f"plant: {sc.plant}", sc.plant != "pinocchio")) if present]
+    if unsupported:
+        raise FndgenError(f"{where}: the C closed loop does not model {', '.join(unsupported)} (its plant is the "
+                          f"build's own aba); remove it or use fndgen simulate")
+    st = setup or resolve(ctrl, sc)
+    n = ctrl.n
+    lay = layout(n, len(ctrl.task_names))
+    p = np.zeros(lay["P_SIZE"][0])
+
+    def put(key, value):
+        off, size = lay[f"P_{key}"]
+        p[off:off + size] = np.ravel(np.asarray(value, float), order="F") if size > 1 else value
+
+    act, fric = sc.actuation, sc.friction
+    loop = act.torque_loop if act is not None else None
+    delay = act.delay if act is not None else 0
+    if delay > MAX_DELAY:
+        raise FndgenError(f"{where}: actuation.delay {delay} exceeds the C loop's {MAX_DELAY} samples")
+    if len(st.terms) > MAX_TERMS:
+        raise FndgenError(f"{where}: {len(st.terms)} reference terms exceed the C loop's {MAX_TERMS}")
+    dt = sc.control_period
+    put("LAW", LAWS[controller])
+    put("STEPS", int(round(sc.duration / dt)))
+    put("SUBSTEPS", sc.substeps)
+    put("DT", dt)
+    put("LOOP", LOOPS[loop.kind if loop is not None else None])
+    put("OMEGA", loop.omega if loop is not None else 0.0)
+    put("ZETA", loop.damping if loop is not None else 0.0)
+    put("DELAY", delay)
+    put("ESTOP", 1.0 if st.dq_stop is not None else 0.0)
+    put("WRAP", 1.0 if sc.wrap_angles else 0.0)
+    put("NTERMS", len(st.terms))
+    put("INV_VS", 1.0 / (fric.velocity_scale if fric is not None else 0.01))
+    put("Q_INIT", st.q_init)
+    put("DQ_INIT", st.dq_init)
+    put("X_ORIGIN", st.x_origin)
+    put("OFFSET", st.offset)
+    lim = np.full(n, math.inf) if act is None or act.saturation is None else act.saturation * st.effort
+    put("SAT_LO", -lim)
+    put("SAT_HI", lim)
+    zero = np.zeros(n)
+    put("VISCOUS", st.friction_viscous if st.friction_viscous is not None else zero)
+    put("COULOMB", st.friction_coulomb if st.friction_coulomb is not None else zero)
+    put("DQ_STOP", st.dq_stop if st.dq_stop is not None else np.full(n, math.inf))
+    put("TAU_STOP", st.tau_stop if st.tau_stop is not None else np.full(n, math.inf))
+    put("NOISE_Q", st.noise_q if st.noise_q is not None else zero)
+    put("NOISE_DQ", st.noise_dq if st.noise_dq is not None else zero)
+    put("K", st.K)
+    put("D", st.D)
+    put("OMEGA_D_REF", ctrl.omega_d_ref(q_ref=st.q_init) if controller == "id2" else np.zeros((n, n)))
+    terms = np.zeros(4 * MAX_TERMS)
+    for i, t in enumerate(st.terms):
+        terms[4 * i:4 * i + 4] = (t.index, t.a, t.omega, t.phase)
+    put("TERMS", terms)
+    me = sc.model_error
+    if me is not None and me.scale > 0:
+        if "forward_dynamics_scaled" not in ctrl.functions:
+            raise FndgenError(f"{where}: model_error.scale needs the build's forward_dynamics_scaled (rebuild "
+                              f"{ctrl.path.name} with this fndgen)")
+        seed = me.seed if model_error_seed is None else model_error_seed
+        put("SCALED", 1.0)
+        put("FACTORS", plants.model_error_factors(me.scale, seed, n).ravel())
+    return p
+
+
+def noise_draws(sc: Scenario, n: int, seed: int | None = None) -> np.ndarray | None:
+    """(steps + 1, 2, n) standard normal draws in the order sim.simulate makes them (None: no noise)."""
+    if sc.noise is None:
+        return None
+    rows = int(round(sc.duration / sc.control_period)) + 1
+    return np.random.default_rng(sc.noise.seed if seed is None else seed).standard_normal((rows, 2, n))
+
+
