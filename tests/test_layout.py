@@ -1,0 +1,103 @@
+"""The package is laid out along its data flow: each stage imports only from the stages before it."""
+
+import ast
+from pathlib import Path
+
+from conftest import ROOT
+
+PACKAGE = ROOT / "fndgen"
+#: The stages in data-flow order; the modules at the package root are the base every stage may use.
+STAGES = ("model", "laws", "codegen", "build", "runtime", "sim", "studies", "cli")
+BASE = ("errors", "status", "controllers", "progress", "toolchain")
+#: Packages that may be imported inside a function: optional, heavy or process-level dependencies.
+LATE_OK = {"mujoco", "dask", "osqp", "matplotlib", "imageio", "multiprocessing", "PIL", "importlib", "sys",
+           "scipy", "pinocchio", "casadi"}
+
+
+def _module(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(tree):
+    """(module imported, line, at module level) of every import statement."""
+    top = set(map(id, tree.body))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            base = node.module
+            names = [f"{base}.{a.name}" if base in ("fndgen", "fndgen.sim") or base.count(".") == 1 else base
+                     for a in node.names]
+        else:
+            continue
+        for name in names:
+            yield name, node.lineno, id(node) in top
+
+
+def _stage(module: str) -> int | None:
+    """Index of the module's stage; None for the base and the package face."""
+    parts = module.split(".")
+    return STAGES.index(parts[1]) if len(parts) > 1 and parts[1] in STAGES else None
+
+
+def _sources():
+    return [p for p in PACKAGE.rglob("*.py") if "vendor" not in p.parts]
+
+
+def test_every_module_is_in_a_stage_or_the_base():
+    stray = [_module(p) for p in _sources()
+             if _module(p) != "fndgen" and _module(p).split(".")[1] not in (*STAGES, *BASE)]
+    assert not stray, f"modules outside the stages {STAGES} and the base {BASE}: {stray}"
+
+
+def test_imports_run_down_the_pipeline():
+    upward, late = [], []
+    for path in _sources():
+        me = _module(path)
+        mine = _stage(me)
+        for name, line, top in _imports(ast.parse(path.read_text())):
+            where = f"{path.relative_to(ROOT)}:{line} imports {name}"
+            if not name.startswith("fndgen"):
+                if not top and name.split(".")[0] not in LATE_OK:
+                    late.append(where)
+                continue
+            if me == "fndgen":
+                continue
+            theirs = _stage(name)
+            if not top:
+                late.append(where)
+            if mine is None and theirs is not None:
+                upward.append(f"{where} (the base imports a stage)")
+            elif mine is not None and theirs is not None and theirs > mine:
+                upward.append(f"{where} ({STAGES[mine]} -> {STAGES[theirs]})")
+    assert not upward, "imports against the data flow:\n" + "\n".join(upward)
+    assert not late, "imports inside functions (only optional dependencies may be late):\n" + "\n".join(late)
+
+
+def test_no_import_cycles():
+    graph = {}
+    modules = {_module(p): p for p in _sources()}
+    for me, path in modules.items():
+        deps = set()
+        for name, _, top in _imports(ast.parse(path.read_text())):
+            while name and name not in modules:
+                name = name.rpartition(".")[0]
+            if top and name and name != me and name != "fndgen":
+                deps.add(name)
+        graph[me] = deps
+    state, cycles = {}, []
+
+    def visit(node, trail):
+        state[node] = "open"
+        for dep in sorted(graph[node]):
+            if state.get(dep) == "open":
+                cycles.append(" -> ".join(trail[trail.index(dep):] + [dep]))
+            elif dep not in state:
+                visit(dep, trail + [dep])
+        state[node] = "done"
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+    assert not cycles, "import cycles:\n" + "\n".join(cycles)
