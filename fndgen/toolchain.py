@@ -148,6 +148,9 @@ class Artefact:
     what: str
     inputs: list[Path] = field(default_factory=list)
     extra: str = ""
+    #: Keep each unit's object in the cache, keyed by its command, its source and the inputs that are no
+    #: unit's source (headers): a change to one unit then recompiles that unit only.
+    cache_objects: bool = False
 
     def key(self) -> str:
         h = hashlib.sha256()
@@ -160,17 +163,34 @@ class Artefact:
         h.update(self.extra.encode())
         return h.hexdigest()[:16]
 
+    def _object(self, cmd: list[str], source: Path) -> Path:
+        h = hashlib.sha256(repr(cmd).encode())
+        sources = {Path(s) for _, s in self.units}
+        for path in [Path(source), *(p for p in self.inputs if p not in sources)]:
+            h.update(path.name.encode())
+            h.update(path.read_bytes())
+        h.update(repr(sorted(versions().items())).encode())
+        return cache_root() / "objects" / f"{Path(source).stem}-{h.hexdigest()[:16]}.o"
+
     def build(self, target: Path, progress=None) -> Path:
         """Compile and link into `target` (replaced atomically; objects in a private folder, longest source
         first, one process per core)."""
         target.parent.mkdir(parents=True, exist_ok=True)
         objdir = target.parent / f".obj-{target.name}-{os.getpid()}"
         objdir.mkdir(parents=True, exist_ok=True)
+        if self.cache_objects:
+            (cache_root() / "objects").mkdir(parents=True, exist_ok=True)
         try:
             ordered = sorted(self.units, key=lambda c: -Path(c[1]).stat().st_size)
-            objects = [objdir / f"{k:03d}_{Path(src).stem}.o" for k, (_, src) in enumerate(ordered)]
+            local = [objdir / f"{k:03d}_{Path(src).stem}.o" for k, (_, src) in enumerate(ordered)]
+            kept = [self._object(cmd, src) if self.cache_objects else None for cmd, src in ordered]
             compile_parallel([([*cmd, "-c", str(src), "-o", str(obj)], f"compiling {Path(src).name}")
-                              for (cmd, src), obj in zip(ordered, objects)], progress=progress)
+                              for (cmd, src), obj, keep in zip(ordered, local, kept) if keep is None or not keep.exists()],
+                             progress=progress)
+            for obj, keep in zip(local, kept):
+                if keep is not None and obj.exists():
+                    os.replace(obj, keep)
+            objects = [keep or obj for obj, keep in zip(local, kept)]
             tmp = target.with_name(target.name + f".tmp{os.getpid()}")
             run([*self.link[0], *map(str, objects), "-o", str(tmp), *self.link[1]], f"linking {self.what}")
             os.replace(tmp, target)

@@ -19,7 +19,7 @@ def artefact() -> toolchain.Artefact:
     cxx = toolchain.compiler("c++")
     cflags, ldflags = toolchain.bridge_flags()
     return toolchain.Artefact("fndgen_bridge", [([cxx, *cflags], SOURCE_DIR / u) for u in UNITS], ([cxx], ldflags),
-                              "the bridge", inputs=sorted(SOURCE_DIR.glob("*.[ch]pp")))
+                              "the bridge", inputs=sorted(SOURCE_DIR.glob("*.[ch]pp")), cache_objects=True)
 
 
 def _say(message: str) -> None:
