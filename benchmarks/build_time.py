@@ -32,7 +32,7 @@ from latency import ROBOTS, robot_files  # noqa: E402  (also puts the repository
 from fndgen.model import bridge_build  # noqa: E402
 from fndgen import toolchain  # noqa: E402
 from fndgen.codegen import controller as codegen  # noqa: E402
-from fndgen.build import pipeline  # noqa: E402
+from fndgen import pipeline  # noqa: E402
 from fndgen.model import robot_data  # noqa: E402
 from fndgen.errors import FndgenError  # noqa: E402
 

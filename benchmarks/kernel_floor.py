@@ -37,7 +37,7 @@ sys.path.insert(0, str(HERE))
 import latency as lat  # noqa: E402  (also puts the repository and tests/ on sys.path)
 from latency_pinocchio import run_rounds  # noqa: E402
 from fndgen.codegen import controller as codegen  # noqa: E402
-from fndgen.build import pipeline  # noqa: E402
+from fndgen import pipeline  # noqa: E402
 from fndgen.model import spec as spec_mod  # noqa: E402
 from fndgen.laws import LawInputs, entry_points  # noqa: E402
 from reference import Reference  # noqa: E402

@@ -31,8 +31,8 @@ def load(path):
 
 
 def build(urdf, tasks, out, **kwargs):
-    """Generate and compile a controller; see `fndgen.pipeline.build`."""
-    from fndgen.build.pipeline import build as _build
+    """Generate and compile a controller; see `fndgen.pipeline.assemble.build`."""
+    from fndgen.pipeline.assemble import build as _build
 
     return _build(urdf, tasks, out, **kwargs)
 

@@ -102,14 +102,16 @@ def run(cmd: list[str], what: str, cwd: Path | None = None) -> None:
 
 
 def compile_parallel(jobs: list[tuple[list[str], str]], workers: int | None = None, progress=None) -> None:
-    """Run compile commands concurrently (one per core); `progress(what)` after each."""
+    """Run compile commands concurrently (one per core); `progress(what, done, total)` after each."""
     workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
+    done = []
 
     def one(job):
         cmd, what = job
         run(cmd, what)
+        done.append(what)
         if progress:
-            progress(what)
+            progress(what, len(done), len(jobs))
 
     with ThreadPoolExecutor(workers) as pool:
         for fut in [pool.submit(one, j) for j in jobs]:

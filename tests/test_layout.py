@@ -7,7 +7,7 @@ from conftest import ROOT
 
 PACKAGE = ROOT / "fndgen"
 #: The stages in data-flow order; the modules at the package root are the base every stage may use.
-STAGES = ("model", "laws", "codegen", "build", "runtime", "sim", "studies", "cli")
+STAGES = ("model", "laws", "codegen", "pipeline", "runtime", "sim", "studies", "cli")
 BASE = ("errors", "status", "controllers", "progress", "toolchain")
 #: Packages that may be imported inside a function: optional, heavy or process-level dependencies.
 LATE_OK = {"mujoco", "dask", "osqp", "matplotlib", "imageio", "multiprocessing", "PIL", "importlib", "sys",

@@ -19,7 +19,8 @@ def artefact() -> toolchain.Artefact:
     cxx = toolchain.compiler("c++")
     cflags, ldflags = toolchain.bridge_flags()
     return toolchain.Artefact("fndgen_bridge", [([cxx, *cflags], SOURCE_DIR / u) for u in UNITS], ([cxx], ldflags),
-                              "the bridge", inputs=sorted(SOURCE_DIR.glob("*.[ch]pp")), cache_objects=True)
+                              "the bridge", inputs=sorted(SOURCE_DIR.glob("*.[ch]pp")), extra=repr((cflags, ldflags)),
+                              cache_objects=True)
 
 
 def _say(message: str) -> None:
@@ -29,17 +30,17 @@ def _say(message: str) -> None:
 def bridge_executable() -> Path:
     """Path of the compiled bridge; compiles it on first use (a few minutes, two cores)."""
     start = time.monotonic()
-    done = []
+    built = []
 
     def announce():
         _say(f"compiling the Pinocchio-on-CasADi bridge once for this environment "
              f"({len(UNITS)} translation units, a few minutes) ...")
 
-    def progress(what):
-        done.append(what)
-        _say(f"  [{len(done)}/{len(UNITS)}] {what.split(' ')[-1]} ({time.monotonic() - start:.0f} s)")
+    def progress(what, done, total):
+        built.append(what)
+        _say(f"  [{done}/{total}] {what.split(' ')[-1]} ({time.monotonic() - start:.0f} s)")
 
     exe = artefact().cached("bridge", progress, announce)
-    if done:
+    if built:
         _say(f"bridge ready ({time.monotonic() - start:.0f} s)")
     return exe

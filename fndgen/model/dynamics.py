@@ -61,6 +61,7 @@ def _run_bridge(spec: RobotSpec, outdir: Path) -> None:
     for name, value in spec.locked_joints.items():
         args += [name, repr(float(value))]
     args += [str(len(spec.frames)), *spec.frames]
+    args += ["0"]
     proc = subprocess.run(args, capture_output=True, text=True)
     if proc.returncode != 0:
         raise FndgenError(f"{spec.urdf_path}: the Pinocchio bridge failed: {proc.stderr.strip()}")

@@ -21,7 +21,7 @@ from fndgen.errors import FndgenError
 from fndgen.studies.metrics import settling_times
 from fndgen.studies.presentation import cell, ordered, pyplot, short, stacked
 from fndgen.studies.analysis import plot_scaling, scaling_sweep
-from fndgen.build.pipeline import build
+from fndgen.pipeline.assemble import build
 from fndgen.runtime.controller import Controller
 from fndgen.studies import experiments as exps
 from fndgen.studies import maps

@@ -112,7 +112,7 @@ def test_step_in_the_first_task_leaves_the_others_at_rest(name, suite_robot):
 def test_check_passes_without_warnings(name, capsys):
     """The suite's q0 and gains are what `fndgen check` asks for: regular, away from gimbal lock, damped, slow
     enough for 1 kHz; continuous joints are listed without limits."""
-    from fndgen.build import check
+    from fndgen.pipeline import check
 
     urdf, tasks = robot_data.suite_files(name)
     report = check.run(urdf, tasks, as_json=True)

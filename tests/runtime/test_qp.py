@@ -20,7 +20,7 @@ from conftest import robot_files
 
 import fndgen
 from fndgen.codegen import controller as codegen
-from fndgen.build import pipeline
+from fndgen import pipeline
 from fndgen import status
 from fndgen.codegen import qp as qp_emit
 from fndgen.runtime import qp

@@ -1,13 +1,15 @@
-// fndgen_bridge URDF OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]...
-// Loads the URDF with Pinocchio, locks joints (buildReducedModel), sets gravity, casts the model
-// to casadi::SX and saves kinematics, crba, coriolis, gravity, aba, aba_scaled, com and jacobians as
-// casadi Function files.
+// fndgen_bridge MODEL OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]... NARMATURE [VALUE]...
+// Loads the URDF (or an MJCF file: MODEL ending in .xml) with Pinocchio, locks joints (buildReducedModel),
+// sets gravity and the rotor inertia of each remaining joint (model.armature: crba adds it to M's
+// diagonal, aba includes it; NARMATURE 0 keeps the parser's), casts the model to casadi::SX and saves
+// kinematics, crba, coriolis, gravity, aba, aba_scaled, com and jacobians as casadi Function files.
 // The functions take Pinocchio's configuration (nq entries: (cos, sin) for a continuous joint).
 // A locked joint's VALUE is its angle (or prismatic position), also for continuous joints.
 #include "bridge.hpp"
 
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/model.hpp>
+#include <pinocchio/parsers/mjcf.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
 #include <cmath>
@@ -30,11 +32,15 @@ int main(int argc, char ** argv)
   try
   {
     if (argc < 8)
-      return fail("usage: fndgen_bridge URDF OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]...");
+      return fail("usage: fndgen_bridge MODEL OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]... "
+                  "NARMATURE [VALUE]...");
     int a = 1;
-    const std::string urdf = argv[a++], outdir = argv[a++];
+    const std::string path = argv[a++], outdir = argv[a++];
     pinocchio::Model full;
-    pinocchio::urdf::buildModel(urdf, full);
+    if (path.size() > 4 && path.compare(path.size() - 4, 4, ".xml") == 0)
+      pinocchio::mjcf::buildModel(path, full);
+    else
+      pinocchio::urdf::buildModel(path, full);
     full.gravity.linear() << std::atof(argv[a]), std::atof(argv[a + 1]), std::atof(argv[a + 2]);
     a += 3;
 
@@ -73,6 +79,18 @@ int main(int argc, char ** argv)
       frames.push_back(argv[a++]);
       if (!model.existFrame(frames.back()))
         return fail("unknown frame: " + frames.back());
+    }
+
+    if (a >= argc)
+      return fail("missing armature count");
+    const int narmature = std::atoi(argv[a++]);
+    if (narmature != 0 && narmature != model.nv)
+      return fail("armature needs one value per joint of the model");
+    for (int k = 0; k < narmature; ++k)
+    {
+      if (a >= argc)
+        return fail("missing armature value");
+      model.armature[k] = std::atof(argv[a++]);
     }
 
     const ADModel ad_model = model.cast<SX>();

@@ -1,6 +1,6 @@
 """`fndgen check`: what a build would do with a robot and its tasks, without generating C.
 
-The spec and the symbolic model come from the same `pipeline.prepare` a build runs, then everything
+The spec and the symbolic model come from the same `assemble.prepare` a build runs, then everything
 is evaluated numerically at q0: σ_min(J(q0)) (Assumption 4), the natural inertias Ω_ii(q0) (15), (19)
 and the modes of each closed-loop block Ω_ii x̃̈ + D_ii x̃̇ + K_ii x̃ = 0 ((28) at rest, μ_d = 0), with
 D_ii = ζ(Ω_ii^½K_ii^½ + K_ii^½Ω_ii^½) for a task damped by ratio (the FND law's D at q0).
@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from fndgen.build import pipeline
+from fndgen.pipeline import assemble
 from fndgen.model import spec as spec_mod
 from fndgen.errors import FndgenError
 from fndgen.laws.damping import damping_block
@@ -137,11 +137,11 @@ def analyse(spec, ts, problem: str | None) -> dict:
     q0 = np.asarray(spec.q0, float)
     x, J = (np.array(v) for v in ev.xJ(q0))
     x = x.ravel()
-    gimbal = [name for name, i in spec.euler_pitches() if abs(abs(x[i]) - np.pi / 2) < pipeline.EULER_LOCK_MARGIN]
+    gimbal = [name for name, i in spec.euler_pitches() if abs(abs(x[i]) - np.pi / 2) < assemble.EULER_LOCK_MARGIN]
     usable = bool(np.isfinite(x).all() and np.isfinite(J).all()) and not gimbal
     if usable:
         svals = np.linalg.svd(J, compute_uv=False)
-        sigma, weak = pipeline.singular_tasks(spec, J)
+        sigma, weak = assemble.singular_tasks(spec, J)
     else:
         svals, sigma, weak = [None], None, []
     if not problem:  # Ω needs J(q0)⁻¹
@@ -311,7 +311,7 @@ def run(urdf, tasks_file, as_json: bool = False, quiet: bool = True) -> dict:
     """`fndgen check`: print the report (text or JSON); raise the build's FndgenError when it would fail."""
     try:
         spec = spec_mod.load(urdf, tasks_file)
-        ts, problem = pipeline.prepare(spec, quiet)
+        ts, problem = assemble.prepare(spec, quiet)
     except FndgenError as e:
         if as_json:
             print(json.dumps({"ok": False, "errors": [str(e)], "warnings": []}, indent=1))

@@ -121,7 +121,7 @@ def test_warnings_for_pitch_damping_and_limits(tmp_path, reference):
 
 
 def test_check_compiles_nothing(monkeypatch, capsys):
-    from fndgen.build import check
+    from fndgen.pipeline import check
     from fndgen.codegen import controller as codegen
     from fndgen import toolchain
 
