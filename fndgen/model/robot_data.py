@@ -9,6 +9,7 @@ example-robot-data`, a test extra), found through its installed file list, not a
 from __future__ import annotations
 
 import importlib.metadata
+import sys
 from pathlib import Path
 
 import yaml
@@ -59,10 +60,17 @@ def suite_files(name: str) -> tuple[Path, Path]:
     return example_robot_data(entry["urdf"]), entry["tasks"]
 
 
-if __name__ == "__main__":
-    import sys
-
+def main(argv: list[str]) -> int:
+    """`python -m fndgen.robot_data NAME`: the URDF and tasks paths of a suite robot; bad input: one line, exit 2."""
     try:
-        print(*suite_files(sys.argv[1]) if len(sys.argv) == 2 else sys.exit("usage: python -m fndgen.robot_data NAME"))
+        if len(argv) != 1:
+            raise FndgenError(f"usage: python -m fndgen.robot_data NAME (one of: {', '.join(suite())})")
+        print(*suite_files(argv[0]))
     except FndgenError as e:
-        sys.exit(f"fndgen: error: {e}")
+        print(f"fndgen: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
