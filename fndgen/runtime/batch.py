@@ -66,6 +66,23 @@ def decode(row: np.ndarray, params: np.ndarray, n: int, nt: int, joint_names: li
                    vec("E_FINAL"), vec("Q_FINAL"), vec("DQ_FINAL"), bool(params[lay["P_ESTOP"][0]]))
 
 
+#: A run's limits: 1e7 control steps (2.8 h at 1 kHz) and 1000 RK4 substeps per period.
+MAX_STEPS = 10_000_000
+MAX_SUBSTEPS = 1000
+
+
+def _check_memory(size: int, what: str) -> None:
+    """Refuse to allocate `size` bytes that exceed half of the memory available now."""
+    try:
+        with open("/proc/meminfo") as f:
+            avail = next(int(line.split()[1]) * 1024 for line in f if line.startswith("MemAvailable:"))
+    except (OSError, StopIteration):
+        return
+    if size > avail // 2:
+        raise FndgenError(f"closed loop: {what} need {size / 2**30:.1f} GiB, more than half of the "
+                          f"{avail / 2**30:.1f} GiB available; run fewer runs or steps at a time")
+
+
 class ClosedLoop:
     """The compiled batch loop of one build folder."""
 
@@ -91,7 +108,9 @@ class ClosedLoop:
         runs = params.shape[0]
         if params.shape[1] != self.param_size:
             raise FndgenError(f"closed loop: parameter rows must have {self.param_size} values, got {params.shape[1]}")
-        rows = int(params[0, layout(self.n, self.nt)["P_STEPS"][0]]) + 1
+        rows = self._check_rows(params) + 1
+        if trajectory:
+            _check_memory(runs * rows * 3 * self.n * 8, "the trajectories")
         if noise is not None:
             noise = np.ascontiguousarray(noise, dtype=float)
             if noise.shape != (runs, rows, 2, self.n):
@@ -104,6 +123,31 @@ class ClosedLoop:
             raise FndgenError(f"closed loop: run {-1 - status} has parameters out of range (steps differ between "
                               f"runs, substeps < 1, delay > {MAX_DELAY}, ...)")
         return summary, traj
+
+    def _check_rows(self, params: np.ndarray) -> int:
+        """The steps of every row; FndgenError naming the first value that is no run: steps and substeps whole
+        numbers >= 1 (substeps up to MAX_SUBSTEPS), the same steps in every row, every value finite but the
+        limits (+inf: none)."""
+        lay = layout(self.n, self.nt)
+        col = lambda key: params[:, lay[key][0]]  # noqa: E731
+        for key, lo, hi in (("P_STEPS", 1, MAX_STEPS), ("P_SUBSTEPS", 1, MAX_SUBSTEPS), ("P_DELAY", 0, MAX_DELAY)):
+            v = col(key)
+            bad = ~(np.isfinite(v) & (v == np.round(v)) & (v >= lo) & (v <= hi))
+            if bad.any():
+                r = int(np.argmax(bad))
+                raise FndgenError(f"closed loop: run {r} has parameters out of range: {key[2:].lower()} = {float(v[r]):g} "
+                                  f"is not a whole number in [{lo}, {hi:g}]")
+        steps = col("P_STEPS")
+        if np.any(steps != steps[0]):
+            raise FndgenError("closed loop: every run of one call must have the same steps")
+        dt = col("P_DT")
+        if not np.all(np.isfinite(dt) & (dt > 0)):
+            raise FndgenError(f"closed loop: run {int(np.argmax(~(np.isfinite(dt) & (dt > 0))))} has parameters out "
+                              f"of range: dt must be > 0")
+        if np.isnan(params).any():
+            raise FndgenError(f"closed loop: run {int(np.argmax(np.isnan(params).any(axis=1)))} has parameters out "
+                              f"of range: NaN")
+        return int(steps[0])
 
     def run(self, params: np.ndarray, noise: np.ndarray | None = None) -> list[Summary]:
         params = np.atleast_2d(params)
