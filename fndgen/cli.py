@@ -142,7 +142,7 @@ def _robustness(args) -> int:
     act = sc.actuation
     delay_list = robustness.delays(args.delay) if args.delay is not None else [act.delay if act else 0]
     ctrl = Controller(args.build_dir)
-    client = closed_loop._dask_client(args.scheduler) if args.scheduler else None
+    client = closed_loop.dask_client(args.scheduler) if args.scheduler else None
     bar = closed_loop.progress_bar(f"robustness {sc.name}", False if args.quiet else None)
     try:
         result = robustness.sweep(ctrl, sc, bandwidths, scales, delay_list, names, runs=args.runs_per_cell,

@@ -32,7 +32,7 @@ def run_chunk(build: str, params: np.ndarray, noise_sigma_seeds=None) -> np.ndar
     return loop.raw(params, noise)[0]
 
 
-def _dask_client(scheduler: str, timeout: float = 10):
+def dask_client(scheduler: str, timeout: float = 10):
     try:
         from dask.distributed import Client
     except ImportError:
@@ -61,7 +61,7 @@ def map_chunks(build, jobs: list, workers: int | None = None, scheduler=None, pr
         bar.update(sum(r is not None for r in out) / max(len(jobs), 1))
 
     if scheduler is not None:
-        client = scheduler if hasattr(scheduler, "submit") else _dask_client(scheduler)
+        client = scheduler if hasattr(scheduler, "submit") else dask_client(scheduler)
         from dask.distributed import as_completed
 
         futures = {client.submit(run_chunk, build, p, s, pure=False): i for i, (p, s) in enumerate(jobs)}

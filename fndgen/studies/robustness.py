@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fndgen.codegen import closed_loop as cl_emit
 from fndgen.sim import batch as cl
 from fndgen import controllers
 from fndgen.errors import FndgenError
@@ -139,7 +140,7 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
                                       model_error_seed=me_seed) for off, me_seed in zip(offsets, me_seeds)]
                     cells.append({"controller": name, "delay": d, "bandwidth_hz": float(bw), "gain_scale": float(s)})
                     jobs.append((np.array(rows), noise_seeds))
-    lay = cl._layout(ctrl.n, len(ctrl.task_names))
+    lay = cl_emit.layout(ctrl.n, len(ctrl.task_names))
     done = {}
 
     def on_result(i, summary):

@@ -156,7 +156,7 @@ def test_dask_cluster_matches_local(ctrl, tmp_path):
 def test_unreachable_scheduler_is_one_line(ctrl, tmp_path):
     pytest.importorskip("dask.distributed", reason="dask.distributed not installed (fndgen[cluster])")
     with pytest.raises(FndgenError, match="cannot reach the Dask scheduler"):
-        cl._dask_client("tcp://127.0.0.1:9", timeout=2)
+        cl.dask_client("tcp://127.0.0.1:9", timeout=2)
 
 
 def test_batch_source_strict_warnings_libm_only_no_writable_statics(ctrl, tmp_path):

@@ -77,7 +77,7 @@ def test_ranges():
 def test_bad_input_is_one_line(args, fragment, capsys, built, tmp_path, monkeypatch):
     if "--scheduler" in args:
         pytest.importorskip("dask.distributed", reason="dask.distributed not installed (fndgen[cluster])")
-        monkeypatch.setattr(cl, "_dask_client", lambda a, timeout=2, f=cl._dask_client: f(a, timeout))
+        monkeypatch.setattr(cl, "dask_client", lambda a, timeout=2, f=cl.dask_client: f(a, timeout))
     opts = {"--bandwidth": "5:6:2", "--gain-scale": "1:1:1", "--runs-per-cell": "1", "--duration": "0.01"}
     opts.update(zip(args[::2], args[1::2]))
     out = tmp_path / "m.json"
