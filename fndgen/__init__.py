@@ -11,8 +11,8 @@ __version__ = "0.1.0"
 PUBLIC_PATHS = {
     "fndgen.closed_loop": "fndgen.sim.batch",
     "fndgen.scenario": "fndgen.sim.scenario",
-    "fndgen.plant": "fndgen.sim.plant",
-    "fndgen.mujoco_plant": "fndgen.sim.mujoco_plant",
+    "fndgen.plant": "fndgen.sim.plants",
+    "fndgen.mujoco_plant": "fndgen.sim.plants.mujoco",
     "fndgen.robot_data": "fndgen.model.robot_data",
     "fndgen.manifest": "fndgen.codegen.manifest",
     "fndgen.qp": "fndgen.runtime.qp",

@@ -14,7 +14,8 @@ from fndgen.errors import FndgenError
 from fndgen.runtime.controller import Controller
 from fndgen.sim import batch as closed_loop
 from fndgen.sim import loop as sim
-from fndgen.sim import mujoco_plant, scenario
+from fndgen.sim import scenario
+from fndgen.sim.plants import mujoco as mujoco_plant
 from fndgen.studies import analysis, render, report, robustness
 
 

@@ -23,7 +23,7 @@ from fndgen.codegen.closed_loop import LAWS, LOOPS, MAX_DELAY, MAX_TERMS, layout
 from fndgen.errors import FndgenError
 from fndgen.runtime.batch import ClosedLoop, Summary, decode  # noqa: F401  (the public fndgen.closed_loop)
 from fndgen.runtime.parallel import map_chunks, progress_bar, run_chunk  # noqa: F401
-from fndgen.sim import plant as plants
+from fndgen.sim import plants
 from fndgen.sim.scenario import Scenario, Setup, resolve
 
 

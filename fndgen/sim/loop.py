@@ -39,14 +39,14 @@ from pathlib import Path
 import numpy as np
 
 from fndgen import controllers
-from fndgen.sim import plant as plants
+from fndgen.sim import plants
 from fndgen.errors import FndgenError
-from fndgen.sim.plant import ActuatedPlant, Actuator, PinocchioPlant
+from fndgen.sim.plants import ActuatedPlant, Actuator, PinocchioPlant
 from fndgen.progress import Progress
 from fndgen.runtime.qp import default_tau_limits
 from fndgen.status import DQ_LIMIT, ERROR_LIMIT, LOOP_REASONS
 from fndgen.sim.scenario import HOLDS, Scenario, Setup, find_urdf, resolve
-from fndgen.sim.mujoco_plant import scenario_plant as mujoco_scenario_plant
+from fndgen.sim.plants.mujoco import scenario_plant as mujoco_scenario_plant
 
 
 RECORDS = ("full", "lean")

@@ -18,7 +18,7 @@ import numpy as np
 
 from fndgen import controllers
 from fndgen.errors import FndgenError
-from fndgen.sim.mujoco_plant import _mujoco, urdf_text
+from fndgen.sim.plants.mujoco import _mujoco, urdf_text
 
 FORMATS = (".gif", ".mp4")
 FOVY = 45.0

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import ROOT
 from programs import C_TESTS, build_program, robot_macros, run, sources
-from fndgen.sim import plant
+from fndgen.sim import plants as plant
 from fndgen.errors import ControllerStatusError
 
 GENERATED = ROOT / "generated"

@@ -7,7 +7,7 @@ import pytest
 
 import fndgen
 from conftest import robot_files
-from fndgen.sim.plant import PinocchioPlant, rk4
+from fndgen.sim.plants import PinocchioPlant, rk4
 from fndgen.laws.damping import sqrtm_spd
 from reference import Baselines, Reference
 from test_reference import rel_err

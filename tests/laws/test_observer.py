@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 from conftest import robot_files
-from fndgen.sim.plant import PinocchioPlant, rk4
+from fndgen.sim.plants import PinocchioPlant, rk4
 from fndgen.errors import ControllerStatusError
 from programs import C_TESTS, build_program, robot_macros, run
 

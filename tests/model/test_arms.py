@@ -237,7 +237,7 @@ def test_closed_loop_decouples_and_turns_the_short_way(build_root):
     """FND (25) on the numeric plant (reference aba, continuous time, RK4 1 ms): a yaw step across ±π on
     the continuous joint j1 (3.0 → −3.0 rad, 0.283 rad ahead on the circle) turns the short way, and the
     other tasks stay at zero error (28)."""
-    from fndgen.sim.plant import rk4
+    from fndgen.sim.plants import rk4
     from reference import Reference
 
     tasks = CONT6 / "relative.yaml"

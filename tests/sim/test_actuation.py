@@ -18,7 +18,7 @@ import yaml
 
 from conftest import ROOT, robot_files
 
-from fndgen.sim import plant as plants
+from fndgen.sim import plants
 from fndgen.sim import scenario
 from fndgen import sim
 from fndgen.errors import FndgenError

@@ -22,8 +22,8 @@ from conftest import ROBOTS, ROOT, robot_files
 os.environ.setdefault("MUJOCO_GL", "egl")      # before mujoco is imported: its GL back end is chosen then
 mujoco = pytest.importorskip("mujoco", reason="the MuJoCo plant needs pip install 'fndgen[mujoco]'")
 
-from fndgen.sim import mujoco_plant
-from fndgen.sim import plant as plants
+from fndgen.sim.plants import mujoco as mujoco_plant
+from fndgen.sim import plants
 from fndgen.sim import scenario
 from fndgen import sim
 from fndgen.errors import FndgenError  # noqa: E402

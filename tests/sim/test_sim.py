@@ -14,7 +14,7 @@ import yaml
 from conftest import ROOT
 
 from fndgen.studies import metrics
-from fndgen.sim import plant as plants
+from fndgen.sim import plants
 from fndgen.studies import report
 from fndgen.sim import scenario
 from fndgen import sim

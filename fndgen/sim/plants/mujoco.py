@@ -21,7 +21,7 @@ from xml.etree import ElementTree
 import numpy as np
 
 from fndgen.errors import FndgenError
-from fndgen.sim.plant import rk4
+from fndgen.sim.plants.base import rk4
 from fndgen.sim.scenario import MUJOCO_INTEGRATORS
 from fndgen.sim.scenario import find_urdf
 

@@ -1,0 +1,50 @@
+"""What the loop needs of a simulated robot, and the integrator every plant shares.
+
+A plant is anything with `accel(q, dq, tau) -> ddq` in the controller's coordinates (one angle per
+joint, q, dq in R^n), plus the frames the disturbances act on.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+
+class Plant(Protocol):
+    """What the loop and `ActuatedPlant` need of a rigid plant, in the controller's coordinates."""
+
+    n: int
+    joint_names: list[str]
+
+    def accel(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ of (1) with tau_ext = 0."""
+
+    def frame_id(self, frame: str, where: str = "") -> int:
+        """Index of a frame (FndgenError naming `where` if there is none)."""
+
+    def frame_jacobian(self, frame_id: int, q: np.ndarray) -> np.ndarray:
+        """6 x n: linear and angular velocity of the frame origin in world axes."""
+
+
+def rk4(accel, q, dq, tau, h, steps):
+    """`steps` RK4 steps of length h of q̈ = accel(q, q̇, τ); tau is a constant vector (zero-order hold)
+    or a callable tau(q, dq) evaluated at every RK4 stage (continuous-time control law)."""
+    if callable(tau):
+        law = tau
+
+        def f(q, dq, _):
+            return accel(q, dq, law(q, dq))
+    else:
+        f = accel
+    for _ in range(steps):
+        a1 = f(q, dq, tau)
+        q2, v2 = q + 0.5 * h * dq, dq + 0.5 * h * a1
+        a2 = f(q2, v2, tau)
+        q3, v3 = q + 0.5 * h * v2, dq + 0.5 * h * a2
+        a3 = f(q3, v3, tau)
+        q4, v4 = q + h * v3, dq + h * a3
+        a4 = f(q4, v4, tau)
+        q = q + h / 6.0 * (dq + 2 * v2 + 2 * v3 + v4)
+        dq = dq + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+    return q, dq

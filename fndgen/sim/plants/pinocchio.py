@@ -1,0 +1,145 @@
+"""The simulated robot: numeric Pinocchio forward dynamics, independent of the generated C.
+
+`PinocchioPlant` is the rigid body of (1) from a URDF (`pin.aba`); joints that Pinocchio models with
+nq = 2, nv = 1 (URDF `continuous`, revolute-unbounded: (cos theta, sin theta)) are mapped from the angle
+theta, and the state is integrated in angles. Model error: `perturbed` scales each body's mass, centre of
+mass and I_com by factors `model_error_factors` draws; `build` is a scenario's rigid plant.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from fndgen.codegen.manifest import Manifest
+from fndgen.errors import FndgenError
+from fndgen.sim.plants.base import rk4
+
+
+def _load_model(urdf, manifest: Manifest):
+    import pinocchio as pin
+
+    urdf = Path(urdf)
+    if not urdf.is_file():
+        raise FndgenError(f"{urdf}: URDF not found")
+    try:
+        model = pin.buildModelFromUrdf(str(urdf))
+    except Exception as e:  # pinocchio raises plain exceptions on bad files
+        raise FndgenError(f"{urdf}: cannot load URDF ({str(e).splitlines()[0] if str(e) else type(e).__name__})")
+    locked = manifest.locked_joints
+    if locked:
+        missing = [j for j in locked if not model.existJointName(j)]
+        if missing:
+            raise FndgenError(f"{urdf}: no joint(s) {', '.join(missing)} to lock (the build locks {', '.join(locked)})")
+        q_ref = pin.neutral(model)
+        for j, v in locked.items():
+            q_ref[model.joints[model.getJointId(j)].idx_q] = v
+        model = pin.buildReducedModel(model, [model.getJointId(j) for j in locked], q_ref)
+    model.gravity.linear = np.array(manifest.gravity, float)
+    names = [model.names[i] for i in range(1, model.njoints)]
+    want = [j["name"] for j in manifest.joints]
+    shapes = [(model.joints[i].nq, model.joints[i].nv) for i in range(1, model.njoints)]
+    odd = [nm for nm, s in zip(names, shapes) if s not in ((1, 1), (2, 1))]
+    if names != want or odd:
+        raise FndgenError(f"{urdf}: joints {names} do not match the build's {want}" if names != want else
+                          f"{urdf}: joints {odd} have more than one degree of freedom (only 1-DOF joints)")
+    return model
+
+
+class PinocchioPlant:
+    """Numeric Pinocchio rigid-body dynamics of a URDF in the controller's angle coordinates."""
+
+    def __init__(self, urdf, manifest: Manifest, model=None):
+        import pinocchio as pin
+
+        self.pin = pin
+        self.urdf = Path(urdf)
+        self.model = model if model is not None else _load_model(urdf, manifest)
+        self.data = self.model.createData()
+        self.n = self.model.nv
+        self.joint_names = [self.model.names[i] for i in range(1, self.model.njoints)]
+        joints = [self.model.joints[i] for i in range(1, self.model.njoints)]
+        self._angle = None
+        if self.model.nq != self.model.nv:
+            plain = [(j.idx_q, j.idx_v) for j in joints if j.nq == 1]
+            circle = [(j.idx_q, j.idx_v) for j in joints if j.nq == 2]
+            self._angle = (np.array([a for a, _ in plain], int), np.array([b for _, b in plain], int),
+                           np.array([a for a, _ in circle], int), np.array([b for _, b in circle], int))
+
+    def pin_q(self, q):
+        """Pinocchio's configuration of the angles q: theta -> (cos theta, sin theta) for nq = 2 joints."""
+        if self._angle is None:
+            return q
+        iq, iv, cq, cv = self._angle
+        out = np.empty(self.model.nq)
+        out[iq] = q[iv]
+        out[cq], out[cq + 1] = np.cos(q[cv]), np.sin(q[cv])
+        return out
+
+    def accel(self, q, dq, tau):
+        return self.pin.aba(self.model, self.data, self.pin_q(q), dq, tau)
+
+    def rk4(self, q, dq, tau, h, steps):
+        """`rk4` on this plant's forward dynamics."""
+        return rk4(self.accel, q, dq, tau, h, steps)
+
+    def mass_matrix(self, q):
+        M = self.pin.crba(self.model, self.data, self.pin_q(q))
+        return np.triu(M) + np.triu(M, 1).T
+
+    def frame_jacobian(self, frame_id: int, q) -> np.ndarray:
+        """6 x n Jacobian of the frame origin's velocity (linear; angular) in world axes."""
+        return self.pin.computeFrameJacobian(self.model, self.data, self.pin_q(q), frame_id,
+                                             self.pin.LOCAL_WORLD_ALIGNED)
+
+    def frame_id(self, frame: str, where: str = "") -> int:
+        if not self.model.existFrame(frame):
+            raise FndgenError(f"{where + ': ' if where else ''}the plant model has no frame {frame!r}")
+        return self.model.getFrameId(frame)
+
+    def body_factors(self, other: "PinocchioPlant") -> np.ndarray:
+        """(bodies x 3) ratios mass, |com|, trace(I_com) of this model's bodies to `other`'s."""
+        out = []
+        for a, b in zip(self.model.inertias[1:], other.model.inertias[1:]):
+            out.append([a.mass / b.mass, _ratio(a.lever, b.lever), _ratio(np.trace(a.inertia), np.trace(b.inertia))])
+        return np.array(out)
+
+
+def _ratio(a, b) -> float:
+    nb = np.linalg.norm(b)
+    return float(np.linalg.norm(a) / nb) if nb > 0 else float("nan")
+
+
+def model_error_factors(scale: float, seed: int, bodies: int) -> np.ndarray:
+    """(bodies x 3) factors of mass, centre of mass and I_com, uniform in [1 - scale, 1 + scale] from
+    numpy default_rng(seed): the draw of `perturbed`, also the C loop's model error."""
+    return np.random.default_rng(seed).uniform(1.0 - scale, 1.0 + scale, size=(bodies, 3))
+
+
+def perturbed(plant: PinocchioPlant, scale: float, seed: int, manifest: Manifest) -> PinocchioPlant:
+    """A copy of `plant` whose bodies (Pinocchio's, fixed links merged) have mass, centre of mass (the
+    vector) and rotational inertia about the centre of mass each scaled by its own factor drawn uniformly
+    in [1 - scale, 1 + scale]; a positive factor on I_com keeps it a valid inertia."""
+    pin = plant.pin
+    model = plant.model.copy()
+    factors = model_error_factors(scale, seed, model.njoints - 1)
+    for i, (fm, fc, fi) in enumerate(factors, start=1):
+        b = model.inertias[i]
+        model.inertias[i] = pin.Inertia(b.mass * fm, b.lever * fc, b.inertia * fi)
+    out = PinocchioPlant(plant.urdf, manifest, model=model)
+    out.factors = factors
+    return out
+
+
+def build(urdf, manifest: Manifest, model_error=None, where: str = "") -> PinocchioPlant:
+    """The rigid plant of a scenario: the controller's URDF, or a model-error variant of it."""
+    if model_error is not None and model_error.plant_urdf is not None:
+        try:
+            return PinocchioPlant(model_error.plant_urdf, manifest)
+        except FndgenError as e:
+            raise FndgenError(f"{where}: model_error.plant_urdf: {e}") from None
+    plant = PinocchioPlant(urdf, manifest)
+    if model_error is not None and model_error.scale > 0:
+        return perturbed(plant, model_error.scale, model_error.seed, manifest)
+    return plant
