@@ -38,26 +38,16 @@ import numpy as np
 from fndgen import controllers
 from fndgen.sim import plants
 from fndgen.errors import FndgenError
-from fndgen.sim.plants import ActuatedPlant, Actuator, PinocchioPlant
+from fndgen.sim.plants import actuation_chain, scenario_plant
 from fndgen.progress import Progress
 from fndgen.status import DQ_LIMIT, ERROR_LIMIT, LOOP_REASONS
-from fndgen.sim.scenario import HOLDS, Scenario, Setup, find_urdf, resolve
-from fndgen.sim.plants.mujoco import scenario_plant as mujoco_scenario_plant
+from fndgen.sim.scenario import HOLDS, Scenario, Setup, resolve
 from fndgen.sim.control import HeldObserver, controller_law, law_at
 from fndgen.sim.result import SimResult, _coord_names
 
 
 RECORDS = ("full", "lean")
 _REASON_TEXT = dict(LOOP_REASONS.values())
-
-
-def scenario_plant(ctrl, sc: Scenario, urdf=None) -> PinocchioPlant:
-    """The rigid plant of `sc`: the URDF's model, or its model-error variant (scenario `model_error`);
-    MuJoCo's for scenario `plant: mujoco` (fndgen.mujoco_plant)."""
-    if sc.plant == "mujoco":
-
-        return mujoco_scenario_plant(ctrl, sc, urdf)
-    return plants.build(find_urdf(sc, urdf), ctrl.manifest, sc.model_error, sc.where)
 
 
 def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plants.Plant | None = None,
@@ -95,7 +85,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
     tasks = ctrl.functions["tasks"].bind({})
     storage = ctrl.functions["storage"].bind({"K": K})
     scaling = ctrl.functions[f"scaling_{info.scaling}"].bind({} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
-    body, actuator = _actuation_chain(rigid, sc, st)
+    body, actuator = actuation_chain(rigid, sc, st)
     if estimator is None and info.ext_feedback and st.observer_gain is not None:
         estimator = HeldObserver(ctrl.observer(K_O=st.observer_gain, dt=dt))
     rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
@@ -198,20 +188,6 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
                      estop=stopped, t_estop=t_stop, estop_reason=stop_reason,
                      control_period=dt, substeps=sub, hold=hold, tau_min=tau_lo, tau_max=tau_hi,
                      qp_status=rec_status[cut].copy() if statuses is not None else None, solver=solver)
-
-
-def _actuation_chain(rigid: plants.Plant, sc: Scenario, st: Setup):
-    """(ActuatedPlant or None for the ideal rigid plant, Actuator or None) of the scenario's sections."""
-    act, fric = sc.actuation, sc.friction
-    body = None
-    if act is not None or fric is not None or sc.disturbance is not None:
-        body = ActuatedPlant(rigid, act.torque_loop if act else None, st.friction_viscous, st.friction_coulomb,
-                             fric.velocity_scale if fric else 0.01, sc.disturbance, sc.where)
-    actuator = None
-    if act is not None and (act.delay or act.saturation is not None):
-        lim = None if act.saturation is None else act.saturation * st.effort
-        actuator = Actuator(act.delay, None if lim is None else -lim, lim)
-    return body, actuator
 
 
 def peak_torques(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant=None) -> np.ndarray:

@@ -16,6 +16,7 @@ import numpy as np
 
 from fndgen.errors import FndgenError
 from fndgen.sim.plants.base import Plant
+from fndgen.sim.scenario import Scenario, Setup
 
 
 class Actuator:
@@ -122,3 +123,17 @@ class ActuatedPlant:
             k4 = f(t0 + h, y + h * k3, tau_ref, u)
             y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         return y[:n], y[n:2 * n], y[2 * n:]
+
+
+def actuation_chain(rigid: Plant, sc: Scenario, st: Setup):
+    """(ActuatedPlant or None for the ideal rigid plant, Actuator or None) of the scenario's sections."""
+    act, fric = sc.actuation, sc.friction
+    body = None
+    if act is not None or fric is not None or sc.disturbance is not None:
+        body = ActuatedPlant(rigid, act.torque_loop if act else None, st.friction_viscous, st.friction_coulomb,
+                             fric.velocity_scale if fric else 0.01, sc.disturbance, sc.where)
+    actuator = None
+    if act is not None and (act.delay or act.saturation is not None):
+        lim = None if act.saturation is None else act.saturation * st.effort
+        actuator = Actuator(act.delay, None if lim is None else -lim, lim)
+    return body, actuator
