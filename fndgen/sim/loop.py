@@ -85,7 +85,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
     tasks = ctrl.functions["tasks"].bind({})
     storage = ctrl.functions["storage"].bind({"K": K})
     scaling = ctrl.functions[f"scaling_{info.scaling}"].bind({} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
-    body, actuator = actuation_chain(rigid, sc, st)
+    chain = actuation_chain(rigid, sc, st)
     if estimator is None and info.ext_feedback and st.observer_gain is not None:
         estimator = HeldObserver(ctrl.observer(K_O=st.observer_gain, dt=dt))
     rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
@@ -103,9 +103,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
     t_arr = np.arange(rows) * dt
     rec_status = np.full(rows, -2, dtype=int)
     q, dq = st.q_init.astype(float).copy(), st.dq_init.astype(float).copy()
-    z = None
     tau_applied = np.zeros(n)
-    zeros = np.zeros(n)
     bar = Progress(f"{sc.name} {controller}", sys.stderr.isatty() if progress is None else progress)
     diverged, t_div, reason, k_end = False, math.nan, "", rows
     stopped, t_stop, stop_reason = False, math.nan, ""
@@ -116,7 +114,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
         if rng is not None:
             qm = q + st.noise_q * rng.standard_normal(n)
             dqm = dq + st.noise_dq * rng.standard_normal(n)
-        tau_ext = body.external(t, q) if body is not None and body.disturbed else zeros
+        tau_ext = chain.external(t, q)
         try:
             x, J, _ = tasks(q, dq)
             if wrap is not None:
@@ -144,10 +142,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
         except FndgenError as err:
             diverged, t_div, reason, k_end = True, t, f"controller error: {err}", k
             break
-        tau_ref = tau if actuator is None else actuator.reference(tau)
-        if body is not None and body.nz and z is None:
-            z = body.initial_loop_state(tau_ref)
-        tau_applied = body.applied(z, tau_ref) if body is not None else tau_ref
+        tau_applied = chain.command(tau)
         e, de = x - x_d, J @ dq - dx_d
         rec["q"][k], rec["dq"][k], rec["tau"][k], rec["x"][k], rec["x_d"][k] = q, dq, tau, x, x_d
         rec["dx_d"][k], rec["e"][k], rec["de"][k], rec["tau_applied"][k], rec["tau_ext"][k] = dx_d, e, de, tau_applied, tau_ext
@@ -166,12 +161,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
             break
         if k == rows - 1:
             break
-        if continuous:
-            tau_ref = law_at(law, t, dt, sub, st, ext)
-        if body is None:
-            q, dq = plants.rk4(rigid.accel, q, dq, tau_ref, dt / sub, sub)
-        else:
-            q, dq, z = body.step(t, q, dq, z if z is not None else np.zeros(0), tau_ref, dt / sub, sub)
+        q, dq = chain.advance(t, q, dq, dt / sub, sub, law_at(law, t, dt, sub, st, ext) if continuous else None)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
             diverged, t_div, reason, k_end = True, t + dt, "non-finite state", k + 1
             break

@@ -5,7 +5,7 @@ Pinocchio with model error (pinocchio), MuJoCo (mujoco), and the actuation chain
 
 from __future__ import annotations
 
-from fndgen.sim.plants.actuation import ActuatedPlant, Actuator, actuation_chain  # noqa: F401
+from fndgen.sim.plants.actuation import ActuatedPlant, ActuationChain, Actuator, actuation_chain  # noqa: F401
 from fndgen.sim.plants.base import Plant, rk4  # noqa: F401
 from fndgen.sim.plants.mujoco import MuJoCoPlant
 from fndgen.sim.plants.mujoco import scenario_plant as mujoco_scenario_plant

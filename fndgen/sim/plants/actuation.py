@@ -1,4 +1,5 @@
-"""What sits between a commanded torque and the rigid body, in this order:
+"""What sits between a commanded torque and the rigid body (`ActuationChain`, built from a scenario's
+sections by `actuation_chain`), in this order:
   commanded tau_c (every control sample)
     -> delay of k samples                        (`Actuator`, discrete)
     -> saturation at +-scale * URDF effort       (`Actuator`, on the torque loop's reference)
@@ -15,7 +16,7 @@ from collections import deque
 import numpy as np
 
 from fndgen.errors import FndgenError
-from fndgen.sim.plants.base import Plant
+from fndgen.sim.plants.base import Plant, rk4
 from fndgen.sim.scenario import Scenario, Setup
 
 
@@ -125,8 +126,42 @@ class ActuatedPlant:
         return y[:n], y[n:2 * n], y[2 * n:]
 
 
-def actuation_chain(rigid: Plant, sc: Scenario, st: Setup):
-    """(ActuatedPlant or None for the ideal rigid plant, Actuator or None) of the scenario's sections."""
+class ActuationChain:
+    """A scenario's plant as the loop drives it, one control period at a time: the command through the
+    `Actuator` (or none) into the `ActuatedPlant` (or the ideal rigid plant, integrated by `rk4`)."""
+
+    def __init__(self, rigid: Plant, body: ActuatedPlant | None = None, actuator: Actuator | None = None):
+        self.rigid, self.body, self.actuator = rigid, body, actuator
+        self.z = None            # the torque loop's state, at rest at the first reference
+        self.tau_ref = None      # the reference held over the current control period
+
+    def external(self, t: float, q) -> np.ndarray:
+        """True tau_ext(t, q) of the disturbance (zero without one)."""
+        body = self.body
+        return body.external(t, q) if body is not None and body.disturbed else np.zeros(len(q))
+
+    def command(self, tau: np.ndarray) -> np.ndarray:
+        """Take this sample's commanded torque; the torque applied at this sample."""
+        body = self.body
+        tau_ref = tau if self.actuator is None else self.actuator.reference(tau)
+        if body is not None and body.nz and self.z is None:
+            self.z = body.initial_loop_state(tau_ref)
+        self.tau_ref = tau_ref
+        return body.applied(self.z, tau_ref) if body is not None else tau_ref
+
+    def advance(self, t: float, q, dq, h: float, steps: int, law=None):
+        """(q, dq) after `steps` RK4 steps of length h from time t with the reference held, or with the
+        continuous-time law(q, dq) evaluated at every stage."""
+        tau = self.tau_ref if law is None else law
+        if self.body is None:
+            return rk4(self.rigid.accel, q, dq, tau, h, steps)
+        q, dq, self.z = self.body.step(t, q, dq, self.z if self.z is not None else np.zeros(0), tau, h, steps)
+        return q, dq
+
+
+def actuation_chain(rigid: Plant, sc: Scenario, st: Setup) -> ActuationChain:
+    """The chain of the scenario's actuation, friction and disturbance sections around `rigid`: no
+    `ActuatedPlant` for the ideal rigid plant, no `Actuator` without delay and saturation."""
     act, fric = sc.actuation, sc.friction
     body = None
     if act is not None or fric is not None or sc.disturbance is not None:
@@ -136,4 +171,4 @@ def actuation_chain(rigid: Plant, sc: Scenario, st: Setup):
     if act is not None and (act.delay or act.saturation is not None):
         lim = None if act.saturation is None else act.saturation * st.effort
         actuator = Actuator(act.delay, None if lim is None else -lim, lim)
-    return body, actuator
+    return ActuationChain(rigid, body, actuator)
