@@ -17,6 +17,9 @@ A run that diverges (non-finite state or torque, |dq| > 1e3, |x~| > 1e3, or a co
 early with `diverged = True`; one whose emergency stop fires stops with `estop = True`. Neither is an
 exception.
 
+Each step: `ControlStep.sample` (the law at the measured state, its torque into the plant side's
+`ActuationChain`), a `Recorder` row, the stop check, `ControlStep.advance` (the plant to t_(k+1)).
+
 Torque-limited controllers (docs/qp.md, kind "limited" in fndgen.controllers) run on the build's
 embedded C solver (a `--qp` build) or else Python OSQP, with the scenario's `torque_limits` (default
 +-effort); their result also holds tau_min, tau_max, the solver status per step and `solver`.
@@ -32,25 +35,25 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 
 from fndgen import controllers
-from fndgen.sim import plants
 from fndgen.errors import FndgenError
-from fndgen.sim.plants import actuation_chain, scenario_plant
 from fndgen.progress import Progress
-from fndgen.status import DQ_LIMIT, ERROR_LIMIT, LOOP_REASONS
-from fndgen.sim.scenario import HOLDS, Scenario, Setup, resolve
 from fndgen.sim.control import HeldObserver, controller_law, law_at
-from fndgen.sim.result import SimResult, _coord_names
+from fndgen.sim.plants import Plant, actuation_chain, scenario_plant
+from fndgen.sim.result import Recorder, Sample, SimResult
+from fndgen.sim.scenario import HOLDS, Scenario, Setup, resolve
+from fndgen.status import DQ_LIMIT, ERROR_LIMIT, LOOP_REASONS
 
 
 RECORDS = ("full", "lean")
 _REASON_TEXT = dict(LOOP_REASONS.values())
 
 
-def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plants.Plant | None = None,
+def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plant | None = None,
              substeps: int | None = None, control_period: float | None = None, progress: bool | None = None,
              setup: Setup | None = None, hold: str | None = None, estimator=None, record: str = "full") -> SimResult:
     """Run controller `controller` of build `ctrl` through scenario `sc`; see the module docstring.
@@ -70,114 +73,146 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
         raise FndgenError(f"unknown hold {hold!r} (known: {', '.join(HOLDS)})")
     if record not in RECORDS:
         raise FndgenError(f"unknown record {record!r} (known: {', '.join(RECORDS)})")
-    continuous = hold == "continuous"
     info = controllers.get(controller)
     rigid = plant or scenario_plant(ctrl, sc, urdf)
     st = setup or resolve(ctrl, sc)
     dt = control_period or sc.control_period
     sub = substeps or sc.substeps
-    steps = int(round(sc.duration / dt))
-    n = ctrl.n
-    K, D = st.K, st.D
-    Omd_ref = ctrl.omega_d_ref(q_ref=st.q_init) if info.law == "id2" else None
-    law, solver, tau_lo, tau_hi, statuses = controller_law(ctrl, info, st, Omd_ref)
-    # the recorded quantities, with their fixed inputs converted once (K is checked by the law)
-    tasks = ctrl.functions["tasks"].bind({})
-    storage = ctrl.functions["storage"].bind({"K": K})
-    scaling = ctrl.functions[f"scaling_{info.scaling}"].bind({} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
-    chain = actuation_chain(rigid, sc, st)
-    if estimator is None and info.ext_feedback and st.observer_gain is not None:
-        estimator = HeldObserver(ctrl.observer(K_O=st.observer_gain, dt=dt))
-    rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
-    estop = st.dq_stop is not None
-    lean = record == "lean"
-
-    wrap = _angle_coordinates(ctrl) if sc.wrap_angles else None
-    rows = steps + 1
-    keys = ["q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "tau_applied", "tau_ext"]
-    keys += ["q_meas", "dq_meas"] if rng is not None else []
-    keys += ["tau_ext_fed", "F_ext_fed"] if info.ext_feedback else []
-    rec = {k: np.full((rows, n), np.nan) for k in keys}
-    V = np.full((rows, len(ctrl.task_names)), np.nan)
-    S_max, diss = np.full(rows, np.nan), np.full(rows, np.nan)
-    t_arr = np.arange(rows) * dt
-    rec_status = np.full(rows, -2, dtype=int)
-    q, dq = st.q_init.astype(float).copy(), st.dq_init.astype(float).copy()
-    tau_applied = np.zeros(n)
+    step = ControlStep(ctrl, sc, st, info, rigid, dt, sub, hold, estimator, record == "lean")
+    rows = int(round(sc.duration / dt)) + 1
+    rec = Recorder(ctrl, rows, dt, step.rng is not None, info.ext_feedback, step.statuses is not None)
     bar = Progress(f"{sc.name} {controller}", sys.stderr.isatty() if progress is None else progress)
-    diverged, t_div, reason, k_end = False, math.nan, "", rows
-    stopped, t_stop, stop_reason = False, math.nan, ""
+    q, dq = st.q_init.astype(float).copy(), st.dq_init.astype(float).copy()
+    stop = None
     for k in range(rows):
-        t = k * dt
-        x_d, dx_d, ddx_d = st.reference(t)
-        qm, dqm = q, dq
-        if rng is not None:
-            qm = q + st.noise_q * rng.standard_normal(n)
-            dqm = dq + st.noise_dq * rng.standard_normal(n)
-        tau_ext = chain.external(t, q)
         try:
-            x, J, _ = tasks(q, dq)
-            if wrap is not None:
-                # The generated orientation coordinates are atan2 angles in (-pi, pi]: shift x_d by a
-                # multiple of 2 pi so that the recorded error x - x_d is the wrapped one (the laws
-                # wrap their errors themselves).
-                x_d[wrap] += 2 * np.pi * np.round((x[wrap] - x_d[wrap]) / (2 * np.pi))
-            ext = {}
-            if info.ext_feedback:
-                if estimator is None:
-                    fed_tau, fed_F = tau_ext, np.linalg.solve(J.T, tau_ext)
-                else:
-                    if k == 0:
-                        estimator.reset(qm, dqm)
-                    fed_tau, fed_F = estimator.step(qm, dqm, tau_applied)
-                ext = {"F_ext": fed_F, "tau_ext": fed_tau, "alpha": 1}
-                rec["tau_ext_fed"][k], rec["F_ext_fed"][k] = fed_tau, fed_F
-            tau = law(qm, dqm, x_d, dx_d, ddx_d, **ext)
-            if statuses is not None:
-                rec_status[k] = statuses[-1]
-                del statuses[:]           # only the latest is needed (continuous hold calls it per stage)
-            if not lean:
-                Vk = storage(q, dq, x_d, dx_d)
-                S = scaling(q)
+            s = step.sample(k, q, dq)
         except FndgenError as err:
-            diverged, t_div, reason, k_end = True, t, f"controller error: {err}", k
+            stop = _Stop("diverged", k * dt, f"controller error: {err}", k)
             break
-        tau_applied = chain.command(tau)
-        e, de = x - x_d, J @ dq - dx_d
-        rec["q"][k], rec["dq"][k], rec["tau"][k], rec["x"][k], rec["x_d"][k] = q, dq, tau, x, x_d
-        rec["dx_d"][k], rec["e"][k], rec["de"][k], rec["tau_applied"][k], rec["tau_ext"][k] = dx_d, e, de, tau_applied, tau_ext
-        if rng is not None:
-            rec["q_meas"][k], rec["dq_meas"][k] = qm, dqm
-        if not lean:
-            V[k], S_max[k], diss[k] = Vk, np.max(np.abs(S)), de @ D @ de
-        bad = _divergence(q, dq, e, tau)
-        if estop and not bad:
-            why = _estop(dq, tau, st, ctrl)
-            if why:
-                stopped, t_stop, stop_reason, k_end = True, t, why, k + 1
-                break
-        if bad:
-            diverged, t_div, reason, k_end = True, t, bad, k + 1
+        rec.add(k, s)
+        stop = _stop_check(k, s, st, ctrl)
+        if stop is not None or k == rows - 1:
             break
-        if k == rows - 1:
-            break
-        q, dq = chain.advance(t, q, dq, dt / sub, sub, law_at(law, t, dt, sub, st, ext) if continuous else None)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-            diverged, t_div, reason, k_end = True, t + dt, "non-finite state", k + 1
+        q, dq = step.advance(k, q, dq)
+        if not _finite(q, dq):
+            stop = _Stop("diverged", s.t + dt, _REASON_TEXT["NONFINITE_STATE"], k + 1)
             break
         bar.update((k + 1) / rows)
-    if estop and diverged:
-        stopped, t_stop, stop_reason = True, t_div, reason
-    bar.done(f"e-stop at t = {t_stop:.3f} s ({stop_reason})" if stopped else
-             f"diverged at t = {t_div:.3f} s ({reason})" if diverged else "")
-    cut = slice(0, k_end)
-    return SimResult(controller=controller, scenario=sc.name, task_names=list(ctrl.task_names),
-                     coord_names=_coord_names(ctrl), joint_names=[j["name"] for j in ctrl.manifest.joints],
-                     t=t_arr[cut], **{k: v[cut] for k, v in rec.items()}, V=V[cut], S_max=S_max[cut],
-                     dissipation=diss[cut], diverged=diverged, t_diverged=t_div, reason=reason,
-                     estop=stopped, t_estop=t_stop, estop_reason=stop_reason,
-                     control_period=dt, substeps=sub, hold=hold, tau_min=tau_lo, tau_max=tau_hi,
-                     qp_status=rec_status[cut].copy() if statuses is not None else None, solver=solver)
+    r = rec.result(rows if stop is None else stop.rows, controller=controller, scenario=sc.name,
+                   **_stop_fields(stop, st.dq_stop is not None), control_period=dt, substeps=sub, hold=hold,
+                   tau_min=step.tau_min, tau_max=step.tau_max, solver=step.solver)
+    bar.done(r.stop_note)
+    return r
+
+
+class ControlStep:
+    """One control period of the closed loop: the controller sampled at the measured state (`sample`),
+    its torque through the scenario's actuation chain, the plant integrated to the next sample
+    (`advance`)."""
+
+    def __init__(self, ctrl, sc: Scenario, st: Setup, info, rigid: Plant, dt: float, sub: int, hold: str,
+                 estimator, lean: bool):
+        self.ctrl, self.st, self.info, self.dt, self.sub, self.lean = ctrl, st, info, dt, sub, lean
+        self.continuous = hold == "continuous"
+        Omd_ref = ctrl.omega_d_ref(q_ref=st.q_init) if info.law == "id2" else None
+        self.law, self.solver, self.tau_min, self.tau_max, self.statuses = controller_law(ctrl, info, st, Omd_ref)
+        # the recorded quantities, with their fixed inputs converted once (K is checked by the law)
+        self.tasks = ctrl.functions["tasks"].bind({})
+        self.storage = ctrl.functions["storage"].bind({"K": st.K})
+        self.scaling = ctrl.functions[f"scaling_{info.scaling}"].bind(
+            {} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
+        self.chain = actuation_chain(rigid, sc, st)
+        if estimator is None and info.ext_feedback and st.observer_gain is not None:
+            estimator = HeldObserver(ctrl.observer(K_O=st.observer_gain, dt=dt))
+        self.estimator = estimator
+        self.rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
+        self.wrap = _angle_coordinates(ctrl) if sc.wrap_angles else None
+        self.tau_applied = np.zeros(ctrl.n)   # at the previous sample, for the estimator
+        self.ext = {}                         # the F_ext feedback of the last sample, held over the period
+
+    def sample(self, k: int, q, dq) -> Sample:
+        """The step at t_k = k dt from the true (q, dq): the law's torque at the measured state, the torque
+        applied, the recorded quantities. FndgenError from the controller."""
+        st, n, t = self.st, self.ctrl.n, k * self.dt
+        x_d, dx_d, ddx_d = st.reference(t)
+        qm, dqm = q, dq
+        if self.rng is not None:
+            qm = q + st.noise_q * self.rng.standard_normal(n)
+            dqm = dq + st.noise_dq * self.rng.standard_normal(n)
+        tau_ext = self.chain.external(t, q)
+        x, J, _ = self.tasks(q, dq)
+        if self.wrap is not None:
+            # The generated orientation coordinates are atan2 angles in (-pi, pi]: shift x_d by a multiple
+            # of 2 pi so that the recorded error x - x_d is the wrapped one (the laws wrap their errors
+            # themselves).
+            w = self.wrap
+            x_d[w] += 2 * np.pi * np.round((x[w] - x_d[w]) / (2 * np.pi))
+        s = Sample(t=t, q=q, dq=dq, x=x, x_d=x_d, dx_d=dx_d, tau_ext=tau_ext)
+        if self.rng is not None:
+            s.q_meas, s.dq_meas = qm, dqm
+        self.ext = self._fed(k, s, qm, dqm, J) if self.info.ext_feedback else {}
+        s.tau = self.law(qm, dqm, x_d, dx_d, ddx_d, **self.ext)
+        if self.statuses is not None:
+            s.status = self.statuses[-1]
+            del self.statuses[:]           # only the latest is needed (continuous hold calls it per stage)
+        if not self.lean:
+            s.V, S = self.storage(q, dq, x_d, dx_d), self.scaling(q)
+        s.tau_applied = self.tau_applied = self.chain.command(s.tau)
+        s.e, s.de = x - x_d, J @ dq - dx_d
+        if not self.lean:
+            s.S_max, s.dissipation = np.max(np.abs(S)), s.de @ st.D @ s.de
+        return s
+
+    def _fed(self, k: int, s: Sample, qm, dqm, J) -> dict:
+        """F_ext, tau_ext and alpha = 1 of an ext_feedback law: the true ones, or the estimator's from the
+        measured state and the torque applied at the previous sample."""
+        if self.estimator is None:
+            fed_tau, fed_F = s.tau_ext, np.linalg.solve(J.T, s.tau_ext)
+        else:
+            if k == 0:
+                self.estimator.reset(qm, dqm)
+            fed_tau, fed_F = self.estimator.step(qm, dqm, self.tau_applied)
+        s.tau_ext_fed, s.F_ext_fed = fed_tau, fed_F
+        return {"F_ext": fed_F, "tau_ext": fed_tau, "alpha": 1}
+
+    def advance(self, k: int, q, dq):
+        """(q, dq) at t_(k+1): `sub` RK4 steps with the torque of `sample` held, or the law at every stage."""
+        t, dt, sub = k * self.dt, self.dt, self.sub
+        law = law_at(self.law, t, dt, sub, self.st, self.ext) if self.continuous else None
+        return self.chain.advance(t, q, dq, dt / sub, sub, law)
+
+
+@dataclass
+class _Stop:
+    """The early end of a run: kind "diverged" or "estop", at time t, with `rows` control steps recorded."""
+
+    kind: str
+    t: float
+    reason: str
+    rows: int
+
+
+def _stop_check(k: int, s: Sample, st: Setup, ctrl) -> _Stop | None:
+    """The divergence of step k, or (when it has not diverged) the emergency stop; None to go on."""
+    bad = _divergence(s.q, s.dq, s.e, s.tau)
+    if st.dq_stop is not None and not bad:
+        why = _estop(s.dq, s.tau, st, ctrl)
+        if why:
+            return _Stop("estop", s.t, why, k + 1)
+    return _Stop("diverged", s.t, bad, k + 1) if bad else None
+
+
+def _stop_fields(stop: _Stop | None, estop_armed: bool) -> dict:
+    """SimResult's flags; with an emergency stop armed a divergence also counts as the e-stop."""
+    diverged = stop is not None and stop.kind == "diverged"
+    estop = stop is not None and (stop.kind == "estop" or estop_armed)
+    return dict(diverged=diverged, t_diverged=stop.t if diverged else math.nan, reason=stop.reason if diverged else "",
+                estop=estop, t_estop=stop.t if estop else math.nan, estop_reason=stop.reason if estop else "")
+
+
+def _finite(q, dq) -> bool:
+    return bool(np.all(np.isfinite(q)) and np.all(np.isfinite(dq)))
 
 
 def peak_torques(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant=None) -> np.ndarray:
@@ -197,7 +232,7 @@ def _angle_coordinates(ctrl):
 
 def _divergence(q, dq, e, tau) -> str:
     """The text of the first divergence (fndgen.status.LOOP_REASONS, as the C batch loop), or ""."""
-    for reason, hit in (("NONFINITE_STATE", lambda: not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq)))),
+    for reason, hit in (("NONFINITE_STATE", lambda: not _finite(q, dq)),
                         ("NONFINITE_TORQUE", lambda: not np.all(np.isfinite(tau))),
                         ("DQ_LIMIT", lambda: np.max(np.abs(dq)) > DQ_LIMIT),
                         ("ERROR_LIMIT", lambda: not np.all(np.isfinite(e)) or np.max(np.abs(e)) > ERROR_LIMIT)):

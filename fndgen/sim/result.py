@@ -151,3 +151,62 @@ def _coord_names(ctrl) -> list[str]:
             labels = t.get("axes") or [str(i) for i in range(t["dim"])]
             out += [f"{t['name']}.{a}" for a in labels]
     return out
+
+
+@dataclass
+class Sample:
+    """What one control step records (None: not computed in this run; see `Recorder`)."""
+
+    t: float
+    q: np.ndarray                  # true state
+    dq: np.ndarray
+    x: np.ndarray
+    x_d: np.ndarray
+    dx_d: np.ndarray
+    tau_ext: np.ndarray            # true external joint torque
+    tau: np.ndarray | None = None  # commanded at the measured state
+    tau_applied: np.ndarray | None = None
+    e: np.ndarray | None = None
+    de: np.ndarray | None = None
+    q_meas: np.ndarray | None = None
+    dq_meas: np.ndarray | None = None
+    tau_ext_fed: np.ndarray | None = None
+    F_ext_fed: np.ndarray | None = None
+    V: np.ndarray | None = None
+    S_max: float | None = None
+    dissipation: float | None = None
+    status: int | None = None      # solver status of a torque-limited law
+
+
+class Recorder:
+    """The arrays of a run, one row per control step k = 0..rows-1, NaN (status -2) until recorded:
+    the measured state only with sensor noise, the fed external forces only for ext_feedback
+    controllers, the solver status only for torque-limited ones."""
+
+    def __init__(self, ctrl, rows: int, dt: float, noisy: bool, ext_feedback: bool, statuses: bool):
+        keys = ["q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "tau_applied", "tau_ext"]
+        keys += ["q_meas", "dq_meas"] if noisy else []
+        keys += ["tau_ext_fed", "F_ext_fed"] if ext_feedback else []
+        self.ctrl = ctrl
+        self.arrays = {k: np.full((rows, ctrl.n), np.nan) for k in keys}
+        self.V = np.full((rows, len(ctrl.task_names)), np.nan)
+        self.S_max, self.dissipation = np.full(rows, np.nan), np.full(rows, np.nan)
+        self.t = np.arange(rows) * dt
+        self.status = np.full(rows, -2, dtype=int) if statuses else None
+
+    def add(self, k: int, s: Sample):
+        for key, arr in self.arrays.items():
+            arr[k] = getattr(s, key)
+        if s.V is not None:
+            self.V[k], self.S_max[k], self.dissipation[k] = s.V, s.S_max, s.dissipation
+        if s.status is not None:
+            self.status[k] = s.status
+
+    def result(self, rows: int, **run) -> SimResult:
+        """The first `rows` rows; `run`: the other fields of SimResult (controller, flags, settings)."""
+        ctrl, cut = self.ctrl, slice(0, rows)
+        return SimResult(task_names=list(ctrl.task_names), coord_names=_coord_names(ctrl),
+                         joint_names=[j["name"] for j in ctrl.manifest.joints], t=self.t[cut],
+                         **{k: v[cut] for k, v in self.arrays.items()}, V=self.V[cut], S_max=self.S_max[cut],
+                         dissipation=self.dissipation[cut],
+                         qp_status=None if self.status is None else self.status[cut].copy(), **run)
