@@ -15,6 +15,7 @@ from fndgen.sim import batch as cl
 from fndgen.sim import scenario
 from fndgen import sim
 from fndgen.errors import FndgenError
+from fndgen.runtime import parallel
 
 URDF, _ = robot_files("planar6")
 SIM2 = ROOT / "robots" / "planar6" / "scenarios" / "sim2_regulation.yaml"
@@ -156,7 +157,7 @@ def test_dask_cluster_matches_local(ctrl, tmp_path):
 def test_unreachable_scheduler_is_one_line(ctrl, tmp_path):
     pytest.importorskip("dask.distributed", reason="dask.distributed not installed (fndgen[cluster])")
     with pytest.raises(FndgenError, match="cannot reach the Dask scheduler"):
-        cl._dask_client("tcp://127.0.0.1:9", timeout=2)
+        parallel._dask_client("tcp://127.0.0.1:9", timeout=2)
 
 
 def test_batch_source_strict_warnings_libm_only_no_writable_statics(ctrl, tmp_path):

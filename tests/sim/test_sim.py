@@ -18,6 +18,7 @@ from fndgen.sim import plants
 from fndgen.studies import report
 from fndgen.sim import scenario
 from fndgen import sim
+from fndgen.errors import FndgenError
 
 SCENARIOS = ROOT / "robots" / "planar6" / "scenarios"
 SIM1, SIM2 = SCENARIOS / "sim1_tracking.yaml", SCENARIOS / "sim2_regulation.yaml"
@@ -287,9 +288,9 @@ def test_torque_limits_bad_input(tmp_path):
     for bad, msg in (({"mx": [1] * 6}, "torque_limits must be a mapping"), ({"min": [-1] * 6}, "needs max"),
                      ({"max": "a lot"}, "must be a number")):
         d = dict(doc, torque_limits=bad)
-        with pytest.raises(sim.FndgenError, match=msg):
+        with pytest.raises(FndgenError, match=msg):
             scenario.Scenario.from_dict(d, tmp_path / "x.yaml")
-    with pytest.raises(sim.FndgenError, match="unknown controller"):
+    with pytest.raises(FndgenError, match="unknown controller"):
         scenario.Scenario.from_dict(dict(doc, controllers=["fnd_qpp"]), tmp_path / "x.yaml")
     sc = scenario.Scenario.from_dict(dict(doc, torque_limits={"max": 5.0}), tmp_path / "x.yaml")
     assert sc.tau_max.tolist() == [5.0] and sc.tau_min.tolist() == [-5.0]   # broadcast per joint in resolve
