@@ -17,6 +17,9 @@ A run that diverges (non-finite state or torque, |dq| > 1e3, |x~| > 1e3, or a co
 early with `diverged = True`; one whose emergency stop fires stops with `estop = True`. Neither is an
 exception.
 
+Each step: `ControlStep.sample` (the law at the measured state, its torque into the plant side's
+`ActuationChain`), a `Recorder` row, the stop check, `ControlStep.advance` (the plant to t_(k+1)).
+
 Torque-limited controllers (docs/qp.md, kind "limited" in fndgen.controllers) run on the build's
 embedded C solver (a `--qp` build) or else Python OSQP, with the scenario's `torque_limits` (default
 +-effort); their result also holds tau_min, tau_max, the solver status per step and `solver`.
@@ -30,195 +33,27 @@ after obs.reset(q, dq) with the first measured state.
 
 from __future__ import annotations
 
-import csv
 import math
 import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from fndgen import controllers
-from fndgen.sim import plant as plants
 from fndgen.errors import FndgenError
-from fndgen.sim.plant import ActuatedPlant, Actuator, PinocchioPlant
 from fndgen.progress import Progress
-from fndgen.runtime.qp import default_tau_limits
+from fndgen.sim.control import HeldObserver, controller_law, law_at
+from fndgen.sim.plants import Plant, actuation_chain, scenario_plant
+from fndgen.sim.result import Recorder, Sample, SimResult
+from fndgen.sim.scenario import HOLDS, Scenario, Setup, resolve
 from fndgen.status import DQ_LIMIT, ERROR_LIMIT, LOOP_REASONS
-from fndgen.sim.scenario import HOLDS, Scenario, Setup, find_urdf, resolve
-from fndgen.sim.mujoco_plant import scenario_plant as mujoco_scenario_plant
 
 
 RECORDS = ("full", "lean")
 _REASON_TEXT = dict(LOOP_REASONS.values())
 
 
-def scenario_plant(ctrl, sc: Scenario, urdf=None) -> PinocchioPlant:
-    """The rigid plant of `sc`: the URDF's model, or its model-error variant (scenario `model_error`);
-    MuJoCo's for scenario `plant: mujoco` (fndgen.mujoco_plant)."""
-    if sc.plant == "mujoco":
-
-        return mujoco_scenario_plant(ctrl, sc, urdf)
-    return plants.build(find_urdf(sc, urdf), ctrl.manifest, sc.model_error, sc.where)
-
-
-# ============================================================================ result
-_ARRAYS = ("t", "q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "V", "S_max", "dissipation")
-_OPTIONAL = ("tau_applied", "tau_ext", "q_meas", "dq_meas", "tau_ext_fed", "F_ext_fed", "tau_min", "tau_max",
-             "qp_status")
-
-
-@dataclass
-class SimResult:
-    """One controller's run; arrays have one row per recorded control step."""
-
-    controller: str
-    scenario: str
-    task_names: list[str]
-    coord_names: list[str]
-    joint_names: list[str]
-    t: np.ndarray
-    q: np.ndarray          # true state
-    dq: np.ndarray
-    tau: np.ndarray        # commanded at t_k (from the measured state)
-    x: np.ndarray
-    x_d: np.ndarray
-    dx_d: np.ndarray
-    e: np.ndarray          # x - x_d
-    de: np.ndarray         # J dq - dx_d
-    V: np.ndarray          # per-task storage (30)
-    S_max: np.ndarray      # max |S_jk| of the feedback scaling matrix
-    dissipation: np.ndarray  # x~dot^T D x~dot (33)
-    diverged: bool = False
-    t_diverged: float = math.nan
-    reason: str = ""
-    control_period: float = 1e-3
-    substeps: int = 4
-    hold: str = "zoh"
-    tau_applied: np.ndarray | None = None  # applied at t_k (after delay, saturation, torque loop)
-    tau_ext: np.ndarray | None = None      # true external joint torque at t_k
-    q_meas: np.ndarray | None = None       # what the controller saw (sensor noise only)
-    dq_meas: np.ndarray | None = None
-    tau_ext_fed: np.ndarray | None = None  # tau_ext, F_ext given to an ext_feedback controller
-    F_ext_fed: np.ndarray | None = None
-    estop: bool = False                    # the emergency stop fired (scenario emergency_stop)
-    t_estop: float = math.nan
-    estop_reason: str = ""
-    tau_min: np.ndarray | None = None      # torque-limited controllers only (QP / clipped)
-    tau_max: np.ndarray | None = None
-    qp_status: np.ndarray | None = None    # per step: QP status (0 = solved), -1 for fnd_clipped
-    solver: str = ""                       # "embedded C", "python OSQP", "clip" or ""
-
-    @property
-    def label(self) -> str:
-        return controllers.label(self.controller)
-
-    @property
-    def ended_early(self) -> bool:
-        return self.diverged or self.estop
-
-    @property
-    def stop_note(self) -> str:
-        """'e-stop at t = … s (reason)', 'diverged at t = … s (reason)', or '' for a run that completed."""
-        if self.estop:
-            return f"e-stop at t = {self.t_estop:.3f} s ({self.estop_reason})"
-        if self.diverged:
-            return f"diverged at t = {self.t_diverged:.3f} s ({self.reason})"
-        return ""
-
-    def task_slices(self) -> list[slice]:
-        out, start = [], 0
-        for name in self.task_names:
-            m = sum(1 for c in self.coord_names if c == name or c.startswith(name + "."))
-            out.append(slice(start, start + m))
-            start += m
-        return out
-
-    def task_error(self, i: int) -> np.ndarray:
-        """Euclidean norm of task i's error x~_i over time."""
-        return np.linalg.norm(self.e[:, self.task_slices()[i]], axis=1)
-
-    def max_abs_tau(self) -> np.ndarray:
-        return np.max(np.abs(self.tau), axis=0) if len(self.tau) else np.full(len(self.joint_names), np.nan)
-
-    def at_limit(self, rtol: float = 1e-6) -> np.ndarray:
-        """Boolean (steps x n): tau_j within rtol * |bound| (absolute for a zero bound) of tau_min_j or
-        tau_max_j; all False for a run without torque limits."""
-        if self.tau_min is None or self.tau_max is None:
-            return np.zeros(self.tau.shape, dtype=bool)
-        tol_hi = rtol * np.maximum(np.abs(self.tau_max), 1.0)
-        tol_lo = rtol * np.maximum(np.abs(self.tau_min), 1.0)
-        return (self.tau >= self.tau_max - tol_hi) | (self.tau <= self.tau_min + tol_lo)
-
-    def within_limits(self, rtol: float = 1e-9) -> bool:
-        """Every commanded tau within [tau_min, tau_max] (up to rtol * |bound|); True without limits."""
-        if self.tau_min is None or self.tau_max is None:
-            return True
-        return bool(np.all(self.tau <= self.tau_max + rtol * np.maximum(np.abs(self.tau_max), 1.0))
-                    and np.all(self.tau >= self.tau_min - rtol * np.maximum(np.abs(self.tau_min), 1.0)))
-
-    def save(self, folder) -> tuple[Path, Path]:
-        """`<folder>/<scenario>_<controller>.npz` (all arrays) and `.csv` (main columns)."""
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        stem = folder / f"{self.scenario}_{self.controller}"
-        optional = {k: getattr(self, k) for k in _OPTIONAL if getattr(self, k) is not None}
-        np.savez(stem.with_suffix(".npz"), **{k: getattr(self, k) for k in _ARRAYS}, **optional,
-                 controller=self.controller, scenario=self.scenario, task_names=np.array(self.task_names),
-                 coord_names=np.array(self.coord_names), joint_names=np.array(self.joint_names),
-                 diverged=self.diverged, t_diverged=self.t_diverged, reason=self.reason,
-                 estop=self.estop, t_estop=self.t_estop, estop_reason=self.estop_reason,
-                 control_period=self.control_period, substeps=self.substeps, hold=self.hold, solver=self.solver)
-        header = (["t"] + [f"q_{j}" for j in self.joint_names] + [f"tau_{j}" for j in self.joint_names]
-                  + [f"e_{c}" for c in self.coord_names] + [f"V_{t}" for t in self.task_names] + ["S_max"])
-        data = np.column_stack([self.t, self.q, self.tau, self.e, self.V, self.S_max])
-        with open(stem.with_suffix(".csv"), "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(header)
-            w.writerows([[f"{v:.9g}" for v in row] for row in data])
-        return stem.with_suffix(".npz"), stem.with_suffix(".csv")
-
-
-def load_result(npz) -> SimResult:
-    z = np.load(npz)
-    flag = {k: (bool(z[k]) if k == "estop" else float(z[k]) if k == "t_estop" else str(z[k]))
-            for k in ("estop", "t_estop", "estop_reason") if k in z}
-    return SimResult(controller=str(z["controller"]), scenario=str(z["scenario"]),
-                     task_names=[str(s) for s in z["task_names"]], coord_names=[str(s) for s in z["coord_names"]],
-                     joint_names=[str(s) for s in z["joint_names"]], **{k: z[k] for k in _ARRAYS},
-                     **{k: z[k] for k in _OPTIONAL if k in z}, **flag,
-                     diverged=bool(z["diverged"]), t_diverged=float(z["t_diverged"]), reason=str(z["reason"]),
-                     control_period=float(z["control_period"]), substeps=int(z["substeps"]), hold=str(z["hold"]),
-                     solver=str(z["solver"]) if "solver" in z else "")
-
-
-def _coord_names(ctrl) -> list[str]:
-    out = []
-    for t in ctrl.manifest.tasks:
-        if t["dim"] == 1:
-            out.append(t["name"])
-        else:
-            labels = t.get("axes") or [str(i) for i in range(t["dim"])]
-            out += [f"{t['name']}.{a}" for a in labels]
-    return out
-
-
-# ============================================================================ run
-class HeldObserver:
-    """The generated observer as a per-step estimator: on a non-zero status (NaN sample, singular J) the C
-    keeps its last estimate, which is fed on, as a loop on the robot would."""
-
-    def __init__(self, observer):
-        self.observer = observer
-
-    def reset(self, q, dq):
-        self.observer.reset(q, dq)
-
-    def step(self, q, dq, tau):
-        return self.observer.step_with_status(q, dq, tau)[0]
-
-
-def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plants.Plant | None = None,
+def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plant | None = None,
              substeps: int | None = None, control_period: float | None = None, progress: bool | None = None,
              setup: Setup | None = None, hold: str | None = None, estimator=None, record: str = "full") -> SimResult:
     """Run controller `controller` of build `ctrl` through scenario `sc`; see the module docstring.
@@ -238,184 +73,146 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: plan
         raise FndgenError(f"unknown hold {hold!r} (known: {', '.join(HOLDS)})")
     if record not in RECORDS:
         raise FndgenError(f"unknown record {record!r} (known: {', '.join(RECORDS)})")
-    continuous = hold == "continuous"
     info = controllers.get(controller)
     rigid = plant or scenario_plant(ctrl, sc, urdf)
     st = setup or resolve(ctrl, sc)
     dt = control_period or sc.control_period
     sub = substeps or sc.substeps
-    steps = int(round(sc.duration / dt))
-    n = ctrl.n
-    K, D = st.K, st.D
-    Omd_ref = ctrl.omega_d_ref(q_ref=st.q_init) if info.law == "id2" else None
-    law, solver, tau_lo, tau_hi, statuses = _controller_law(ctrl, info, st, Omd_ref)
-    # the recorded quantities, with their fixed inputs converted once (K is checked by the law)
-    tasks = ctrl.functions["tasks"].bind({})
-    storage = ctrl.functions["storage"].bind({"K": K})
-    scaling = ctrl.functions[f"scaling_{info.scaling}"].bind({} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
-    body, actuator = _actuation_chain(rigid, sc, st)
-    if estimator is None and info.ext_feedback and st.observer_gain is not None:
-        estimator = HeldObserver(ctrl.observer(K_O=st.observer_gain, dt=dt))
-    rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
-    estop = st.dq_stop is not None
-    lean = record == "lean"
-
-    wrap = _angle_coordinates(ctrl) if sc.wrap_angles else None
-    rows = steps + 1
-    keys = ["q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "tau_applied", "tau_ext"]
-    keys += ["q_meas", "dq_meas"] if rng is not None else []
-    keys += ["tau_ext_fed", "F_ext_fed"] if info.ext_feedback else []
-    rec = {k: np.full((rows, n), np.nan) for k in keys}
-    V = np.full((rows, len(ctrl.task_names)), np.nan)
-    S_max, diss = np.full(rows, np.nan), np.full(rows, np.nan)
-    t_arr = np.arange(rows) * dt
-    rec_status = np.full(rows, -2, dtype=int)
-    q, dq = st.q_init.astype(float).copy(), st.dq_init.astype(float).copy()
-    z = None
-    tau_applied = np.zeros(n)
-    zeros = np.zeros(n)
+    step = ControlStep(ctrl, sc, st, info, rigid, dt, sub, hold, estimator, record == "lean")
+    rows = int(round(sc.duration / dt)) + 1
+    rec = Recorder(ctrl, rows, dt, step.rng is not None, info.ext_feedback, step.statuses is not None)
     bar = Progress(f"{sc.name} {controller}", sys.stderr.isatty() if progress is None else progress)
-    diverged, t_div, reason, k_end = False, math.nan, "", rows
-    stopped, t_stop, stop_reason = False, math.nan, ""
+    q, dq = st.q_init.astype(float).copy(), st.dq_init.astype(float).copy()
+    stop = None
     for k in range(rows):
-        t = k * dt
-        x_d, dx_d, ddx_d = st.reference(t)
-        qm, dqm = q, dq
-        if rng is not None:
-            qm = q + st.noise_q * rng.standard_normal(n)
-            dqm = dq + st.noise_dq * rng.standard_normal(n)
-        tau_ext = body.external(t, q) if body is not None and body.disturbed else zeros
         try:
-            x, J, _ = tasks(q, dq)
-            if wrap is not None:
-                # The generated orientation coordinates are atan2 angles in (-pi, pi]: shift x_d by a
-                # multiple of 2 pi so that the recorded error x - x_d is the wrapped one (the laws
-                # wrap their errors themselves).
-                x_d[wrap] += 2 * np.pi * np.round((x[wrap] - x_d[wrap]) / (2 * np.pi))
-            ext = {}
-            if info.ext_feedback:
-                if estimator is None:
-                    fed_tau, fed_F = tau_ext, np.linalg.solve(J.T, tau_ext)
-                else:
-                    if k == 0:
-                        estimator.reset(qm, dqm)
-                    fed_tau, fed_F = estimator.step(qm, dqm, tau_applied)
-                ext = {"F_ext": fed_F, "tau_ext": fed_tau, "alpha": 1}
-                rec["tau_ext_fed"][k], rec["F_ext_fed"][k] = fed_tau, fed_F
-            tau = law(qm, dqm, x_d, dx_d, ddx_d, **ext)
-            if statuses is not None:
-                rec_status[k] = statuses[-1]
-                del statuses[:]           # only the latest is needed (continuous hold calls it per stage)
-            if not lean:
-                Vk = storage(q, dq, x_d, dx_d)
-                S = scaling(q)
+            s = step.sample(k, q, dq)
         except FndgenError as err:
-            diverged, t_div, reason, k_end = True, t, f"controller error: {err}", k
+            stop = _Stop("diverged", k * dt, f"controller error: {err}", k)
             break
-        tau_ref = tau if actuator is None else actuator.reference(tau)
-        if body is not None and body.nz and z is None:
-            z = body.initial_loop_state(tau_ref)
-        tau_applied = body.applied(z, tau_ref) if body is not None else tau_ref
-        e, de = x - x_d, J @ dq - dx_d
-        rec["q"][k], rec["dq"][k], rec["tau"][k], rec["x"][k], rec["x_d"][k] = q, dq, tau, x, x_d
-        rec["dx_d"][k], rec["e"][k], rec["de"][k], rec["tau_applied"][k], rec["tau_ext"][k] = dx_d, e, de, tau_applied, tau_ext
-        if rng is not None:
-            rec["q_meas"][k], rec["dq_meas"][k] = qm, dqm
-        if not lean:
-            V[k], S_max[k], diss[k] = Vk, np.max(np.abs(S)), de @ D @ de
-        bad = _divergence(q, dq, e, tau)
-        if estop and not bad:
-            why = _estop(dq, tau, st, ctrl)
-            if why:
-                stopped, t_stop, stop_reason, k_end = True, t, why, k + 1
-                break
-        if bad:
-            diverged, t_div, reason, k_end = True, t, bad, k + 1
+        rec.add(k, s)
+        stop = _stop_check(k, s, st, ctrl)
+        if stop is not None or k == rows - 1:
             break
-        if k == rows - 1:
-            break
-        if continuous:
-            tau_ref = _law_at(law, t, dt, sub, st, ext)
-        if body is None:
-            q, dq = plants.rk4(rigid.accel, q, dq, tau_ref, dt / sub, sub)
-        else:
-            q, dq, z = body.step(t, q, dq, z if z is not None else np.zeros(0), tau_ref, dt / sub, sub)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-            diverged, t_div, reason, k_end = True, t + dt, "non-finite state", k + 1
+        q, dq = step.advance(k, q, dq)
+        if not _finite(q, dq):
+            stop = _Stop("diverged", s.t + dt, _REASON_TEXT["NONFINITE_STATE"], k + 1)
             break
         bar.update((k + 1) / rows)
-    if estop and diverged:
-        stopped, t_stop, stop_reason = True, t_div, reason
-    bar.done(f"e-stop at t = {t_stop:.3f} s ({stop_reason})" if stopped else
-             f"diverged at t = {t_div:.3f} s ({reason})" if diverged else "")
-    cut = slice(0, k_end)
-    return SimResult(controller=controller, scenario=sc.name, task_names=list(ctrl.task_names),
-                     coord_names=_coord_names(ctrl), joint_names=[j["name"] for j in ctrl.manifest.joints],
-                     t=t_arr[cut], **{k: v[cut] for k, v in rec.items()}, V=V[cut], S_max=S_max[cut],
-                     dissipation=diss[cut], diverged=diverged, t_diverged=t_div, reason=reason,
-                     estop=stopped, t_estop=t_stop, estop_reason=stop_reason,
-                     control_period=dt, substeps=sub, hold=hold, tau_min=tau_lo, tau_max=tau_hi,
-                     qp_status=rec_status[cut].copy() if statuses is not None else None, solver=solver)
+    r = rec.result(rows if stop is None else stop.rows, controller=controller, scenario=sc.name,
+                   **_stop_fields(stop, st.dq_stop is not None), control_period=dt, substeps=sub, hold=hold,
+                   tau_min=step.tau_min, tau_max=step.tau_max, solver=step.solver)
+    bar.done(r.stop_note)
+    return r
 
 
-def _controller_law(ctrl, info, st: Setup, Omd_ref):
-    """(law(q, dq, x_d, dx_d, ddx_d, [F_ext=, tau_ext=, alpha=]) -> tau, solver, tau_min, tau_max, statuses)
-    of registry entry `info` with the gains of `st`."""
-    if info.kind == "limited":
-        limited, solver, tau_lo, tau_hi, statuses = limited_law(ctrl, info.name, st.tau_min, st.tau_max)
+class ControlStep:
+    """One control period of the closed loop: the controller sampled at the measured state (`sample`),
+    its torque through the scenario's actuation chain, the plant integrated to the next sample
+    (`advance`)."""
 
-        def law(q, dq, x_d, dx_d, ddx_d):
-            return limited(q, dq, x_d, dx_d, ddx_d, K=st.K, D=st.D)
+    def __init__(self, ctrl, sc: Scenario, st: Setup, info, rigid: Plant, dt: float, sub: int, hold: str,
+                 estimator, lean: bool):
+        self.ctrl, self.st, self.info, self.dt, self.sub, self.lean = ctrl, st, info, dt, sub, lean
+        self.continuous = hold == "continuous"
+        Omd_ref = ctrl.omega_d_ref(q_ref=st.q_init) if info.law == "id2" else None
+        self.law, self.solver, self.tau_min, self.tau_max, self.statuses = controller_law(ctrl, info, st, Omd_ref)
+        # the recorded quantities, with their fixed inputs converted once (K is checked by the law)
+        self.tasks = ctrl.functions["tasks"].bind({})
+        self.storage = ctrl.functions["storage"].bind({"K": st.K})
+        self.scaling = ctrl.functions[f"scaling_{info.scaling}"].bind(
+            {} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
+        self.chain = actuation_chain(rigid, sc, st)
+        if estimator is None and info.ext_feedback and st.observer_gain is not None:
+            estimator = HeldObserver(ctrl.observer(K_O=st.observer_gain, dt=dt))
+        self.estimator = estimator
+        self.rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
+        self.wrap = _angle_coordinates(ctrl) if sc.wrap_angles else None
+        self.tau_applied = np.zeros(ctrl.n)   # at the previous sample, for the estimator
+        self.ext = {}                         # the F_ext feedback of the last sample, held over the period
 
-        return law, solver, tau_lo, tau_hi, statuses
-    law = ctrl.bound(info.name, st.K, st.D, Omega_d_ref=Omd_ref)
-    if info.ext_feedback and not law.takes_ext:
-        raise FndgenError(f"{info.name}: the {info.law} law of this build takes no F_ext")
-    return law, "", None, None, None
+    def sample(self, k: int, q, dq) -> Sample:
+        """The step at t_k = k dt from the true (q, dq): the law's torque at the measured state, the torque
+        applied, the recorded quantities. FndgenError from the controller."""
+        st, n, t = self.st, self.ctrl.n, k * self.dt
+        x_d, dx_d, ddx_d = st.reference(t)
+        qm, dqm = q, dq
+        if self.rng is not None:
+            qm = q + st.noise_q * self.rng.standard_normal(n)
+            dqm = dq + st.noise_dq * self.rng.standard_normal(n)
+        tau_ext = self.chain.external(t, q)
+        x, J, _ = self.tasks(q, dq)
+        if self.wrap is not None:
+            # The generated orientation coordinates are atan2 angles in (-pi, pi]: shift x_d by a multiple
+            # of 2 pi so that the recorded error x - x_d is the wrapped one (the laws wrap their errors
+            # themselves).
+            w = self.wrap
+            x_d[w] += 2 * np.pi * np.round((x[w] - x_d[w]) / (2 * np.pi))
+        s = Sample(t=t, q=q, dq=dq, x=x, x_d=x_d, dx_d=dx_d, tau_ext=tau_ext)
+        if self.rng is not None:
+            s.q_meas, s.dq_meas = qm, dqm
+        self.ext = self._fed(k, s, qm, dqm, J) if self.info.ext_feedback else {}
+        s.tau = self.law(qm, dqm, x_d, dx_d, ddx_d, **self.ext)
+        if self.statuses is not None:
+            s.status = self.statuses[-1]
+            del self.statuses[:]           # only the latest is needed (continuous hold calls it per stage)
+        if not self.lean:
+            s.V, S = self.storage(q, dq, x_d, dx_d), self.scaling(q)
+        s.tau_applied = self.tau_applied = self.chain.command(s.tau)
+        s.e, s.de = x - x_d, J @ dq - dx_d
+        if not self.lean:
+            s.S_max, s.dissipation = np.max(np.abs(S)), s.de @ st.D @ s.de
+        return s
+
+    def _fed(self, k: int, s: Sample, qm, dqm, J) -> dict:
+        """F_ext, tau_ext and alpha = 1 of an ext_feedback law: the true ones, or the estimator's from the
+        measured state and the torque applied at the previous sample."""
+        if self.estimator is None:
+            fed_tau, fed_F = s.tau_ext, np.linalg.solve(J.T, s.tau_ext)
+        else:
+            if k == 0:
+                self.estimator.reset(qm, dqm)
+            fed_tau, fed_F = self.estimator.step(qm, dqm, self.tau_applied)
+        s.tau_ext_fed, s.F_ext_fed = fed_tau, fed_F
+        return {"F_ext": fed_F, "tau_ext": fed_tau, "alpha": 1}
+
+    def advance(self, k: int, q, dq):
+        """(q, dq) at t_(k+1): `sub` RK4 steps with the torque of `sample` held, or the law at every stage."""
+        t, dt, sub = k * self.dt, self.dt, self.sub
+        law = law_at(self.law, t, dt, sub, self.st, self.ext) if self.continuous else None
+        return self.chain.advance(t, q, dq, dt / sub, sub, law)
 
 
-def _actuation_chain(rigid: plants.Plant, sc: Scenario, st: Setup):
-    """(ActuatedPlant or None for the ideal rigid plant, Actuator or None) of the scenario's sections."""
-    act, fric = sc.actuation, sc.friction
-    body = None
-    if act is not None or fric is not None or sc.disturbance is not None:
-        body = ActuatedPlant(rigid, act.torque_loop if act else None, st.friction_viscous, st.friction_coulomb,
-                             fric.velocity_scale if fric else 0.01, sc.disturbance, sc.where)
-    actuator = None
-    if act is not None and (act.delay or act.saturation is not None):
-        lim = None if act.saturation is None else act.saturation * st.effort
-        actuator = Actuator(act.delay, None if lim is None else -lim, lim)
-    return body, actuator
+@dataclass
+class _Stop:
+    """The early end of a run: kind "diverged" or "estop", at time t, with `rows` control steps recorded."""
+
+    kind: str
+    t: float
+    reason: str
+    rows: int
 
 
-def limited_law(ctrl, controller: str, tau_min=None, tau_max=None):
-    """(law, solver, tau_min, tau_max, statuses) for a torque-limited controller (kind "limited").
+def _stop_check(k: int, s: Sample, st: Setup, ctrl) -> _Stop | None:
+    """The divergence of step k, or (when it has not diverged) the emergency stop; None to go on."""
+    bad = _divergence(s.q, s.dq, s.e, s.tau)
+    if st.dq_stop is not None and not bad:
+        why = _estop(s.dq, s.tau, st, ctrl)
+        if why:
+            return _Stop("estop", s.t, why, k + 1)
+    return _Stop("diverged", s.t, bad, k + 1) if bad else None
 
-    law(q, dq, x_d, dx_d, ddx_d, K=, D=) -> tau, with the signature of the Table I laws; every call appends
-    the solver status to `statuses` (-1 for fnd_clipped). Bounds default to +-effort of the URDF. The QPs
-    use the embedded C solver of a `--qp` build (warm started, one instance per build), else Python OSQP.
-    """
 
-    metric = controllers.get(controller).metric
-    lo0, hi0 = default_tau_limits(ctrl.manifest)
-    lo = lo0 if tau_min is None else np.asarray(tau_min, float)
-    hi = hi0 if tau_max is None else np.asarray(tau_max, float)
-    statuses: list[int] = []
-    if metric is None:
-        def law(q, dq, x_d, dx_d, ddx_d, K=None, D=None):
-            statuses.append(-1)
-            return np.clip(ctrl.fnd(q, dq, x_d, dx_d, ddx_d, K=K, D=D), lo, hi)
+def _stop_fields(stop: _Stop | None, estop_armed: bool) -> dict:
+    """SimResult's flags; with an emergency stop armed a divergence also counts as the e-stop."""
+    diverged = stop is not None and stop.kind == "diverged"
+    estop = stop is not None and (stop.kind == "estop" or estop_armed)
+    return dict(diverged=diverged, t_diverged=stop.t if diverged else math.nan, reason=stop.reason if diverged else "",
+                estop=estop, t_estop=stop.t if estop else math.nan, estop_reason=stop.reason if estop else "")
 
-        return law, "clip", lo, hi, statuses
-    qp = ctrl.qp(metric)
-    solver = {"embedded": "embedded C", "osqp": "python OSQP"}[qp.solver]
 
-    def law(q, dq, x_d, dx_d, ddx_d, K=None, D=None):
-        tau, status = qp.solve(q, dq, x_d, dx_d, ddx_d, lo, hi, K=K, D=D)
-        statuses.append(status)
-        return tau
-
-    return law, solver, lo, hi, statuses
+def _finite(q, dq) -> bool:
+    return bool(np.all(np.isfinite(q)) and np.all(np.isfinite(dq)))
 
 
 def peak_torques(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant=None) -> np.ndarray:
@@ -427,23 +224,6 @@ def peak_torques(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant=N
     return r.max_abs_tau()
 
 
-def _law_at(law, t0, dt, sub, st, ext):
-    """tau(q, dq) for the continuous-time mode; RK4 stages are visited in the order
-    t0, t0+h/2, t0+h/2, t0+h, t0+h, ... so the stage time is tracked with a counter. The laws wrap
-    orientation errors themselves (TaskSpaceDynamics.errors), so x_d is passed as the reference gives it.
-    F_ext feedback (`ext`) is held over the control period."""
-    h, count = dt / sub, [0]
-    offsets = [0.0, 0.5, 0.5, 1.0]
-
-    def tau(q, dq):
-        i = count[0]
-        count[0] += 1
-        t = t0 + (i // 4 + offsets[i % 4]) * h
-        return law(q, dq, *st.reference(t), **ext)
-
-    return tau
-
-
 def _angle_coordinates(ctrl):
     idx = [i for t, s in zip(ctrl.manifest.tasks, ctrl.task_slices)
            for i, angular in zip(range(s.start, s.stop), t["angular"]) if angular]
@@ -452,7 +232,7 @@ def _angle_coordinates(ctrl):
 
 def _divergence(q, dq, e, tau) -> str:
     """The text of the first divergence (fndgen.status.LOOP_REASONS, as the C batch loop), or ""."""
-    for reason, hit in (("NONFINITE_STATE", lambda: not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq)))),
+    for reason, hit in (("NONFINITE_STATE", lambda: not _finite(q, dq)),
                         ("NONFINITE_TORQUE", lambda: not np.all(np.isfinite(tau))),
                         ("DQ_LIMIT", lambda: np.max(np.abs(dq)) > DQ_LIMIT),
                         ("ERROR_LIMIT", lambda: not np.all(np.isfinite(e)) or np.max(np.abs(e)) > ERROR_LIMIT)):
