@@ -21,7 +21,7 @@ from conftest import robot_files
 import fndgen
 from fndgen.codegen import controller as codegen
 from fndgen import pipeline
-from fndgen import status
+from fndgen import status as qp_status
 from fndgen.codegen import qp as qp_emit
 from fndgen.runtime import qp
 from fndgen.laws import qp as laws_qp
@@ -184,22 +184,22 @@ def test_wrapper_has_no_static_state_and_instances_share_nothing(qp_build, tmp_p
     objs = {}
     for src in info.sources:
         objs[src] = tmp_path / (os.path.basename(src) + ".o")
-        flags = ["-Wall", "-Wextra", "-Werror", "-pedantic"] if not src.startswith(f"{qp.QP_DIR}/osqp/") else []
+        flags = ["-Wall", "-Wextra", "-Werror", "-pedantic"] if not src.startswith(f"{qp_emit.QP_DIR}/osqp/") else []
         subprocess.run([cc, "-std=c99", "-O2", *flags, "-c", *inc, str(out / src), "-o", str(objs[src])], check=True)
     writable = lambda o: {name for kind, name in _nm(o) if kind in "bBdDcC"}  # noqa: E731
     prefixes = [qp.instance_prefix("planar6", k) for k in range(info.instances)]
-    assert writable(objs[f"{qp.QP_DIR}/planar6_qp.c"]) == set()
-    assert writable(objs[f"{qp.QP_DIR}/planar6_qp_instances.c"]) == {"bound"}
-    osqp_src = [o for s, o in objs.items() if s.startswith(f"{qp.QP_DIR}/osqp/src/")]
+    assert writable(objs[f"{qp_emit.QP_DIR}/planar6_qp.c"]) == set()
+    assert writable(objs[f"{qp_emit.QP_DIR}/planar6_qp_instances.c"]) == {"bound"}
+    osqp_src = [o for s, o in objs.items() if s.startswith(f"{qp_emit.QP_DIR}/osqp/src/")]
     assert len(osqp_src) > 5
     assert set().union(*map(writable, osqp_src)) <= {"OSQP_STATUS_MESSAGE", "OSQP_ERROR_MESSAGE"}
     for o in osqp_src:
         assert not [n for _, n in _nm(o, "-u") if n.startswith("planar6")], o
-    texts = {(out / qp.QP_DIR / "osqp" / f"{p}workspace.c").read_text().replace(p, "PREFIX_") for p in prefixes}
+    texts = {(out / qp_emit.QP_DIR / "osqp" / f"{p}workspace.c").read_text().replace(p, "PREFIX_") for p in prefixes}
     assert len(texts) == 1                                 # the instances differ only in their names
     functions = {n for o in osqp_src for kind, n in _nm(o, "--defined-only") if kind == "T"}
     for k, p in enumerate(prefixes):
-        o = objs[f"{qp.QP_DIR}/osqp/{p}workspace.c"]
+        o = objs[f"{qp_emit.QP_DIR}/osqp/{p}workspace.c"]
         defined = [n for kind, n in _nm(o, "--defined-only")]
         assert f"{p}solver" in defined and all(n.startswith(p) for n in defined), (k, defined)
         used = {n for _, n in _nm(o, "-u")}
@@ -238,10 +238,10 @@ def test_inactive_bounds_give_the_fnd_law(qp_build, robot):
         for metric, law, tag in (("fnd", ctrl.fnd, "fnd"), ("identity", ctrl.id1, "id1")):
             tau_law = law(q, dq, x_d, dx_d, ddx_d, **kw)
             tau, status = emb.py[metric].solve(q, dq, x_d, dx_d, ddx_d, -inf, inf, **kw)
-            assert status == status.SOLVED
+            assert status == qp_status.SOLVED
             worst[f"py_{tag}"] = max(worst[f"py_{tag}"], _rel(tau, tau_law))
             tau_c, status_c = emb.c[metric].solve(q, dq, x_d, dx_d, ddx_d, -inf, inf, **kw)
-            assert status_c == status.SOLVED
+            assert status_c == qp_status.SOLVED
             worst[f"c_{tag}"] = max(worst[f"c_{tag}"], _rel(tau_c, tau_law))
     print(f"\n{robot}: max relative |tau_QP - tau_law| over 100 states: {worst}")
     assert max(worst.values()) < 1e-6, worst
@@ -264,9 +264,9 @@ def test_default_limits_inactive_equal_fnd(qp_build, robot):
             continue
         for front in (warm, cold):
             tau, status = front.solve(*args)
-            assert status == status.SOLVED and _rel(tau, tau_law) < 1e-6
+            assert status == qp_status.SOLVED and _rel(tau, tau_law) < 1e-6
         tau_c, status_c = emb.c["fnd"].solve(*args)
-        assert status_c == status.SOLVED and _rel(tau_c, tau_law) < 1e-6
+        assert status_c == qp_status.SOLVED and _rel(tau_c, tau_law) < 1e-6
         checked += 1
     assert checked >= 10
 
@@ -286,7 +286,7 @@ def test_active_bounds_kkt_and_embedded_agree(qp_build, robot):
         tau_min, tau_max = -lim * rng.uniform(0.5, 1.5, size=n), lim
         metric = ("fnd", "identity")[k % 2]
         tau, status = emb.py[metric].solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, **kw)
-        assert status == status.SOLVED
+        assert status == qp_status.SOLVED
         assert np.all(tau <= tau_max + 1e-6 * np.abs(tau_max)) and np.all(tau >= tau_min - 1e-6 * np.abs(tau_min))
         H, c, M, h = reference_qp(ref, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric, ctrl.K0, ctrl.D0, **kw)
         tau_ref, signs, feasible, k_active = kkt_solve(H, c, M, h, tau_min, tau_max, tau)
@@ -294,7 +294,7 @@ def test_active_bounds_kkt_and_embedded_agree(qp_build, robot):
         active += k_active > 0
         worst_kkt = max(worst_kkt, _rel(tau, tau_ref))
         tau_c, status_c = emb.c[metric].solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, **kw)
-        assert status_c == status.SOLVED
+        assert status_c == qp_status.SOLVED
         worst_c = max(worst_c, _rel(tau_c, tau))
     print(f"\n{robot}: {active}/60 with active bounds; max rel |tau - tau_KKT| = {worst_kkt:.2e}, "
           f"|tau_C - tau_py| = {worst_c:.2e}")
@@ -317,8 +317,8 @@ def test_acceleration_bounds_from_joint_limits(qp_build):
         tau, status = py.solve(q, dq, x_d, dx_d, ddx_d)
         tau_c, status_c = c.solve(q, dq, x_d, dx_d, ddx_d)
         assert status == status_c
-        if status != status.SOLVED:
-            assert status == status.INFEASIBLE and np.all(np.isfinite(tau_c))
+        if status != qp_status.SOLVED:
+            assert status == qp_status.INFEASIBLE and np.all(np.isfinite(tau_c))
             continue
         solved += 1
         M, C, g = ctrl.dynamics(q, dq)
@@ -330,7 +330,7 @@ def test_acceleration_bounds_from_joint_limits(qp_build):
     # the other embedded front ends of the build keep their own (absent) joint limits
     inf = np.full(n, np.inf)
     tau, status = emb.c["fnd"].solve(q, dq, x_d, dx_d, ddx_d, -inf, inf)
-    assert status == status.SOLVED and _rel(tau, ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) < 1e-6
+    assert status == qp_status.SOLVED and _rel(tau, ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) < 1e-6
 
 
 # ------------------------------------------------------------------------------------ bad input: status
@@ -346,23 +346,23 @@ def test_invalid_and_nonfinite_inputs_give_a_status(qp_build):
         bad_lo = lo.copy()
         bad_lo[0] = 10.0
         tau, status = solve(q, dq, x_d, dx_d, ddx_d, bad_lo, hi)
-        assert status == status.INVALID_BOUNDS
+        assert status == qp_status.INVALID_BOUNDS
         np.testing.assert_allclose(tau, np.r_[0.0, np.clip(g[1:], -5, 5)], rtol=1e-12, atol=1e-12)
         tau, status = solve(q, dq, x_d, dx_d, ddx_d, np.full(n, np.nan), hi)
-        assert status == status.INVALID_BOUNDS and np.all(tau == 0)
+        assert status == qp_status.INVALID_BOUNDS and np.all(tau == 0)
         # NaN velocity: gravity compensation clipped to the bounds
         tau, status = solve(q, np.full(n, np.nan), x_d, dx_d, ddx_d, lo, hi)
-        assert status == status.NONFINITE
+        assert status == qp_status.NONFINITE
         np.testing.assert_allclose(tau, np.clip(g, -5, 5), rtol=1e-12, atol=1e-12)
         # NaN / inf position: zero torque (clipped into the bounds)
         for bad in (np.nan, np.inf):
             tau, status = solve(np.full(n, bad), dq, x_d, dx_d, ddx_d, lo + 7.0, hi + 7.0)
-            assert status == status.NONFINITE
+            assert status == qp_status.NONFINITE
             np.testing.assert_array_equal(tau, np.full(n, 2.0))
         # after failures the solver still works (no poisoned warm start)
         inf = np.full(n, np.inf)
         tau, status = solve(q, dq, x_d, dx_d, ddx_d, -inf, inf)
-        assert status == status.SOLVED and _rel(tau, ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) < 1e-6
+        assert status == qp_status.SOLVED and _rel(tau, ctrl.fnd(q, dq, x_d, dx_d, ddx_d)) < 1e-6
 
 
 def test_infeasible_acceleration_bounds_give_a_status(qp_build):
@@ -376,14 +376,14 @@ def test_infeasible_acceleration_bounds_give_a_status(qp_build):
     x = ctrl.tasks(q0, dq)[0]
     lo, hi = -np.full(n, 1.0), np.full(n, 1.0)
     g = ctrl.dynamics(q0, np.zeros(n))[2]
-    for solver, budget in (("osqp", qp.PYTHON_SETTINGS["max_iter"]), ("embedded", qp.EMBEDDED_SETTINGS["max_iter"])):
+    for solver, budget in (("osqp", qp.PYTHON_SETTINGS["max_iter"]), ("embedded", qp_emit.EMBEDDED_SETTINGS["max_iter"])):
         front = ctrl.qp(solver=solver, joint_limits={"horizon": 0.01})
         for _ in range(5):
             q, v, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
             front.solve(q, 0.2 * v, x_d, dx_d, ddx_d)        # a warm start from a feasible problem
             tau, status = front.solve(q0, dq, x, np.zeros(n), np.zeros(n), lo, hi)
             info = front.last_info()
-            assert status == status.INFEASIBLE, (solver, status, info)
+            assert status == qp_status.INFEASIBLE, (solver, status, info)
             assert info["iterations"] < budget / 10, (solver, info)
             np.testing.assert_allclose(tau, np.clip(g, -1, 1), rtol=1e-12, atol=1e-12)
 
@@ -408,20 +408,20 @@ def test_time_budget_gives_a_finite_torque_within_bounds(qp_build):
             tau, status = front.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
             info = front.last_info()
             assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= lim), status
-            assert status in (status.SOLVED, status.BUDGET), status
+            assert status in (qp_status.SOLVED, qp_status.BUDGET), status
             assert info["iterations"] <= chunk
             statuses[with_polish].append(status)
-            if status == status.SOLVED and with_polish:
+            if status == qp_status.SOLVED and with_polish:
                 H, c, M, h = reference_qp(ref, q, dq, x_d, dx_d, ddx_d, -lim, lim, "fnd", ctrl.K0, ctrl.D0)
                 tau_ref, signs, feasible, _ = kkt_solve(H, c, M, h, -lim, lim, tau)
                 assert signs and feasible and _rel(tau, tau_ref) < 1e-6
-    print(f"\nbudget 1 ns: BUDGET in {statuses[False].count(status.BUDGET)}/40 without polish, "
-          f"{statuses[True].count(status.BUDGET)}/40 with it")
-    assert statuses[False].count(status.BUDGET) >= 20
-    assert statuses[True].count(status.BUDGET) < statuses[False].count(status.BUDGET)
+    print(f"\nbudget 1 ns: BUDGET in {statuses[False].count(qp_status.BUDGET)}/40 without polish, "
+          f"{statuses[True].count(qp_status.BUDGET)}/40 with it")
+    assert statuses[False].count(qp_status.BUDGET) >= 20
+    assert statuses[True].count(qp_status.BUDGET) < statuses[False].count(qp_status.BUDGET)
     polished.set_budget(0.0)
     tau, status = polished.solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
-    assert status == status.SOLVED and polished.last_info()["iterations"] > 0
+    assert status == qp_status.SOLVED and polished.last_info()["iterations"] > 0
     with pytest.raises(ValueError, match="budget"):
         polished.set_budget(float("nan"))
 
@@ -483,7 +483,7 @@ def test_osqp_workspaces_are_independent(qp_build):
     for pa, pb in zip(*problems):
         together[0] += _run(a, [pa])
         together[1] += _run(b, [pb])
-    _assert_same_runs(alone, together, (status.SOLVED,))
+    _assert_same_runs(alone, together, (qp_status.SOLVED,))
     assert any(i > 0 for _, _, i in together[0][1:])      # warm starts did happen (iterations recorded)
 
 
@@ -532,7 +532,7 @@ def test_daqp_wrapper_compiles_cleanly_without_static_state_or_malloc(daqp_build
     inc = [f"-I{out / i}" for i in ctrl.manifest.qp.includes]
     obj = out / "wrapper.o"
     subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c", *inc,
-                    str(out / qp.QP_DIR / "planar6_qp.c"), "-o", str(obj)], check=True)
+                    str(out / qp_emit.QP_DIR / "planar6_qp.c"), "-o", str(obj)], check=True)
     # writable static data (nm: b/B bss, d/D data) would make the solver non-re-entrant
     syms = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
     assert not [ln for ln in syms if ln.split()[-2:-1] and ln.split()[-2] in "bBdD"], syms
@@ -556,12 +556,12 @@ def test_daqp_is_the_kkt_optimum_and_the_law_when_inactive(daqp_build, robot):
         metric = ("fnd", "identity")[k % 2]
         law = (ctrl.fnd if metric == "fnd" else ctrl.id1)(q, dq, x_d, dx_d, ddx_d, **kw)
         tau, status = fronts[metric].solve(q, dq, x_d, dx_d, ddx_d, -inf, inf, **kw)
-        assert status == status.SOLVED
+        assert status == qp_status.SOLVED
         worst_law = max(worst_law, _rel(tau, law))
         lim = rng.uniform(0.3, 0.9, size=n) * np.abs(law) + 0.1
         tau_min, tau_max = -lim * rng.uniform(0.5, 1.5, size=n), lim
         tau, status = fronts[metric].solve(q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, **kw)
-        assert status == status.SOLVED and np.all(tau <= tau_max) and np.all(tau >= tau_min)
+        assert status == qp_status.SOLVED and np.all(tau <= tau_max) and np.all(tau >= tau_min)
         H, c, M, h = reference_qp(ref, q, dq, x_d, dx_d, ddx_d, tau_min, tau_max, metric, ctrl.K0, ctrl.D0, **kw)
         tau_ref, signs, feasible, k_active = kkt_solve(H, c, M, h, tau_min, tau_max, tau)
         assert signs and feasible, (k, metric)
@@ -583,7 +583,7 @@ def test_daqp_workspaces_are_independent(daqp_build):
     for pa, pb in zip(*problems):
         together[0] += _run(a, [pa])
         together[1] += _run(b, [pb])
-    _assert_same_runs(alone, together, (status.SOLVED,))
+    _assert_same_runs(alone, together, (qp_status.SOLVED,))
 
 
 def test_daqp_iteration_budget_and_bad_inputs(daqp_build):
@@ -595,7 +595,7 @@ def test_daqp_iteration_budget_and_bad_inputs(daqp_build):
     lim = 0.5 * np.abs(law) + 0.1
     # iteration limit 1 with every joint's law torque outside its bound: MAX_ITER, the law clipped
     tau, status = ctrl.qp("fnd", settings={"max_iter": 1}).solve(q, dq, x_d, dx_d, ddx_d, -lim, lim)
-    assert status == status.MAX_ITER
+    assert status == qp_status.MAX_ITER
     np.testing.assert_allclose(tau, np.clip(law, -lim, lim), rtol=1e-9, atol=1e-9)
     front = ctrl.qp("fnd")
     g = ctrl.dynamics(q, np.zeros(n))[2]
@@ -603,20 +603,20 @@ def test_daqp_iteration_budget_and_bad_inputs(daqp_build):
     bad_lo = lo.copy()
     bad_lo[0] = 10.0
     tau, status = front.solve(q, dq, x_d, dx_d, ddx_d, bad_lo, hi)
-    assert status == status.INVALID_BOUNDS
+    assert status == qp_status.INVALID_BOUNDS
     np.testing.assert_allclose(tau, np.r_[0.0, np.clip(g[1:], -5, 5)], rtol=1e-12, atol=1e-12)
     tau, status = front.solve(q, np.full(n, np.nan), x_d, dx_d, ddx_d, lo, hi)
-    assert status == status.NONFINITE
+    assert status == qp_status.NONFINITE
     np.testing.assert_allclose(tau, np.clip(g, -5, 5), rtol=1e-12, atol=1e-12)
     # joint-limit rows incompatible with the torque bounds (as test_infeasible_acceleration_bounds_...)
     q0 = np.array(ctrl.manifest.q0)
     v = np.full(n, 4.0)
     limited = ctrl.qp("fnd", joint_limits={"horizon": 0.01})
     tau, status = limited.solve(q0, v, ctrl.tasks(q0, v)[0], np.zeros(n), np.zeros(n), -np.ones(n), np.ones(n))
-    assert status == status.INFEASIBLE
+    assert status == qp_status.INFEASIBLE
     np.testing.assert_allclose(tau, np.clip(ctrl.dynamics(q0, np.zeros(n))[2], -1, 1), rtol=1e-12, atol=1e-12)
     tau, status = front.solve(q, dq, x_d, dx_d, ddx_d, -np.full(n, np.inf), np.full(n, np.inf))
-    assert status == status.SOLVED and _rel(tau, law) < 1e-9
+    assert status == qp_status.SOLVED and _rel(tau, law) < 1e-9
     with pytest.raises(ValueError, match="iteration budget"):
         front.set_budget(1e-4)
 
@@ -639,7 +639,7 @@ def test_upper17_python_qp_is_fnd(controller, reference):
     for _ in range(100):
         q, dq, x_d, dx_d, ddx_d, _ = _scenario(ctrl, ref, rng)
         tau, status = front.solve(q, dq, x_d, dx_d, ddx_d, -inf, inf)
-        assert status == status.SOLVED
+        assert status == qp_status.SOLVED
         worst = max(worst, _rel(tau, ctrl.fnd(q, dq, x_d, dx_d, ddx_d)))
     print(f"\nupper17: max relative |tau_QP - tau_FND| = {worst:.2e}")
     assert worst < 1e-6
