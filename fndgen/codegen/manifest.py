@@ -4,6 +4,7 @@ the QP solver's), read by the runtime. Field order is the file's key order."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -92,6 +93,7 @@ class Manifest:
     library: str
     versions: dict[str, str] = field(default_factory=dict)
     inputs: dict[str, str] = field(default_factory=dict)
+    build_id: str = ""
     qp: QPSolver | None = None
 
     # ------------------------------------------------------------------------------------ file
@@ -138,6 +140,19 @@ class Manifest:
                              else str(folder))
 
     # ------------------------------------------------------------------------------------ reads
+    def computed_build_id(self) -> str:
+        """16 hex digits of a SHA-256 over what ties the library to this manifest: the input hashes, the fndgen
+        version and the entry-point table (C names, port names and shapes, work sizes; the observer's too).
+        The build compiles it into the library as `<name>_build_id()` and stores it as `build_id`."""
+        ports = lambda ps: [[p.name, p.shape] for p in ps]  # noqa: E731
+        observer = {k: v for k, v in (self.observer or {}).items() if k != "status_codes"}
+        table = {"name": self.name, "dof": self.dof, "inputs": self.inputs, "fndgen": self.versions.get("fndgen"),
+                 "entry_points": [[e.name, e.c_name, ports(e.inputs), ports(e.outputs), e.work, e.batch, e.guarded]
+                                  for e in self.entry_points],
+                 "observer": observer}
+        text = json.dumps(table, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
     def entry(self, name: str) -> EntryPointInfo:
         for e in self.entry_points:
             if e.name == name:

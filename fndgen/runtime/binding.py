@@ -1,5 +1,6 @@
-"""The one ctypes layer over the compiled C: the library of a build (from the folder or the cache), C
-signatures, one entry point as a numpy-in/numpy-out callable, a non-zero status as an error."""
+"""The one ctypes layer over the compiled C: the library of a build (from the folder or the cache) and
+its check against the manifest, C signatures, one entry point as a numpy-in/numpy-out callable, a
+non-zero status as an error."""
 
 from __future__ import annotations
 
@@ -30,6 +31,78 @@ def c_function(lib: ctypes.CDLL, name: str, restype, argtypes):
     f = getattr(lib, name)
     f.restype, f.argtypes = restype, list(argtypes)
     return f
+
+
+#: Larger kernel dimensions are read as garbage: a library that is not a CasADi kernel's.
+_MAX_DIM = 1 << 20
+
+
+def _compiled_shapes(lib: ctypes.CDLL, kernel: str, which: str, count: int) -> list[tuple[int, int, bool]]:
+    """(rows, cols, dense) of the first `count` inputs (`which` "in") or outputs ("out") of a CasADi kernel,
+    from its `<kernel>_sparsity_in/_out`: (rows, cols, 1) when dense, else (rows, cols, colind..., row...)."""
+    sparsity = c_function(lib, f"{kernel}_sparsity_{which}", ctypes.POINTER(ctypes.c_int), [ctypes.c_int])
+    shapes = []
+    for i in range(count):
+        sp = sparsity(i)
+        rows, cols = (sp[0], sp[1]) if sp else (-1, -1)
+        if not (0 <= rows < _MAX_DIM and 0 <= cols < _MAX_DIM):
+            raise AttributeError(f"{kernel}: {which}put {i} has no valid sparsity")
+        shapes.append((rows, cols, sp[2] == 1 or (sp[2] == 0 and sp[2 + cols] == rows * cols)))
+    return shapes
+
+
+def _kernel_problem(lib: ctypes.CDLL, kernel: str, inputs: list, outputs: list | None, work: dict) -> str | None:
+    """How CasADi kernel `kernel` as compiled into `lib` differs from the manifest's ports ((name, shape)
+    pairs; `outputs` None: `inputs` are the first inputs only, the outputs are not compared), or needs more
+    work than the manifest's sizes (those of the symbolic function, which the wrapper allocates)."""
+    n_in = c_function(lib, f"{kernel}_n_in", ctypes.c_int, [])()
+    n_out = c_function(lib, f"{kernel}_n_out", ctypes.c_int, [])()
+    if n_in < len(inputs) or (outputs is not None and (n_in, n_out) != (len(inputs), len(outputs))):
+        return (f"{kernel}: {n_in} inputs, {n_out} outputs in the library, {len(inputs)}, "
+                f"{'?' if outputs is None else len(outputs)} in the manifest")
+    for which, ports in (("in", inputs), ("out", outputs or [])):
+        for (name, shape), (rows, cols, dense) in zip(ports, _compiled_shapes(lib, kernel, which, len(ports))):
+            if [rows, cols] != list(shape) or not dense:
+                return (f"{kernel}: '{name}' is {rows}x{cols}{'' if dense else ' sparse'} in the library, "
+                        f"{shape[0]}x{shape[1]} in the manifest")
+    sizes = [ctypes.c_int64(0) for _ in range(4)]
+    c_function(lib, f"{kernel}_work", ctypes.c_int, [ctypes.c_void_p] * 4)(*map(ctypes.byref, sizes))
+    compiled = dict(zip(("arg", "res", "iw", "w"), (s.value for s in sizes)))
+    if not all(isinstance(work.get(k), int) and v <= work[k] for k, v in compiled.items()):
+        return f"{kernel}: work sizes {compiled} in the library exceed {work} in the manifest"
+    return None
+
+
+def library_problem(lib: ctypes.CDLL, manifest: Manifest) -> str | None:
+    """How `lib` differs from the library `manifest` was written with, found without calling an entry point:
+    every kernel's inputs, outputs and work sizes as compiled, then `<name>_build_id()` against the
+    manifest's `build_id` and the id computed from its entries (an edited manifest). A library and a
+    manifest of an fndgen without build ids are compared by their kernels only. Missing symbols raise
+    AttributeError."""
+    for e in manifest.entry_points:
+        outputs = [(p.name, p.shape) for p in e.outputs] + ([("guard", [1, 1])] if e.guarded else [])
+        problem = _kernel_problem(lib, f"{e.c_name}_kernel", [(p.name, p.shape) for p in e.inputs], outputs, e.work)
+        if problem:
+            return problem
+    obs = manifest.observer or {}
+    for kind in ("init", "step") if obs else ():
+        inputs = [(p["name"], p["shape"]) for p in obs[f"{kind}_inputs"]]
+        problem = _kernel_problem(lib, f"{obs[kind]}_kernel", inputs, None, obs["work"][kind])
+        if problem:
+            return problem
+    try:
+        compiled = c_function(lib, f"{manifest.name}_build_id", ctypes.c_char_p, [])()
+    except AttributeError:
+        compiled = None
+    compiled = None if compiled is None else compiled.decode("ascii", "replace")
+    if compiled is None and not manifest.build_id:
+        return None
+    if compiled != manifest.build_id:
+        return f"build id {compiled or 'none'} in the library, {manifest.build_id or 'none'} in the manifest"
+    if manifest.build_id != manifest.computed_build_id():
+        return (f"build id {manifest.build_id} in the manifest, {manifest.computed_build_id()} from its entries "
+                "(the manifest was edited after the build)")
+    return None
 
 
 def raise_for_status(status: int, what: str, status_names: dict, outs=None) -> None:

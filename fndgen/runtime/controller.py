@@ -1,7 +1,8 @@
 """The generated controllers of one build folder as Python callables that run the compiled C.
 
 `Controller(path)` reads `manifest.json`, loads `lib<name>.so` (compiling it from the C sources
-into a cache folder when the build folder has none, e.g. the committed `generated/`), and
+into a cache folder when the build folder has none, e.g. the committed `generated/`), refuses it
+unless it is the library that manifest was written with (`binding.library_problem`), and
 exposes every entry point with shape-checked numpy arguments.
 """
 
@@ -18,7 +19,7 @@ from fndgen import controllers
 from fndgen.errors import FndgenError
 from fndgen.codegen.manifest import Manifest
 from fndgen.runtime import qp
-from fndgen.runtime.binding import EntryPoint, library_path
+from fndgen.runtime.binding import EntryPoint, library_path, library_problem
 from fndgen.runtime.observer import Observer
 
 class Controller:
@@ -35,12 +36,17 @@ class Controller:
             raise FndgenError(f"{self.path}: build folder is incomplete: {', '.join(lost[:3])}"
                               f"{' ...' if len(lost) > 3 else ''} missing and no {self.manifest.library}")
         self.library_path = library_path(self.path, self.manifest)
+        lib = self.library_path if self.library_path.parent == self.path else \
+            f"{self.library_path} (compiled from the sources in {self.path})"
         try:
             self._lib = ctypes.CDLL(os.fspath(self.library_path))
+            problem = library_problem(self._lib, self.manifest)
             names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.status_codes.items()}
             self.functions = {e.name: EntryPoint(self._lib, e, names) for e in self.manifest.entry_points}
-        except (OSError, AttributeError, KeyError, TypeError) as e:
-            raise FndgenError(f"{self.library_path}: does not match {manifest_path} ({e})") from None
+        except (OSError, AttributeError, KeyError, TypeError, ValueError, IndexError) as e:
+            raise FndgenError(f"{lib}: does not match {manifest_path} ({e})") from None
+        if problem:
+            raise FndgenError(f"{lib}: does not match {manifest_path}: {problem}")
         self.n = self.manifest.dof
         self.K0, self.D0 = self.manifest.gains()
         self.task_slices = [slice(t["start"], t["stop"]) for t in self.manifest.tasks]
