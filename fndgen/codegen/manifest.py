@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -166,3 +167,21 @@ class Manifest:
     def joint_limits(self, key: str, absent: float) -> np.ndarray:
         """Per joint `lower`, `upper`, `effort` or `velocity`, `absent` where the URDF gives none."""
         return np.array([absent if j.get(key) is None else j[key] for j in self.joints], float)
+
+
+def written_files(data: dict) -> set[str]:
+    """The paths (relative, normalised) that the build of manifest `data` (the JSON as read, any fndgen
+    version) wrote: manifest.json, CMakeLists.txt, the sources and their headers, the examples, the
+    library and, of a QP build, its library and folder. Everything else in a build folder is the user's."""
+    def names(value) -> list[str]:
+        return [v for v in value if isinstance(v, str)] if isinstance(value, list) else []
+
+    sources = names(data.get("sources"))
+    files = [FILE, "CMakeLists.txt", *sources, *(s[:-2] + ".h" for s in sources if s.endswith(".c")),
+             *names(data.get("examples")), *names([data.get("library")])]
+    qp = data.get("qp")
+    if isinstance(qp, dict):
+        files += names([qp.get("library")])
+        files += [Path(s).parts[0] for s in names(qp.get("sources")) + names([qp.get("header")])
+                  if len(Path(s).parts) > 1]
+    return {os.path.normpath(f) for f in files}

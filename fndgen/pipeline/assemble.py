@@ -1,15 +1,20 @@
-"""`fndgen build`: spec -> dynamics -> tasks -> laws -> codegen, into a fresh folder swapped in at the end."""
+"""`fndgen build`: spec -> dynamics -> tasks -> laws -> codegen, into a fresh folder swapped in at the end
+with the files of an earlier build there that fndgen did not write."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
+import re
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 import time
-from pathlib import Path
+from pathlib import Path, PurePath
 
 import casadi as ca
 import numpy as np
@@ -22,7 +27,7 @@ from fndgen.model import spec as spec_mod
 from fndgen.model import tasks as tasks_mod
 from fndgen.errors import FndgenError
 from fndgen.laws import LawInputs, TaskSpaceDynamics, entry_points, observer
-from fndgen.codegen.manifest import Manifest
+from fndgen.codegen.manifest import Manifest, written_files
 
 #: σ_min(J(q0)) below this is reported as a singular reference configuration.
 SINGULAR_THRESHOLD = 1e-6
@@ -39,14 +44,8 @@ def check_output_folder(out: Path) -> None:
     """Refuse an -o that is a file, unwritable, or a folder holding anything but an fndgen build."""
     if out.exists() and not out.is_dir():
         raise FndgenError(f"{out}: output path exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()):
-        manifest = out / codegen.MANIFEST
-        try:
-            ok = json.loads(manifest.read_text()).get("generator") == codegen.GENERATOR
-        except (OSError, ValueError, AttributeError):
-            ok = False
-        if not ok:
-            raise FndgenError(f"{out}: folder is not empty and holds no earlier fndgen build; refusing to replace it")
+    if out.is_dir() and any(out.iterdir()) and _earlier_manifest(out) is None:
+        raise FndgenError(f"{out}: folder is not empty and holds no earlier fndgen build; refusing to replace it")
 
 
 def singular_tasks(spec, J: np.ndarray) -> tuple[float, list[str]]:
@@ -83,21 +82,169 @@ def prepare(spec: spec_mod.RobotSpec, quiet: bool = True) -> tuple[TaskSpaceDyna
     return ts, reference_configuration_problem(spec, x0.ravel(), J0)
 
 
-def _swap_in(tmp: Path, out: Path) -> None:
-    old = None
-    if out.exists():
-        old = out.with_name(f".{out.name}.old-{os.getpid()}")
-        os.replace(out, old)
-    os.replace(tmp, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+_STAGING_SIGNALS = ("SIGTERM", "SIGHUP", "SIGINT")
+#: `.NAME.tmp-PID-xxxxxxxx` (a staging folder, tempfile's 8 characters) or `.NAME.tmp-PID-old` (the earlier
+#: build during the swap): nothing a user names a folder.
+_STALE = re.compile(r"\.(?P<name>.+)\.tmp-(?P<pid>[0-9]+)-(?P<tag>old|[a-z0-9_]{8})")
 
 
-def _make_staging_folder(out: Path) -> Path:
-    """An empty sibling of `out` to build into; swapped in only when everything succeeded."""
+class _Signals:
+    """While a build runs (main thread, default handlers only): SIGTERM and SIGHUP raise SystemExit(128 +
+    signal), SIGINT KeyboardInterrupt, so the staging folder is removed on the way out; inside `deferred()`
+    (the swap) a signal waits until the block is done."""
+
+    def __init__(self):
+        self.depth, self.pending = 0, []
+
+    def _handle(self, signum, frame):
+        if self.depth:
+            self.pending.append(signum)
+            return
+        raise KeyboardInterrupt if signum == signal.SIGINT else SystemExit(128 + signum)
+
+    @contextlib.contextmanager
+    def installed(self):
+        previous = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in (getattr(signal, name) for name in _STAGING_SIGNALS if hasattr(signal, name)):
+                if signal.getsignal(sig) in (signal.SIG_DFL, signal.default_int_handler):
+                    previous[sig] = signal.signal(sig, self._handle)
+        try:
+            yield
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+            self.pending.clear()
+
+    @contextlib.contextmanager
+    def deferred(self):
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+        if not self.depth and self.pending:
+            self._handle(self.pending.pop(0), None)
+
+
+_SIGNALS = _Signals()
+
+
+def _alive(pid: int) -> bool:
     try:
-        out.resolve().parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.resolve().parent))
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+def _earlier_manifest(folder: Path) -> dict | None:
+    """The manifest.json of an fndgen build in `folder` as read, else None."""
+    try:
+        data = json.loads((folder / codegen.MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("generator") == codegen.GENERATOR else None
+
+
+def remove_stale(real: Path) -> None:
+    """The folders next to `real` of builds that were killed (the PID in the name is not running): a staging
+    folder `.NAME.tmp-PID-*` is removed; an earlier build swapped out to `.NAME.tmp-PID-old` is put back when
+    `real` is missing (killed between the two renames of the swap), else removed once `real` is a build."""
+    try:
+        siblings = list(real.parent.iterdir())
+    except OSError:
+        return
+    for path in siblings:
+        m = _STALE.fullmatch(path.name)
+        if not m or m["name"] != real.name or _alive(int(m["pid"])):
+            continue
+        try:
+            if m["tag"] == "old" and not os.path.lexists(real):
+                os.replace(path, real)
+            elif path.is_symlink() or not path.is_dir():
+                path.unlink()
+            elif m["tag"] != "old" or _earlier_manifest(real) is not None:
+                shutil.rmtree(path)
+        except OSError:
+            pass
+
+
+def _link_or_copy(src, dst) -> None:
+    """`dst` the same file as `src` (a hard link; a copy across file systems); a symlink stays a symlink."""
+    if os.path.islink(src):
+        os.symlink(os.readlink(src), dst)
+        return
+    try:
+        os.link(src, dst, follow_symlinks=False)
+    except OSError:
+        shutil.copy2(src, dst, follow_symlinks=False)
+
+
+def _carry_over(real: Path, tmp: Path, written: set[str]) -> None:
+    """Every entry of the earlier build `real` that fndgen did not write (`written`) into the same place of
+    the new build `tmp`, as hard links: until the swap the user's files stay where they are. An entry the
+    new build writes too is refused."""
+    holders = {str(parent) for p in written for parent in PurePath(p).parents} - {"."}
+
+    def walk(rel: str) -> None:
+        for entry in os.scandir(real / rel):
+            path = os.path.normpath(os.path.join(rel, entry.name))
+            src, dst = Path(entry.path), tmp / path
+            if path in written:
+                continue
+            if entry.is_dir(follow_symlinks=False) and os.path.ismount(src):
+                raise FndgenError(f"{src}: a mount point in the build folder; unmount it and build again")
+            if entry.is_dir(follow_symlinks=False) and (path in holders or dst.is_dir() and not dst.is_symlink()):
+                if not dst.is_dir():
+                    dst.mkdir()
+                    shutil.copystat(src, dst)
+                walk(path)
+            elif os.path.lexists(dst):
+                raise FndgenError(f"{src}: not written by fndgen (its {codegen.MANIFEST} does not name it) and the new "
+                                  "build writes it; move it away and build again")
+            elif entry.is_dir(follow_symlinks=False):
+                shutil.copytree(src, dst, symlinks=True, copy_function=_link_or_copy)
+            else:
+                _link_or_copy(src, dst)
+
+    walk("")
+
+
+def _swap_in(tmp: Path, real: Path) -> None:
+    """`tmp` becomes `real`, with the entries of an earlier build there that fndgen did not write carried over.
+    Two renames, signals deferred: an error or a kill before them leaves the earlier build as it was; a kill
+    between them leaves it in `.NAME.tmp-PID-old`, which the next build puts back (`remove_stale`)."""
+    check_output_folder(real)
+    earlier = _earlier_manifest(real)
+    if earlier is not None:
+        try:
+            _carry_over(real, tmp, written_files(earlier))
+        except shutil.Error as e:
+            src, _, why = e.args[0][0]
+            raise FndgenError(f"{src}: cannot carry it over into the new build ({why})") from None
+    with _SIGNALS.deferred():
+        old = None
+        if os.path.lexists(real):
+            old = real.with_name(f".{real.name}.tmp-{os.getpid()}-old")
+            os.replace(real, old)
+        try:
+            os.replace(tmp, real)
+        except BaseException:
+            if old is not None:
+                os.replace(old, real)
+            raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def _make_staging_folder(real: Path, out: Path) -> Path:
+    """An empty sibling `.NAME.tmp-PID-*` of `real` to build into; swapped in only when everything succeeded."""
+    try:
+        real.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{real.name}.tmp-{os.getpid()}-", dir=real.parent))
     except OSError as e:
         raise FndgenError(f"{out}: output location is not writable ({e.strerror})") from None
     umask = os.umask(0)
@@ -124,40 +271,56 @@ def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, 
     return manifest
 
 
+def _build_into(tmp: Path, spec, compile: bool, quiet: bool, qp: bool, optimisation: str | None,
+                qp_solver: str, qp_instances: int, start: float) -> Manifest:
+    ts, problem = prepare(spec, quiet)
+    if problem:
+        raise FndgenError(problem)
+    entries = entry_points(ts, LawInputs.symbols(spec.dof))
+    what = f" and the embedded {qp_solver.upper()} solver" if qp else ""
+    _say(f"generating C{what} ({time.monotonic() - start:.1f} s)", quiet)
+    manifest = generate(spec, entries, observer.kernels(ts), tmp, qp=qp, qp_solver=qp_solver,
+                        qp_instances=qp_instances)
+    if compile:
+        _say(f"compiling {len(manifest.sources)} C files ({time.monotonic() - start:.1f} s)", quiet)
+        codegen.library(tmp, manifest, optimisation).build(tmp / manifest.library)
+        if qp:
+            _say(f"compiling the embedded {qp_solver.upper()} solver ({time.monotonic() - start:.1f} s)", quiet)
+            qp_mod.library(tmp, manifest).build(tmp / manifest.qp.library)
+    return manifest
+
+
 def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False,
           optimisation: str | None = None, qp_solver: str = "osqp", qp_instances: int = 1) -> Manifest:
     """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`;
     `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level; `qp_solver` names the
     embedded QP solver of a `qp` build ("osqp", the default, or "daqp"; docs/qp.md), `qp_instances` the
-    number of OSQP instances (workspaces bound at once)."""
+    number of OSQP instances (workspaces bound at once). A symlinked `out` builds into the link's target; a
+    rebuild replaces what the earlier build wrote and keeps everything else (`_swap_in`)."""
     out = Path(out)
+    real = Path(os.path.realpath(out))
     start = time.monotonic()
+    remove_stale(real)
     check_output_folder(out)
     qp_mod.check_backend(qp_solver)
     qp_mod.check_instances(qp_instances, qp_solver)
     spec = spec_mod.load(urdf, tasks_file)
-    tmp = _make_staging_folder(out)
-    try:
-        ts, problem = prepare(spec, quiet)
-        if problem:
-            raise FndgenError(problem)
-        entries = entry_points(ts, LawInputs.symbols(spec.dof))
-        what = f" and the embedded {qp_solver.upper()} solver" if qp else ""
-        _say(f"generating C{what} ({time.monotonic() - start:.1f} s)", quiet)
-        manifest = generate(spec, entries, observer.kernels(ts), tmp, qp=qp, qp_solver=qp_solver,
-                            qp_instances=qp_instances)
-        if compile:
-            _say(f"compiling {len(manifest.sources)} C files ({time.monotonic() - start:.1f} s)", quiet)
-            codegen.library(tmp, manifest, optimisation).build(tmp / manifest.library)
-            if qp:
-                _say(f"compiling the embedded {qp_solver.upper()} solver ({time.monotonic() - start:.1f} s)", quiet)
-                qp_mod.library(tmp, manifest).build(tmp / manifest.qp.library)
-        _swap_in(tmp, out)
-    except OSError as e:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise FndgenError(f"{out}: cannot write the build ({e.strerror}: {e.filename})") from None
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    tmp = None
+    with _SIGNALS.installed():
+        try:
+            tmp = _make_staging_folder(real, out)
+            manifest = _build_into(tmp, spec, compile, quiet, qp, optimisation, qp_solver, qp_instances, start)
+            _swap_in(tmp, real)
+        except OSError as e:
+            _remove(tmp)
+            raise FndgenError(f"{out}: cannot write the build ({e.strerror}: {e.filename})") from None
+        except BaseException:
+            _remove(tmp)
+            raise
     _say(f"wrote {out} ({time.monotonic() - start:.1f} s)", quiet)
     return manifest
+
+
+def _remove(tmp: Path | None) -> None:
+    if tmp is not None:
+        shutil.rmtree(tmp, ignore_errors=True)
