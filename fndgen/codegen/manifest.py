@@ -4,7 +4,9 @@ the QP solver's), read by the runtime. Field order is the file's key order."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -92,6 +94,7 @@ class Manifest:
     library: str
     versions: dict[str, str] = field(default_factory=dict)
     inputs: dict[str, str] = field(default_factory=dict)
+    build_id: str = ""
     qp: QPSolver | None = None
 
     # ------------------------------------------------------------------------------------ file
@@ -138,6 +141,19 @@ class Manifest:
                              else str(folder))
 
     # ------------------------------------------------------------------------------------ reads
+    def computed_build_id(self) -> str:
+        """16 hex digits of a SHA-256 over what ties the library to this manifest: the input hashes, the fndgen
+        version and the entry-point table (C names, port names and shapes, work sizes; the observer's too).
+        The build compiles it into the library as `<name>_build_id()` and stores it as `build_id`."""
+        ports = lambda ps: [[p.name, p.shape] for p in ps]  # noqa: E731
+        observer = {k: v for k, v in (self.observer or {}).items() if k != "status_codes"}
+        table = {"name": self.name, "dof": self.dof, "inputs": self.inputs, "fndgen": self.versions.get("fndgen"),
+                 "entry_points": [[e.name, e.c_name, ports(e.inputs), ports(e.outputs), e.work, e.batch, e.guarded]
+                                  for e in self.entry_points],
+                 "observer": observer}
+        text = json.dumps(table, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
     def entry(self, name: str) -> EntryPointInfo:
         for e in self.entry_points:
             if e.name == name:
@@ -151,3 +167,21 @@ class Manifest:
     def joint_limits(self, key: str, absent: float) -> np.ndarray:
         """Per joint `lower`, `upper`, `effort` or `velocity`, `absent` where the URDF gives none."""
         return np.array([absent if j.get(key) is None else j[key] for j in self.joints], float)
+
+
+def written_files(data: dict) -> set[str]:
+    """The paths (relative, normalised) that the build of manifest `data` (the JSON as read, any fndgen
+    version) wrote: manifest.json, CMakeLists.txt, the sources and their headers, the examples, the
+    library and, of a QP build, its library and folder. Everything else in a build folder is the user's."""
+    def names(value) -> list[str]:
+        return [v for v in value if isinstance(v, str)] if isinstance(value, list) else []
+
+    sources = names(data.get("sources"))
+    files = [FILE, "CMakeLists.txt", *sources, *(s[:-2] + ".h" for s in sources if s.endswith(".c")),
+             *names(data.get("examples")), *names([data.get("library")])]
+    qp = data.get("qp")
+    if isinstance(qp, dict):
+        files += names([qp.get("library")])
+        files += [Path(s).parts[0] for s in names(qp.get("sources")) + names([qp.get("header")])
+                  if len(Path(s).parts) > 1]
+    return {os.path.normpath(f) for f in files}
