@@ -187,7 +187,7 @@ def test_wrapper_has_no_static_state_and_instances_share_nothing(qp_build, tmp_p
         flags = ["-Wall", "-Wextra", "-Werror", "-pedantic"] if not src.startswith(f"{qp_emit.QP_DIR}/osqp/") else []
         subprocess.run([cc, "-std=c99", "-O2", *flags, "-c", *inc, str(out / src), "-o", str(objs[src])], check=True)
     writable = lambda o: {name for kind, name in _nm(o) if kind in "bBdDcC"}  # noqa: E731
-    prefixes = [qp.instance_prefix("planar6", k) for k in range(info.instances)]
+    prefixes = [qp_emit.instance_prefix("planar6", k) for k in range(info.instances)]
     assert writable(objs[f"{qp_emit.QP_DIR}/planar6_qp.c"]) == set()
     assert writable(objs[f"{qp_emit.QP_DIR}/planar6_qp_instances.c"]) == {"bound"}
     osqp_src = [o for s, o in objs.items() if s.startswith(f"{qp_emit.QP_DIR}/osqp/src/")]
