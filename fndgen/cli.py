@@ -176,9 +176,7 @@ def _paper(args) -> int:
     return 0
 
 
-def parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="fndgen", description="Full natural decoupling controllers as C code.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+def _add_build(sub) -> None:
     b = sub.add_parser("build", help="generate C controllers (and a shared library) from a URDF and tasks.yaml")
     b.add_argument("urdf", help="robot description (URDF)")
     b.add_argument("tasks", help="task list (YAML)")
@@ -194,12 +192,18 @@ def parser() -> argparse.ArgumentParser:
                         "(default 1; docs/qp.md)")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     b.set_defaults(run=_build)
+
+
+def _add_check(sub) -> None:
     c = sub.add_parser("check", help="validate a URDF and tasks.yaml and report J(q0), task inertias and "
                                      "closed-loop modes, without generating C")
     c.add_argument("urdf", help="robot description (URDF)")
     c.add_argument("tasks", help="task list (YAML)")
     c.add_argument("--json", action="store_true", help="print the report as JSON")
     c.set_defaults(run=_check)
+
+
+def _add_scaling(sub) -> None:
     s = sub.add_parser("scaling", help="Sim #3: feedback scaling matrices over random configurations (Fig. 11)")
     s.add_argument("build_dir", type=Path)
     s.add_argument("--samples", type=_count, default=100_000)
@@ -208,6 +212,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", type=Path, help="write Fig. 11-style panels as PNG")
     s.add_argument("-q", "--quiet", action="store_true")
     s.set_defaults(run=_scaling)
+
+
+def _add_simulate(sub) -> None:
     m = sub.add_parser("simulate", help="closed-loop simulation of a build through a scenario (paper Sims #1, #2)")
     m.add_argument("build_dir", type=Path, help="build folder (fndgen build ... -o DIR)")
     m.add_argument("--scenario", type=Path, help="scenario YAML (docs/scenarios.md)")
@@ -225,6 +232,9 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("--mesh-dir", type=Path, help="where the URDF's package:// meshes are (default: beside the URDF)")
     m.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     m.set_defaults(run=_simulate)
+
+
+def _add_robustness(sub) -> None:
     o = sub.add_parser("robustness", help="stability map: share of closed loops without e-stop over torque-loop "
                                           "bandwidth x gain scale, per controller (C closed loops, parallel)")
     o.add_argument("build_dir", type=Path, help="build folder")
@@ -247,6 +257,9 @@ def parser() -> argparse.ArgumentParser:
     o.add_argument("--plot", type=Path, help="write the heat maps as PNG")
     o.add_argument("-q", "--quiet", action="store_true")
     o.set_defaults(run=_robustness)
+
+
+def _add_paper(sub) -> None:
     r = sub.add_parser("paper", help="reproduce the paper's Sims #1-#3 (planar6) and the Section VI experiments "
                                      "(upper17) into a report folder")
     r.add_argument("-o", "--output", type=Path, default=Path("report"), help="report folder (default: report)")
@@ -258,6 +271,13 @@ def parser() -> argparse.ArgumentParser:
                    help="skip the stability maps (fndgen robustness on a reduced grid, planar6 and upper17)")
     r.add_argument("-q", "--quiet", action="store_true")
     r.set_defaults(run=_paper)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="fndgen", description="Full natural decoupling controllers as C code.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add in (_add_build, _add_check, _add_scaling, _add_simulate, _add_robustness, _add_paper):
+        add(sub)
     return p
 
 

@@ -131,6 +131,101 @@ def _fmt_q(q: np.ndarray) -> str:
     return "[" + ", ".join(f"{v:.6g}" for v in q) + "]"
 
 
+def _joints(spec, q0: np.ndarray, warnings: list[str]) -> list[dict]:
+    """The report's joint records; a warning for each q0 within LIMIT_MARGIN of a limit."""
+    joints = []
+    for i, (name, kind) in enumerate(zip(spec.joint_names, spec.joint_types)):
+        bounded = kind != "continuous" and np.isfinite(spec.lower[i]) and np.isfinite(spec.upper[i])
+        joints.append({"index": i, "name": name, "type": kind,
+                       "lower": float(spec.lower[i]) if bounded else None,
+                       "upper": float(spec.upper[i]) if bounded else None,
+                       "effort": float(spec.effort[i]), "velocity": float(spec.velocity[i]), "q0": float(q0[i])})
+        if bounded:
+            margin = LIMIT_MARGIN * (spec.upper[i] - spec.lower[i])
+            if min(q0[i] - spec.lower[i], spec.upper[i] - q0[i]) < margin:
+                warnings.append(f"q0[{i}] = {q0[i]:.6g} of joint '{name}' is within {LIMIT_MARGIN:.0%} of its range "
+                                f"from a limit [{spec.lower[i]:.6g}, {spec.upper[i]:.6g}]; move it inwards")
+    return joints
+
+
+def _task_record(t, s: slice, D, ratio: bool, problem) -> dict:
+    return {"name": t.name, "type": t.kind, "dim": t.dim, "start": s.start, "stop": s.stop,
+            "units": t.units(), "K": t.K.tolist(), "D": None if ratio and problem else D.tolist(),
+            "damping_ratio": t.damping_ratio,
+            **{k: v for k, v in (("frame", t.frame), ("coordinates", t.coordinates)) if v},
+            **({"axes": list(t.axes)} if t.axes else {}),
+            **({"joints": list(t.joints)} if t.joints else {}),
+            **({"relative_to": t.relative_to} if getattr(t, "relative_to", None) else {})}
+
+
+def _block(t, Om: np.ndarray, D: np.ndarray, ratio: bool, warnings: list[str]) -> dict:
+    """The closed-loop modes of task `t` at q0; warnings when lightly damped or too fast for the loop."""
+    block = {"task": t.name, "Omega": Om.tolist(), "Omega_units": [_inertia_unit(u) for u in t.units()],
+             **closed_loop_block(Om, t.K, D)}
+    if min(block["zeta"]) < LOW_ZETA:
+        D_fix = np.array(block["D_for_zeta"])
+        shown = f"{D_fix[0, 0]:.6g}" if t.dim == 1 else _yaml_matrix(D_fix)
+        fix = (f"damping_ratio: {SUGGESTED_ZETA} gives about {SUGGESTED_ZETA}" if ratio
+               else f"D: {shown} gives {SUGGESTED_ZETA}")
+        warnings.append(f"task '{t.name}': damping ratio {min(block['zeta']):.3g} at q0 (lightly damped); "
+                        f"{fix} in every mode")
+
+    fastest = max(abs(complex(*v)) for v in block["eigenvalues"])
+    if fastest * CONTROL_PERIOD > MAX_POLE_PERIOD:
+        shaped = block["inertia_shaped"]
+        warnings.append(f"task '{t.name}': fastest closed-loop pole |lambda| = {fastest:.3g} 1/s at q0, too fast "
+                        f"for a {1 / CONTROL_PERIOD:.0f} Hz loop (|lambda| h > {MAX_POLE_PERIOD}); gains shaped "
+                        f"by Omega_ii(q0) put every mode at {shaped['omega_n']:.3g} rad/s, zeta {SUGGESTED_ZETA}: "
+                        f"K: {_yaml_matrix(shaped['K'])}, "
+                        + (f"damping_ratio: {SUGGESTED_ZETA}" if ratio else f"D: {_yaml_matrix(shaped['D'])}"))
+    return block
+
+
+def _tasks(spec, Omega, problem, warnings: list[str]) -> tuple[list[dict], list[dict]]:
+    """The task records and, without a `problem` (Omega = Ω(q0) exists), their closed-loop blocks."""
+    tasks, blocks = [], []
+    for t, s in zip(spec.tasks, spec.task_slices()):
+        ratio = t.damping_ratio is not None
+        D = ratio_damping(t.damping_ratio, Omega[s, s], t.K) if ratio and not problem else t.D
+        tasks.append(_task_record(t, s, D, ratio, problem))
+        if not problem:
+            blocks.append(_block(t, Omega[s, s], D, ratio, warnings))
+    return tasks, blocks
+
+
+def _euler(spec, x: np.ndarray, warnings: list[str]) -> list[dict]:
+    """Euler pitch of each orientation task at q0 and its margin to ±π/2."""
+    euler = []
+    for name, i in spec.euler_pitches():
+        pitch = float(x[i])
+        if not np.isfinite(pitch):
+            euler.append({"task": name, "pitch": None, "margin": None})
+            continue
+        margin = float(np.pi / 2 - abs(pitch))
+        euler.append({"task": name, "pitch": pitch, "margin": margin})
+        if abs(pitch) > MAX_PITCH:
+            warnings.append(f"task '{name}': Euler pitch at q0 is {pitch:.3g} rad, {margin:.3g} rad from the "
+                            "singularity at +-pi/2 (the Euler-rate map loses rank); pick a q0 or frame orientation "
+                            f"with |pitch| <= {MAX_PITCH}")
+    return euler
+
+
+def _singular_warning(problem, usable: bool, gimbal: list[str], sigma, weak: list[str], euler: list,
+                      suggestion) -> str:
+    """Why J(q0) is unusable or ill-conditioned, and the nearby configuration found (if any)."""
+    wanted = f"sigma_min >= {WELL_CONDITIONED}" + (f" and |Euler pitch| <= {MAX_PITCH}" if euler else "")
+    fix = (f"a configuration with {wanted} near it is q0: {_fmt_q(suggestion)}"
+           if suggestion is not None else f"no configuration with {wanted} found near it")
+    if gimbal:
+        why = f"J(q0) is not defined at the Euler-pitch singularity of {', '.join(repr(n) for n in gimbal)}"
+    elif not usable:
+        why = "x(q0) or J(q0) is not finite"
+    else:
+        why = (f"q0 is {'at' if problem else 'near'} a singular configuration (sigma_min(J) = {sigma:.3g}; "
+               f"tasks along the weakest direction: {', '.join(weak)})")
+    return f"{why}; {fix}"
+
+
 def analyse(spec, ts, problem: str | None) -> dict:
     """The report of `fndgen check` as a JSON-ready dict."""
     ev = _Evaluator(ts)
@@ -144,86 +239,16 @@ def analyse(spec, ts, problem: str | None) -> dict:
         sigma, weak = assemble.singular_tasks(spec, J)
     else:
         svals, sigma, weak = [None], None, []
-    if not problem:  # Ω needs J(q0)⁻¹
-        Omega = np.array(ev.MOmega(q0)[1])
+    Omega = None if problem else np.array(ev.MOmega(q0)[1])  # Ω needs J(q0)⁻¹
     errors = [problem] if problem else []
     warnings = []
-
-    joints = []
-    for i, (name, kind) in enumerate(zip(spec.joint_names, spec.joint_types)):
-        bounded = kind != "continuous" and np.isfinite(spec.lower[i]) and np.isfinite(spec.upper[i])
-        joints.append({"index": i, "name": name, "type": kind,
-                       "lower": float(spec.lower[i]) if bounded else None,
-                       "upper": float(spec.upper[i]) if bounded else None,
-                       "effort": float(spec.effort[i]), "velocity": float(spec.velocity[i]), "q0": float(q0[i])})
-        if bounded:
-            margin = LIMIT_MARGIN * (spec.upper[i] - spec.lower[i])
-            if min(q0[i] - spec.lower[i], spec.upper[i] - q0[i]) < margin:
-                warnings.append(f"q0[{i}] = {q0[i]:.6g} of joint '{name}' is within {LIMIT_MARGIN:.0%} of its range "
-                                f"from a limit [{spec.lower[i]:.6g}, {spec.upper[i]:.6g}]; move it inwards")
-
-    tasks, blocks = [], []
-    for t, s in zip(spec.tasks, spec.task_slices()):
-        units = t.units()
-        ratio = t.damping_ratio is not None
-        D = ratio_damping(t.damping_ratio, Omega[s, s], t.K) if ratio and not problem else t.D
-        tasks.append({"name": t.name, "type": t.kind, "dim": t.dim, "start": s.start, "stop": s.stop,
-                      "units": units, "K": t.K.tolist(), "D": None if ratio and problem else D.tolist(),
-                      "damping_ratio": t.damping_ratio,
-                      **{k: v for k, v in (("frame", t.frame), ("coordinates", t.coordinates)) if v},
-                      **({"axes": list(t.axes)} if t.axes else {}),
-                      **({"joints": list(t.joints)} if t.joints else {}),
-                      **({"relative_to": t.relative_to} if getattr(t, "relative_to", None) else {})})
-        if problem:
-            continue
-        Om = Omega[s, s]
-        block = {"task": t.name, "Omega": Om.tolist(), "Omega_units": [_inertia_unit(u) for u in units],
-                 **closed_loop_block(Om, t.K, D)}
-        blocks.append(block)
-        if min(block["zeta"]) < LOW_ZETA:
-            D_fix = np.array(block["D_for_zeta"])
-            shown = f"{D_fix[0, 0]:.6g}" if t.dim == 1 else _yaml_matrix(D_fix)
-            fix = (f"damping_ratio: {SUGGESTED_ZETA} gives about {SUGGESTED_ZETA}" if ratio
-                   else f"D: {shown} gives {SUGGESTED_ZETA}")
-            warnings.append(f"task '{t.name}': damping ratio {min(block['zeta']):.3g} at q0 (lightly damped); "
-                            f"{fix} in every mode")
-
-        fastest = max(abs(complex(*v)) for v in block["eigenvalues"])
-        if fastest * CONTROL_PERIOD > MAX_POLE_PERIOD:
-            shaped = block["inertia_shaped"]
-            warnings.append(f"task '{t.name}': fastest closed-loop pole |lambda| = {fastest:.3g} 1/s at q0, too fast "
-                            f"for a {1 / CONTROL_PERIOD:.0f} Hz loop (|lambda| h > {MAX_POLE_PERIOD}); gains shaped "
-                            f"by Omega_ii(q0) put every mode at {shaped['omega_n']:.3g} rad/s, zeta {SUGGESTED_ZETA}: "
-                            f"K: {_yaml_matrix(shaped['K'])}, "
-                            + (f"damping_ratio: {SUGGESTED_ZETA}" if ratio else f"D: {_yaml_matrix(shaped['D'])}"))
-
-    euler = []
-    for name, i in spec.euler_pitches():
-        pitch = float(x[i])
-        if not np.isfinite(pitch):
-            euler.append({"task": name, "pitch": None, "margin": None})
-            continue
-        margin = float(np.pi / 2 - abs(pitch))
-        euler.append({"task": name, "pitch": pitch, "margin": margin})
-        if abs(pitch) > MAX_PITCH:
-            warnings.append(f"task '{name}': Euler pitch at q0 is {pitch:.3g} rad, {margin:.3g} rad from the "
-                            "singularity at +-pi/2 (the Euler-rate map loses rank); pick a q0 or frame orientation "
-                            f"with |pitch| <= {MAX_PITCH}")
-
+    joints = _joints(spec, q0, warnings)
+    tasks, blocks = _tasks(spec, Omega, problem, warnings)
+    euler = _euler(spec, x, warnings)
     suggestion = None
     if problem or not usable or sigma < WELL_CONDITIONED:
         suggestion = nearby_regular_configuration(spec, ev)
-        wanted = f"sigma_min >= {WELL_CONDITIONED}" + (f" and |Euler pitch| <= {MAX_PITCH}" if euler else "")
-        fix = (f"a configuration with {wanted} near it is q0: {_fmt_q(suggestion)}"
-               if suggestion is not None else f"no configuration with {wanted} found near it")
-        if gimbal:
-            why = f"J(q0) is not defined at the Euler-pitch singularity of {', '.join(repr(n) for n in gimbal)}"
-        elif not usable:
-            why = "x(q0) or J(q0) is not finite"
-        else:
-            why = (f"q0 is {'at' if problem else 'near'} a singular configuration (sigma_min(J) = {sigma:.3g}; "
-                   f"tasks along the weakest direction: {', '.join(weak)})")
-        warnings.append(f"{why}; {fix}")
+        warnings.append(_singular_warning(problem, usable, gimbal, sigma, weak, euler, suggestion))
 
     return {
         "robot": spec.name, "urdf": str(spec.urdf_path), "tasks_file": str(spec.tasks_path), "dof": spec.dof,
