@@ -13,7 +13,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from fndgen import toolchain
-from fndgen.codegen import controller as codegen
 from fndgen.codegen import templating
 from fndgen.status import DQ_LIMIT, ERROR_LIMIT, LOOP_REASONS, LOOP_STATES
 

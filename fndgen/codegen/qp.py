@@ -26,6 +26,7 @@ import numpy as np
 from fndgen import status, toolchain
 from fndgen.codegen import templating
 from fndgen.codegen.manifest import Manifest, QPSolver
+from fndgen.codegen.templating import Template
 from fndgen.errors import FndgenError
 from fndgen.laws.qp import OSQP_INFTY, qp_patterns
 
@@ -142,24 +143,45 @@ def emit_solver(outdir, spec, ctx: dict, manifest: Manifest, settings: dict | No
     work = _work_sizes(manifest, patterns)
     fields = workspace_fields(spec.dof, patterns["pattern"], work)
     osqp_sources = sorted(str(p.relative_to(outdir)) for p in (qpdir / "osqp" / "src").glob("*.c"))
+    templates = osqp_templates(name)
     info = QPSolver(
         **patterns,
-        sources=osqp_sources + [f"{QP_DIR}/osqp/{p}workspace.c" for p in prefixes]
-        + [f"{QP_DIR}/{name}_qp_instances.c", f"{QP_DIR}/{name}_qp.c"],
-        kernel_sources=[f"{name}_qp_fnd_data.c", f"{name}_qp_identity_data.c", f"{name}_gravity.c"],
+        sources=osqp_sources + [f"{QP_DIR}/osqp/{p}workspace.c" for p in prefixes] + templating.sources(templates),
+        kernel_sources=_kernel_sources(name),
         includes=[f"{QP_DIR}/osqp/inc/public", f"{QP_DIR}/osqp/inc/private", f"{QP_DIR}/osqp", QP_DIR, "."],
         library=qp_library_name(name), header=f"{QP_DIR}/{name}_qp.h",
         settings={k: v for k, v in opts.items() if k != "verbose"},
         osqp_version=_osqp_version(), status_names=list(status.QP), backend="osqp",
         solver_version=_osqp_version(), instances=instances, workspace_bytes=struct_size(fields))
-    qctx = {**ctx, "qp": {**info.to_json(), **_joint_limit_defaults(manifest), "work": work,
-                          "infty": OSQP_INFTY, "rho0": float(opts.get("rho", 0.1)), "prefixes": prefixes,
-                          "fields": fields}}
-    templating.write(qpdir / f"{name}_qp.h", "qp/qp.h.in", qctx)
-    templating.write(qpdir / f"{name}_qp.c", "qp/qp.c.in", qctx)
-    templating.write(qpdir / f"{name}_qp_instances.c", "qp/qp_instances.c.in", qctx)
-    templating.write(qpdir / "CMakeLists.txt", "qp/qp_CMakeLists.txt.in", qctx)
-    (qpdir / QP_INFO).write_text(json.dumps(info.to_json(), indent=2) + "\n")
+    return _render(outdir, templates, info, {**ctx, "qp": {
+        **info.to_json(), **_joint_limit_defaults(manifest), "work": work, "infty": OSQP_INFTY,
+        "rho0": float(opts.get("rho", 0.1)), "prefixes": prefixes, "fields": fields}})
+
+
+def osqp_templates(name: str) -> list[Template]:
+    """The OSQP wrapper's files, in the order of its sources (after OSQP's own)."""
+    return [Template("qp/qp.h.in", f"{QP_DIR}/{name}_qp.h"),
+            Template("qp/qp_instances.c.in", f"{QP_DIR}/{name}_qp_instances.c", compiled=True),
+            Template("qp/qp.c.in", f"{QP_DIR}/{name}_qp.c", compiled=True),
+            Template("qp/qp_CMakeLists.txt.in", f"{QP_DIR}/CMakeLists.txt")]
+
+
+def daqp_templates(name: str) -> list[Template]:
+    """The DAQP wrapper's files, in the order of its sources (after DAQP's own)."""
+    return [Template("qp/qp_daqp.h.in", f"{QP_DIR}/{name}_qp.h"),
+            Template("qp/qp_daqp.c.in", f"{QP_DIR}/{name}_qp.c", compiled=True),
+            Template("qp/qp_CMakeLists.txt.in", f"{QP_DIR}/CMakeLists.txt")]
+
+
+def _kernel_sources(name: str) -> list[str]:
+    """The controller's kernel files the QP wrapper calls (the QP data and g(q))."""
+    return [f"{name}_qp_fnd_data.c", f"{name}_qp_identity_data.c", f"{name}_gravity.c"]
+
+
+def _render(outdir: Path, templates: list[Template], info: QPSolver, qctx: dict) -> QPSolver:
+    """The wrapper's files from `qctx` and qp/qp.json from `info`; returns `info`."""
+    templating.render_templates(outdir, templates, qctx)
+    (outdir / QP_DIR / QP_INFO).write_text(json.dumps(info.to_json(), indent=2) + "\n")
     return info
 
 
@@ -214,20 +236,17 @@ def _emit_daqp(outdir: Path, spec, ctx: dict, manifest: Manifest, patterns: dict
     shutil.copytree(DAQP_VENDOR, qpdir / "daqp")
     name = spec.name
     daqp_sources = sorted(str(p.relative_to(outdir)) for p in (qpdir / "daqp" / "src").glob("*.c"))
+    templates = daqp_templates(name)
     info = QPSolver(
         **patterns,
-        sources=daqp_sources + [f"{QP_DIR}/{name}_qp.c"],
-        kernel_sources=[f"{name}_qp_fnd_data.c", f"{name}_qp_identity_data.c", f"{name}_gravity.c"],
+        sources=daqp_sources + templating.sources(templates),
+        kernel_sources=_kernel_sources(name),
         includes=[f"{QP_DIR}/daqp/include", QP_DIR, "."],
         library=qp_library_name(name), header=f"{QP_DIR}/{name}_qp.h", settings=dict(DAQP_SETTINGS),
         osqp_version="", status_names=list(status.QP[:status.BUDGET]), backend="daqp", solver_version=DAQP_VERSION)
-    qctx = {**ctx, "qp": {**info.to_json(), **_joint_limit_defaults(manifest), "work": _work_sizes(manifest, patterns),
-                          "infty": OSQP_INFTY}}
-    templating.write(qpdir / f"{name}_qp.h", "qp/qp_daqp.h.in", qctx)
-    templating.write(qpdir / f"{name}_qp.c", "qp/qp_daqp.c.in", qctx)
-    templating.write(qpdir / "CMakeLists.txt", "qp/qp_CMakeLists.txt.in", qctx)
-    (qpdir / QP_INFO).write_text(json.dumps(info.to_json(), indent=2) + "\n")
-    return info
+    return _render(outdir, templates, info, {**ctx, "qp": {
+        **info.to_json(), **_joint_limit_defaults(manifest), "work": _work_sizes(manifest, patterns),
+        "infty": OSQP_INFTY}})
 
 
 def _osqp_version() -> str:
