@@ -21,7 +21,7 @@ from fndgen.codegen.kernels import KernelFile, kernel, work
 # MANIFEST and GENERATOR are re-exported for the pipeline and the runtime, OBSERVER_STATE_FIELDS for the runtime.
 from fndgen.codegen.manifest import FILE as MANIFEST, GENERATOR, EntryPointInfo, Manifest, Port  # noqa: F401
 from fndgen.codegen.observer import OBSERVER_STATE_FIELDS  # noqa: F401
-from fndgen.codegen.templating import Template
+from fndgen.codegen.templating import Template, user_text
 from fndgen.laws import EntryPoint
 from fndgen.laws.observer import ObserverKernels
 from fndgen.model.spec import RobotSpec
@@ -62,12 +62,13 @@ def _port(p) -> dict:
 
 def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Function],
             observer_functions: list[ca.Function], sources: list[str]) -> dict:
-    """The plain values every controller template is rendered from (templates/controller/, observer/)."""
+    """The plain values every controller template is rendered from (templates/controller/, observer/);
+    the user's strings as `UserText`."""
     K, D = spec.default_gains()
     return {
         "robot": spec.name, "ROBOT": spec.name.upper(), "n": spec.dof, "version": __version__,
-        "urdf": spec.urdf_path.name, "tasks_file": spec.tasks_path.name,
-        "tasks": [{"name": t.name, "kind": t.kind, "damping_ratio": t.damping_ratio,
+        "urdf": user_text(spec.urdf_path.name), "tasks_file": user_text(spec.tasks_path.name),
+        "tasks": [{"name": user_text(t.name), "kind": t.kind, "damping_ratio": t.damping_ratio,
                    "start": s.start, "stop": s.stop}
                   for t, s in zip(spec.tasks, spec.task_slices())],
         "status_codes": [{"code": c, "value": v, "meaning": m} for c, (v, m) in status.CONTROLLER.items()],
@@ -140,6 +141,7 @@ def generate(spec: RobotSpec, entries: list[EntryPoint], observer: ObserverKerne
              outdir: Path) -> tuple[Manifest, dict]:
     """Write the C sources, headers, CMakeLists.txt and the example into `outdir`; return the
     manifest (not written: the pipeline writes it once, with the QP part) and the template context."""
+    templating.check_c_identifier(spec.name, str(spec.tasks_path))
     outdir.mkdir(parents=True, exist_ok=True)
     kernels = [kernel(spec, e) for e in entries]
     observer_functions = observer_emit.functions(spec, observer)

@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
+from fndgen.codegen import templating
 from fndgen.pipeline import assemble
 from fndgen.model import spec as spec_mod
 from fndgen.errors import FndgenError
@@ -336,6 +337,7 @@ def run(urdf, tasks_file, as_json: bool = False, quiet: bool = True) -> dict:
     """`fndgen check`: print the report (text or JSON); raise the build's FndgenError when it would fail."""
     try:
         spec = spec_mod.load(urdf, tasks_file)
+        templating.check_c_identifier(spec.name, str(spec.tasks_path))
         ts, problem = assemble.prepare(spec, quiet)
     except FndgenError as e:
         if as_json:

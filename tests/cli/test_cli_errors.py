@@ -74,6 +74,10 @@ CASES = {
                            ["t.yaml:5", "a task name must be a non-empty string, got 5"]),
     "robot name a number": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"name: planar6": "name: 5"}))),
                             ["t.yaml:1", "name must be a string (a C identifier), got 5"]),
+    "robot name a C header": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"name: planar6": "name: math"}))),
+                              ["t.yaml: robot name 'math'", "shadows the system header <math.h>"]),
+    "robot name a C keyword": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"name: planar6": "name: int"}))),
+                               ["t.yaml: robot name 'int' is a C keyword"]),
     "locked joint NaN": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
         **{"name: planar6": "name: planar6\nlocked_joints:\n  j6: 0.0\n  j5: .nan"}))),
                          ["t.yaml:4", "locked joint 'j5' needs a finite numeric value, got nan"]),
@@ -242,7 +246,8 @@ def test_output_folders_that_cannot_be_written(command, capsys, previous_build, 
 
 
 def test_check_bad_input_matches_build(capsys, tmp_path):
-    for urdf, tasks in ((tmp_path / "none.urdf", TASKS), (URDF, tmp_path / "none.yaml")):
+    reserved = _write(tmp_path / "t.yaml", tasks_text(**{"name: planar6": "name: stdio"}))
+    for urdf, tasks in ((tmp_path / "none.urdf", TASKS), (URDF, tmp_path / "none.yaml"), (URDF, reserved)):
         line = main_error(capsys, "check", urdf, tasks)
         assert line == main_error(capsys, "build", urdf, tasks, "-o", tmp_path / "out", "-q")
     assert not (tmp_path / "out").exists()
