@@ -9,6 +9,7 @@ no heap, no mutable globals, re-entrant.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import casadi as ca
@@ -147,12 +148,14 @@ def generate(spec: RobotSpec, entries: list[EntryPoint], observer: ObserverKerne
     observer_functions = observer_emit.functions(spec, observer)
     emitted = files(spec.name, entries, kernels, observer_functions)
     sources = templating.sources(emitted)
-    ctx = context(spec, entries, kernels, observer_functions, sources)
+    manifest = _manifest(spec, entries, kernels, sources, observer_emit.manifest(spec, observer_functions))
+    manifest = dataclasses.replace(manifest, build_id=manifest.computed_build_id())
+    ctx = {**context(spec, entries, kernels, observer_functions, sources), "build_id": manifest.build_id}
     for f in emitted:
         if isinstance(f, KernelFile):
             f.write(outdir)
     templating.render_templates(outdir, [f for f in emitted if isinstance(f, Template)], ctx)
-    return _manifest(spec, entries, kernels, sources, observer_emit.manifest(spec, observer_functions)), ctx
+    return manifest, ctx
 
 
 def library(outdir: Path, manifest: Manifest, optimisation: str | None = None) -> toolchain.Artefact:

@@ -21,7 +21,6 @@ import numpy as np
 
 from fndgen.codegen import controller as codegen
 from fndgen.codegen import qp as qp_mod
-from fndgen.codegen import templating
 from fndgen.model import dynamics
 from fndgen.model import spec as spec_mod
 from fndgen.model import tasks as tasks_mod
@@ -257,12 +256,8 @@ def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, 
              qp_solver: str = "osqp", qp_instances: int = 1) -> Manifest:
     """Every emitted file of the build into `outdir` (codegen, and with `qp` the embedded QP solver,
     `qp_solver` "osqp" or "daqp", OSQP with `qp_instances` instances), then manifest.json, written once
-    from both parts. `<name>.c/.h` are rendered again with the build id, known once the manifest is."""
+    from both parts."""
     manifest, ctx = codegen.generate(spec, entries, observer_kernels, outdir)
-    manifest = dataclasses.replace(manifest, build_id=manifest.computed_build_id())
-    for suffix in (".h", ".c"):
-        templating.write(outdir / f"{spec.name}{suffix}", f"controller/robot{suffix}.in",
-                         {**ctx, "build_id": manifest.build_id})
     if qp:
         manifest = dataclasses.replace(manifest, qp=qp_mod.emit_solver(outdir, spec, ctx, manifest,
                                                                        backend=qp_solver,
