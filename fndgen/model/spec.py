@@ -15,7 +15,8 @@ import numpy as np
 
 from fndgen.model import tasks_file, urdf
 from fndgen.model.tasks_file import (AXES, EULER, EXPRESSED_IN, FRAME_TASKS, ORIENTATION_COORDINATES,
-                                     ORIENTATION_TASKS, TASK_TYPES, Task, gain_block)
+                                     ORIENTATION_TASKS, TASK_TYPES, Task)
+from fndgen.model.yaml_values import gain_block
 
 __all__ = ["AXES", "EULER", "EXPRESSED_IN", "FRAME_TASKS", "ORIENTATION_COORDINATES", "ORIENTATION_TASKS",
            "TASK_TYPES", "RobotSpec", "Task", "gain_block", "load"]

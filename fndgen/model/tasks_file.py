@@ -15,7 +15,8 @@ import numpy as np
 
 from fndgen.errors import FndgenError
 from fndgen.model import urdf, yaml_lines
-from fndgen.model.yaml_lines import Map
+from fndgen.model.yaml_lines import Map, Where
+from fndgen.model.yaml_values import gain, is_positive, number, numbers
 
 AXES = ("x", "y", "z")
 EULER = ("euler_xyz", "euler_zyx")
@@ -78,89 +79,35 @@ class Task:
         return 1 if self.kind in ORIENTATION_TASKS and self.coordinates in EULER else None
 
 
-class _Where:
-    """Formats `file:line:` prefixes for errors about one mapping."""
-
-    def __init__(self, path: Path, node: Map):
-        self.path, self.node = path, node
-
-    def __call__(self, key: str | None = None) -> str:
-        line = self.node.key_lines.get(key, self.node.line) if key else self.node.line
-        return f"{self.path}:{line}"
-
-    def fail(self, key: str | None, message: str):
-        raise FndgenError(f"{self(key)}: {message}")
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _numbers(raw) -> bool:
-    """A number or nested lists of numbers (YAML booleans and strings are not numbers)."""
-    return _is_number(raw) or (isinstance(raw, list) and bool(raw) and all(_numbers(v) for v in raw))
-
-
-def gain_block(a: np.ndarray, dim: int) -> np.ndarray | None:
-    """The dim x dim block of a gain given as a scalar (times I), dim diagonal values or a dim x dim matrix
-    ((26)-(27)); None for any other shape."""
-    if a.ndim == 0:
-        return float(a) * np.eye(dim)
-    if a.shape == (dim,):
-        return np.diag(a)
-    if a.shape == (dim, dim):
-        return a
-    return None
-
-
-def _gain(where: _Where, task: Map, key: str, dim: int) -> np.ndarray:
+def _gain(at: Where, task: Map, key: str, dim: int) -> np.ndarray:
     if key not in task:
-        where.fail(None, f"task '{task.get('name')}' has no {key} (a scalar, {dim} diagonal values or a {dim}x{dim} matrix)")
-    raw = task[key]
-    try:
-        a = np.asarray(raw, dtype=float)
-    except (TypeError, ValueError):
-        a = None
-    if a is None or not _numbers(raw):
-        where.fail(key, f"{key} of task '{task.get('name')}' must be numbers, got {raw!r}")
-    if not np.all(np.isfinite(a)):
-        where.fail(key, f"{key} of task '{task.get('name')}' must be finite, got {raw!r}")
-    m = gain_block(a, dim)
-    if m is None:
-        where.fail(key, f"{key} of task '{task.get('name')}' has shape {a.shape}; expected a scalar, {dim} values or {dim}x{dim}")
-    if not np.allclose(m, m.T, rtol=0, atol=1e-12 * max(1.0, np.abs(m).max())):
-        where.fail(key, f"{key} of task '{task.get('name')}' is not symmetric positive definite (not symmetric)")
-    eig = np.linalg.eigvalsh(m)
-    if eig.min() <= 0:
-        where.fail(key, f"{key} of task '{task.get('name')}' is not symmetric positive definite "
-                        f"(smallest eigenvalue {eig.min():.3g})")
-    return m
+        at.fail(task, None, f"task '{task.get('name')}' has no {key} (a scalar, {dim} diagonal values or a {dim}x{dim} "
+                            "matrix)")
+    return gain(task[key], dim, f"{key} of task '{task.get('name')}'", lambda message: at.fail(task, key, message))
 
 
-def _damping_ratio(where: _Where, task: Map, dim: int) -> float | None:
+def _damping_ratio(at: Where, task: Map, dim: int) -> float | None:
     """ζ of `damping_ratio: ζ` (instead of D): finite, positive, for tasks of dimension ≤ 3."""
     if "damping_ratio" not in task:
         return None
-    name, z = task.get("name"), task["damping_ratio"]
+    name, raw = task.get("name"), task["damping_ratio"]
     if "D" in task:
-        where.fail("damping_ratio", f"task '{name}' gives both D and damping_ratio; give one")
-    if isinstance(z, bool) or not isinstance(z, (int, float)) or not np.isfinite(z) or z <= 0:
-        where.fail("damping_ratio", f"damping_ratio of task '{name}' must be a positive number, got {z!r}")
+        at.fail(task, "damping_ratio", f"task '{name}' gives both D and damping_ratio; give one")
+    z = number(raw)
+    if z is None or not is_positive(z):
+        at.fail(task, "damping_ratio", f"damping_ratio of task '{name}' must be a positive number, got {raw!r}")
     if dim > 3:
-        where.fail("damping_ratio", f"task '{name}' has dimension {dim}; damping_ratio needs a task of dimension "
-                                    "1 to 3 (closed-form matrix square roots)")
-    return float(z)
+        at.fail(task, "damping_ratio", f"task '{name}' has dimension {dim}; damping_ratio needs a task of dimension "
+                                       "1 to 3 (closed-form matrix square roots)")
+    return z
 
 
-def _vector(where: _Where, node: Map, key: str, length: int) -> np.ndarray:
-    try:
-        a = np.asarray(node[key], dtype=float)
-    except (TypeError, ValueError):
-        a = None
-    if a is None or not _numbers(node[key]):
-        where.fail(key, f"'{key}' must be a list of {length} numbers, got {node[key]!r}")
+def _vector(at: Where, node: Map, key: str, length: int) -> np.ndarray:
+    a = numbers(node[key])
+    if a is None:
+        at.fail(node, key, f"'{key}' must be a list of {length} numbers, got {node[key]!r}")
     if a.shape != (length,) or not np.all(np.isfinite(a)):
-        where.fail(key, f"'{key}' must be a list of {length} finite numbers, got {node[key]!r}")
+        at.fail(node, key, f"'{key}' must be a list of {length} finite numbers, got {node[key]!r}")
     return a
 
 
@@ -172,122 +119,121 @@ def read(path: Path) -> Map:
         raise FndgenError(f"{path}: expected a mapping with a 'tasks' list at the top level")
     for key in doc:
         if key not in TOP_KEYS:
-            _Where(path, doc).fail(key, f"unknown key '{key}' (known: {', '.join(sorted(TOP_KEYS))})")
+            Where(path).fail(doc, key, f"unknown key '{key}' (known: {', '.join(sorted(TOP_KEYS))})")
     return doc
 
 
 def header(path: Path, doc: Map, default_name: str) -> tuple[str, np.ndarray, dict]:
     """The robot's name (a C identifier; `default_name` when absent), gravity and locked joints."""
-    top = _Where(path, doc)
+    at = Where(path)
     name = doc.get("name", default_name)
     if not isinstance(name, str):
-        top.fail("name", f"name must be a string (a C identifier), got {name!r}")
+        at.fail(doc, "name", f"name must be a string (a C identifier), got {name!r}")
     if not _C_NAME.match(name) or keyword.iskeyword(name):
-        top.fail("name", f"name {name!r} is not a valid C identifier")
-    gravity = _vector(top, doc, "gravity", 3) if "gravity" in doc else np.array([0.0, 0.0, -9.81])
+        at.fail(doc, "name", f"name {name!r} is not a valid C identifier")
+    gravity = _vector(at, doc, "gravity", 3) if "gravity" in doc else np.array([0.0, 0.0, -9.81])
     locked = doc.get("locked_joints") or {}
     if locked and not isinstance(locked, Map):
-        top.fail("locked_joints", "'locked_joints' must map joint names to values")
+        at.fail(doc, "locked_joints", "'locked_joints' must map joint names to values")
     return name, gravity, locked
 
 
 def locked_joints(path: Path, locked: dict, full) -> dict[str, float]:
     """The locked joints checked against the full model `full`, as joint -> value."""
-    urdf.check_locked(full, locked, _Where(path, locked).fail)
-    return {j: float(v) for j, v in locked.items()}
+    return urdf.check_locked(full, locked, lambda joint, message: Where(path).fail(locked, joint, message))
 
 
 def q0(path: Path, doc: Map, joints: urdf.Joints) -> np.ndarray:
     """q0 of the tasks file (default: the neutral configuration), within the joint limits."""
-    top = _Where(path, doc)
-    q = _vector(top, doc, "q0", joints.n) if "q0" in doc else joints.neutral
+    at = Where(path)
+    q = _vector(at, doc, "q0", joints.n) if "q0" in doc else joints.neutral
     for i, (lo, hi, v) in enumerate(zip(joints.lower, joints.upper, q)):
         if not lo - 1e-12 <= v <= hi + 1e-12:
-            top.fail("q0", f"q0[{i}] = {v} for joint '{joints.names[i]}' is outside its limits [{lo}, {hi}]")
+            at.fail(doc, "q0", f"q0[{i}] = {v} for joint '{joints.names[i]}' is outside its limits [{lo}, {hi}]")
     return q
 
 
 # ----------------------------------------------------------------------------- the tasks
-def _axes(w: _Where, raw: Map, tname: str) -> tuple[str, ...]:
+def _axes(at: Where, raw: Map, tname: str) -> tuple[str, ...]:
     axes = raw.get("axes", list(AXES))
     if (not isinstance(axes, list) or not axes or any(not isinstance(a, str) or a not in AXES for a in axes)
             or len(set(axes)) != len(axes)):
-        w.fail("axes", f"task '{tname}': axes must be distinct entries of x, y, z, got {axes!r}")
+        at.fail(raw, "axes", f"task '{tname}': axes must be distinct entries of x, y, z, got {axes!r}")
     return tuple(axes)
 
 
-def _frame(w: _Where, raw: Map, key: str, tname: str, model) -> str:
+def _frame(at: Where, raw: Map, key: str, tname: str, model) -> str:
     frame = raw.get(key)
     if not isinstance(frame, str) or not model.existFrame(frame):
         what = "frame" if key == "frame" else f"{key} frame"
-        w.fail(key, f"task '{tname}': unknown {what} {frame!r} (frames: {', '.join(urdf.frame_names(model))})")
+        at.fail(raw, key, f"task '{tname}': unknown {what} {frame!r} (frames: {', '.join(urdf.frame_names(model))})")
     return frame
 
 
-def _kind(w: _Where, raw: Map, seen: dict) -> tuple[str, str]:
+def _kind(at: Where, raw: Map, seen: dict) -> tuple[str, str]:
     """The task's name (new in the file) and type, and its keys checked for that type."""
     tname = raw.get("name")
     if "name" not in raw:
-        w.fail(None, "task without a 'name'")
+        at.fail(raw, None, "task without a 'name'")
     if not isinstance(tname, str) or not tname:
-        w.fail("name", f"a task name must be a non-empty string, got {tname!r}")
+        at.fail(raw, "name", f"a task name must be a non-empty string, got {tname!r}")
     if tname in seen:
-        w.fail("name", f"duplicate task name '{tname}' (first at line {seen[tname]})")
-    seen[tname] = w("name").rsplit(":", 1)[1]
+        at.fail(raw, "name", f"duplicate task name '{tname}' (first at line {seen[tname]})")
+    seen[tname] = at.line(raw, "name")
     kind = raw.get("type")
     if kind not in TASK_TYPES:
-        w.fail("type", f"task '{tname}': unknown type {kind!r} (known: {', '.join(TASK_TYPES)})")
+        at.fail(raw, "type", f"task '{tname}': unknown type {kind!r} (known: {', '.join(TASK_TYPES)})")
     keys_ok = {"name", "type", "K", "D", "damping_ratio", "description"} | _TASK_KEYS[kind]
     for key in raw:
         if key not in keys_ok:
-            w.fail(key, f"task '{tname}': unknown key '{key}' for a {kind} task "
-                        f"(known: {', '.join(sorted(keys_ok))})")
+            at.fail(raw, key, f"task '{tname}': unknown key '{key}' for a {kind} task "
+                              f"(known: {', '.join(sorted(keys_ok))})")
     return tname, kind
 
 
-def _frames(w: _Where, raw: Map, tname: str, kind: str, model) -> dict:
+def _frames(at: Where, raw: Map, tname: str, kind: str, model) -> dict:
     """frame, relative_to and expressed_in of a frame task."""
     fields: dict = {}
     if kind in FRAME_TASKS:
-        fields["frame"] = _frame(w, raw, "frame", tname, model)
+        fields["frame"] = _frame(at, raw, "frame", tname, model)
     if kind.startswith("relative_"):
         if "relative_to" not in raw:
-            w.fail(None, f"task '{tname}': a {kind} task needs 'relative_to' (the frame B it is measured from)")
-        fields["relative_to"] = _frame(w, raw, "relative_to", tname, model)
+            at.fail(raw, None, f"task '{tname}': a {kind} task needs 'relative_to' (the frame B it is measured from)")
+        fields["relative_to"] = _frame(at, raw, "relative_to", tname, model)
         if fields["relative_to"] == fields["frame"]:
-            w.fail("relative_to", f"task '{tname}': relative_to is the task's own frame "
-                                  f"'{fields['frame']}'; a frame relative to itself is constant")
+            at.fail(raw, "relative_to", f"task '{tname}': relative_to is the task's own frame "
+                                        f"'{fields['frame']}'; a frame relative to itself is constant")
     if kind == "relative_position":
         where = raw.get("expressed_in", "relative_to")
         if where not in EXPRESSED_IN:
-            w.fail("expressed_in", f"task '{tname}': expressed_in must be one of "
-                                   f"{', '.join(EXPRESSED_IN)}, got {where!r}")
+            at.fail(raw, "expressed_in", f"task '{tname}': expressed_in must be one of "
+                                         f"{', '.join(EXPRESSED_IN)}, got {where!r}")
         fields["expressed_in"] = where
     return fields
 
 
-def _coordinates(w: _Where, raw: Map, tname: str, kind: str, joints: urdf.Joints, locked) -> tuple[dict, int]:
+def _coordinates(at: Where, raw: Map, tname: str, kind: str, joints: urdf.Joints, locked) -> tuple[dict, int]:
     """The task's coordinates (axes, orientation coordinates or joints) and its dimension m_i."""
     if kind in ("position", "relative_position", "com"):
-        axes = _axes(w, raw, tname)
+        axes = _axes(at, raw, tname)
         return {"axes": axes}, len(axes)
     if kind in ORIENTATION_TASKS:
         coords = raw.get("coordinates", "euler_xyz")
         if not isinstance(coords, str) or coords not in ORIENTATION_COORDINATES:
-            w.fail("coordinates", f"task '{tname}': coordinates must be one of "
-                                  f"{', '.join(ORIENTATION_COORDINATES)}, got {coords!r}")
+            at.fail(raw, "coordinates", f"task '{tname}': coordinates must be one of "
+                                        f"{', '.join(ORIENTATION_COORDINATES)}, got {coords!r}")
         return {"coordinates": coords}, (3 if coords in EULER else 1)
     names = raw.get("joints")
     if isinstance(names, str):
         names = [names]
     if (not isinstance(names, list) or not names or not all(isinstance(j, str) for j in names)
             or len(set(names)) != len(names)):
-        w.fail("joints", f"task '{tname}': 'joints' must be a list of distinct joint names, got {names!r}")
+        at.fail(raw, "joints", f"task '{tname}': 'joints' must be a list of distinct joint names, got {names!r}")
     for j in names:
         if j in locked:
-            w.fail("joints", f"task '{tname}': joint '{j}' is locked")
+            at.fail(raw, "joints", f"task '{tname}': joint '{j}' is locked")
         if j not in joints.names:
-            w.fail("joints", f"task '{tname}': unknown joint {j!r} (joints: {', '.join(joints.names)})")
+            at.fail(raw, "joints", f"task '{tname}': unknown joint {j!r} (joints: {', '.join(joints.names)})")
     kinds = dict(zip(joints.names, joints.types))
     return {"joints": tuple(names), "joint_units": tuple("m" if kinds[j] == "prismatic" else "rad" for j in names),
             "joint_angular": tuple(kinds[j] == "continuous" for j in names)}, len(names)
@@ -295,28 +241,27 @@ def _coordinates(w: _Where, raw: Map, tname: str, kind: str, joints: urdf.Joints
 
 def tasks(path: Path, doc: Map, model, joints: urdf.Joints, locked) -> tuple[list[Task], list[str]]:
     """The tasks of the file, their dimensions adding up to n, and the frames they name (in order)."""
-    top = _Where(path, doc)
+    at = Where(path)
     raw_tasks = doc.get("tasks")
     if not isinstance(raw_tasks, list) or not raw_tasks:
-        top.fail("tasks", "'tasks' must be a non-empty list")
+        at.fail(doc, "tasks", "'tasks' must be a non-empty list")
     out, seen, frames = [], {}, []
     for raw in raw_tasks:
         if not isinstance(raw, Map):
-            top.fail("tasks", "each task must be a mapping with name, type and gains")
-        w = _Where(path, raw)
-        tname, kind = _kind(w, raw, seen)
-        fields = _frames(w, raw, tname, kind, model)
+            at.fail(doc, "tasks", "each task must be a mapping with name, type and gains")
+        tname, kind = _kind(at, raw, seen)
+        fields = _frames(at, raw, tname, kind, model)
         for key in ("frame", "relative_to"):
             if key in fields and fields[key] not in frames:
                 frames.append(fields[key])
-        coords, dim = _coordinates(w, raw, tname, kind, joints, locked)
-        zeta = _damping_ratio(w, raw, dim)
-        K = _gain(w, raw, "K", dim)
-        D = np.zeros((dim, dim)) if zeta is not None else _gain(w, raw, "D", dim)
+        coords, dim = _coordinates(at, raw, tname, kind, joints, locked)
+        zeta = _damping_ratio(at, raw, dim)
+        K = _gain(at, raw, "K", dim)
+        D = np.zeros((dim, dim)) if zeta is not None else _gain(at, raw, "D", dim)
         out.append(Task(name=tname, kind=kind, dim=dim, K=K, D=D, description=str(raw.get("description", "")),
                         line=raw.line, damping_ratio=zeta, **fields, **coords))
     total = sum(t.dim for t in out)
     if total != joints.n:
-        top.fail("tasks", f"task dimensions add up to {total} but the robot has {joints.n} DOF "
-                          f"({' + '.join(f'{t.name}:{t.dim}' for t in out)}); they must be equal (Section II-B)")
+        at.fail(doc, "tasks", f"task dimensions add up to {total} but the robot has {joints.n} DOF "
+                              f"({' + '.join(f'{t.name}:{t.dim}' for t in out)}); they must be equal (Section II-B)")
     return out, frames

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from fndgen.errors import FndgenError
+from fndgen.model.yaml_values import number
 
 
 @dataclass
@@ -73,22 +74,26 @@ def configuration(model, values: dict[str, float]):
     return q
 
 
-def check_locked(full, locked: dict, fail):
-    """Each locked joint names a 1-dof joint of `full` and a finite value within its limits; `fail(joint,
-    message)` raises."""
+def check_locked(full, locked: dict, fail) -> dict[str, float]:
+    """joint -> value of the locked joints, each a 1-dof joint of `full` at a finite value within its limits;
+    `fail(joint, message)` raises."""
     full_names = list(full.names)[1:]
+    values = {}
     for j, v in locked.items():
         if j not in full_names:
             fail(j, f"unknown joint {j!r} in locked_joints (joints: {', '.join(full_names)})")
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+        x = number(v)
+        if x is None or not np.isfinite(x):
             fail(j, f"locked joint '{j}' needs a finite numeric value, got {v!r}")
         jm = full.joints[full.getJointId(j)]
         kind = joint_type(jm)
         if kind is None:
             fail(j, f"only 1-dof joints can be locked: '{j}' ({jm.shortname()})")
         lo, hi = full.lowerPositionLimit[jm.idx_q], full.upperPositionLimit[jm.idx_q]
-        if kind != "continuous" and not lo - 1e-12 <= v <= hi + 1e-12:
+        if kind != "continuous" and not lo - 1e-12 <= x <= hi + 1e-12:
             fail(j, f"locked joint '{j}' = {v} is outside its limits [{lo:g}, {hi:g}]")
+        values[j] = x
+    return values
 
 
 def reduce(full, locked: dict[str, float]):

@@ -1,5 +1,5 @@
-"""YAML whose mappings remember the line of each key, for one-line `file:line` errors (tasks files and
-scenarios)."""
+"""YAML whose mappings remember the line of each key, and `Where`, the `file:line` of a key, for one-line
+errors (tasks files and scenarios)."""
 
 from __future__ import annotations
 
@@ -58,3 +58,23 @@ def read(path: Path, what: str):
         raise FndgenError(f"{path}: malformed YAML: {e}") from None
     finally:
         loader.dispose()
+
+
+class Where:
+    """`file:line` prefixes for errors about the mappings of one document (`file`: its path or a name)."""
+
+    def __init__(self, file):
+        self.file = str(file)
+
+    def line(self, node, key=None) -> int | None:
+        """The line of `key` in mapping `node` (of `node` itself without a key); None when not known."""
+        if not isinstance(node, Map):
+            return None
+        return node.key_lines.get(key, node.line) if key is not None else node.line
+
+    def __call__(self, node=None, key=None) -> str:
+        line = self.line(node, key)
+        return f"{self.file}:{line}" if line else self.file
+
+    def fail(self, node, key, message: str):
+        raise FndgenError(f"{self(node, key)}: {message}")

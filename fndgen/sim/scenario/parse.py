@@ -6,50 +6,32 @@ Errors are one-line `FndgenError`s with file:line; task and joint names are chec
 
 from __future__ import annotations
 
-import math
-import re
 from pathlib import Path
 
 import numpy as np
 
 from fndgen import controllers
 from fndgen.errors import FndgenError
-from fndgen.model.yaml_lines import Map
+from fndgen.model.yaml_lines import Where
+from fndgen.model.yaml_values import is_positive, number
 from fndgen.sim.scenario.schema import (HOLDS, LOOP_TYPES, MUJOCO_INTEGRATORS, PLANTS, PROFILES, Actuation,
                                         Disturbance, EStop, Friction, JointTorque, ModelError, Noise, ObserverSpec,
                                         Profile, TaskTerm, TorqueLoop, Wrench)
 
-_DEG = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*deg\s*$")
-
-
-# ============================================================================ YAML with line numbers
-class _Where:
-    """file[:line] prefixes for error messages."""
-
-    def __init__(self, path):
-        self.file = str(path) if path is not None else "scenario"
-
-    def __call__(self, doc=None, key=None) -> str:
-        line = None
-        if isinstance(doc, Map):
-            line = doc.key_lines.get(key, doc.line) if key is not None else doc.line
-        return f"{self.file}:{line}" if line else self.file
-
-
-
 class _Parser:
+    """Reads the sections of one document; `fail(node, key, message)` raises with the key's file:line."""
+
     TOP = {"name", "description", "robot", "duration", "control_period", "substeps", "initial", "reference",
            "gains", "controllers", "wrap_angles", "hold", "torque_limits", "actuation", "friction", "noise",
            "model_error", "disturbance", "emergency_stop", "observer", "plant"}
 
     def __init__(self, path):
         self.path = Path(path) if path is not None else None
-        self.at = _Where(path)
+        self.at = Where(path if path is not None else "scenario")
+        self.fail = self.at.fail
         self.base = self.path.parent if self.path is not None else Path(".")
 
     # ----------------------------------------------------------------- primitives
-    def fail(self, doc, key, msg):
-        raise FndgenError(f"{self.at(doc, key)}: {msg}")
 
     def mapping(self, doc, key, allowed, what):
         v = doc.get(key)
@@ -64,13 +46,10 @@ class _Parser:
         return v
 
     def num(self, v, what, doc=None, key=None):
-        if isinstance(v, str):
-            m = _DEG.match(v)
-            if m:
-                return math.radians(float(m.group(1)))
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
+        x = number(v, deg=True)
+        if x is None:
             self.fail(doc, key, f"{what} must be a number (or '<number> deg'), got {v!r}")
-        return float(v)
+        return x
 
     def vec(self, v, what, doc=None, key=None):
         if v is None:
@@ -98,7 +77,7 @@ class _Parser:
                 self.fail(doc, key, f"{what} must be a {'non-negative' if allow_zero else 'positive'} integer, got {v!r}")
             return v
         x = self.num(v, what, doc, key)
-        if not (x >= 0 if allow_zero else x > 0) or not math.isfinite(x):
+        if not is_positive(x, allow_zero):
             self.fail(doc, key, f"{what} must be {'non-negative' if allow_zero else 'positive'}, got {v!r}")
         return x
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from fndgen.codegen.manifest import Manifest
 from fndgen.errors import FndgenError
-from fndgen.model.spec import gain_block
+from fndgen.model.yaml_values import gain
 from fndgen.sim.scenario.schema import Term
 
 
@@ -119,7 +119,8 @@ def _reference(b: _Build, sc) -> tuple[np.ndarray, list[Term]]:
 
 
 def _gains(b: _Build, sc) -> tuple[np.ndarray, np.ndarray]:
-    """K and D (26)-(27): the build's defaults with the scenario's task blocks in place."""
+    """K and D (26)-(27): the build's defaults with the scenario's task blocks in place, each checked as the
+    tasks file's gains are."""
     K, D = b.ctrl.K0.copy(), b.ctrl.D0.copy()
     for name, g in (sc.gains or {}).items():
         s = b.task(name)
@@ -127,10 +128,7 @@ def _gains(b: _Build, sc) -> tuple[np.ndarray, np.ndarray]:
         for G, key in ((K, "K"), (D, "D")):
             if key not in g:
                 continue
-            block = gain_block(np.asarray(g[key], float), m)
-            if block is None:
-                b.fail(f"gains.{name}.{key} must be a scalar, {m} diagonal values or {m}x{m}")
-            G[s, s] = block
+            G[s, s] = gain(g[key], m, f"gains.{name}.{key}", b.fail)
     return K, D
 
 
