@@ -1,272 +1,37 @@
-"""Scenario YAML -> typed `Scenario`, and `resolve(ctrl, sc) -> Setup` (vectors for one build).
+"""Scenario YAML -> the fields of a `Scenario`, every key and type checked.
 
-The format is documented in docs/scenarios.md. Parsing checks every key and type and gives one-line
-`FndgenError`s with file:line; task and joint names are checked against the build in `resolve`, frame
-names against the plant model when the plant is built (fndgen.plant).
+Errors are one-line `FndgenError`s with file:line; task and joint names are checked against the build in
+`resolve`, frame names against the plant model when the plant is built (fndgen.plant).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
-import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from fndgen import controllers
-from fndgen.model import yaml_lines
 from fndgen.errors import FndgenError
-from fndgen.codegen.manifest import Manifest
-from fndgen.model.spec import gain_block
-from fndgen.model.yaml_lines import Map
+from fndgen.model.yaml_lines import Where
+from fndgen.model.yaml_values import is_positive, number
+from fndgen.sim.scenario.schema import (HOLDS, LOOP_TYPES, MUJOCO_INTEGRATORS, PLANTS, PROFILES, Actuation,
+                                        Disturbance, EStop, Friction, JointTorque, ModelError, Noise, ObserverSpec,
+                                        Profile, TaskTerm, TorqueLoop, Wrench)
 
-HOLDS = ("zoh", "continuous")
-PLANTS = ("pinocchio", "mujoco")
-MUJOCO_INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
-LOOP_TYPES = ("first_order", "second_order")
-PROFILES = {"constant": (), "ramp": ("t0", "duration"), "smooth_step": ("t0", "duration"),
-            "sine": ("frequency", "phase", "t0")}
-
-_DEG = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*deg\s*$")
-
-
-# ============================================================================ YAML with line numbers
-class _Where:
-    """file[:line] prefixes for error messages."""
-
-    def __init__(self, path):
-        self.file = str(path) if path is not None else "scenario"
-
-    def __call__(self, doc=None, key=None) -> str:
-        line = None
-        if isinstance(doc, Map):
-            line = doc.key_lines.get(key, doc.line) if key is not None else doc.line
-        return f"{self.file}:{line}" if line else self.file
-
-
-# ============================================================================ typed fields
-@dataclass(frozen=True)
-class TaskTerm:
-    """One reference term a (1 - cos(omega t + phase)) on coordinate `axis` of task `task`."""
-
-    task: str
-    axis: int
-    a: float
-    omega: float
-    phase: float = 0.0
-
-
-@dataclass(frozen=True)
-class Term:
-    """A reference term resolved to task coordinate `index` (0..n-1)."""
-
-    index: int
-    a: float
-    omega: float
-    phase: float = 0.0
-
-
-@dataclass(frozen=True)
-class TorqueLoop:
-    """Applied torque tau_a following the reference r: first order tau_a' = w (r - tau_a), or second order
-    tau_a'' = w^2 (r - tau_a) - 2 zeta w tau_a', with w = 2 pi bandwidth_hz."""
-
-    kind: str
-    bandwidth_hz: float
-    damping: float = 1.0
-
-    @property
-    def omega(self) -> float:
-        return 2.0 * math.pi * self.bandwidth_hz
-
-
-@dataclass(frozen=True)
-class Actuation:
-    """Commanded -> applied torque: delay of `delay` control samples, saturation at `saturation` x effort
-    (None: none), then the torque loop (None: applied = reference)."""
-
-    torque_loop: TorqueLoop | None = None
-    delay: int = 0
-    saturation: float | None = None
-
-
-@dataclass(frozen=True)
-class Friction:
-    """tau_f = -(viscous dq + coulomb tanh(dq / velocity_scale)); arrays of 1 (every joint) or n values."""
-
-    viscous: np.ndarray
-    coulomb: np.ndarray
-    velocity_scale: float = 0.01
-
-
-@dataclass(frozen=True)
-class Noise:
-    """Gaussian measurement noise on q and dq (standard deviations, 1 or n values), seeded."""
-
-    q: np.ndarray
-    dq: np.ndarray
-    seed: int = 0
-
-
-@dataclass(frozen=True)
-class ModelError:
-    """The plant from another URDF, or the controller's with per-body mass, centre of mass and rotational
-    inertia each scaled by a factor drawn uniformly in [1 - scale, 1 + scale] (seeded)."""
-
-    plant_urdf: Path | None = None
-    scale: float = 0.0
-    seed: int = 0
-
-
-@dataclass(frozen=True)
-class Profile:
-    """s(t): constant 1; ramp / smooth_step from 0 at t0 to 1 at t0 + duration (smooth_step: quintic
-    6u^5 - 15u^4 + 10u^3); sine sin(2 pi frequency (t - t0) + phase) for t >= t0, else 0."""
-
-    kind: str = "constant"
-    t0: float = 0.0
-    duration: float = 0.0
-    frequency: float = 0.0
-    phase: float = 0.0
-
-    def __call__(self, t: float) -> float:
-        if self.kind == "constant":
-            return 1.0
-        if t < self.t0:
-            return 0.0
-        if self.kind == "sine":
-            return math.sin(2.0 * math.pi * self.frequency * (t - self.t0) + self.phase)
-        u = 1.0 if self.duration <= 0 else min((t - self.t0) / self.duration, 1.0)
-        return u if self.kind == "ramp" else u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
-
-
-@dataclass(frozen=True)
-class Wrench:
-    """Force and torque (world axes) at the origin of `frame`, times profile(t)."""
-
-    frame: str
-    force: np.ndarray
-    torque: np.ndarray
-    profile: Profile
-
-
-@dataclass(frozen=True)
-class JointTorque:
-    joint: str
-    torque: float
-    profile: Profile
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    wrenches: tuple[Wrench, ...] = ()
-    joint_torques: tuple[JointTorque, ...] = ()
-
-
-@dataclass(frozen=True)
-class EStop:
-    """Stop when |dq_j| > velocity_j or |tau_j| (commanded) > torque_j; default bounds: the URDF's velocity
-    and effort limits times the scales."""
-
-    velocity: np.ndarray | None = None
-    torque: np.ndarray | None = None
-    velocity_scale: float = 1.0
-    torque_scale: float = 1.0
-
-
-@dataclass(frozen=True)
-class ObserverSpec:
-    """The build's generated momentum observer (docs/observer.md) as the F_ext source of the controllers
-    with external-force feedback: gains K_O (1 or n values, 1/s)."""
-
-    K_O: np.ndarray
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A simulation set-up; see docs/scenarios.md for the YAML format."""
-
-    name: str
-    duration: float
-    control_period: float = 1e-3
-    substeps: int = 4
-    urdf: Path | None = None
-    tasks: Path | None = None
-    q_init: np.ndarray | None = None             # None: q_d(0); else an n-vector
-    q_offset: np.ndarray | None = None
-    dq_init: np.ndarray | None = None
-    q_d0: np.ndarray | None = None               # None: the build's q0
-    offset: dict[str, tuple[float, ...]] | None = None   # constant x_d - x(q_d0) per task
-    terms: tuple[TaskTerm, ...] = ()
-    gains: dict | None = None                    # {task: {"K": .., "D": ..}}; None: the build's defaults
-    controllers: tuple[str, ...] | None = None
-    wrap_angles: bool = True                     # record x_d shifted so that x - x_d is wrapped
-    hold: str = "zoh"                            # "zoh" or "continuous", see sim.simulate()
-    tau_min: np.ndarray | None = None            # torque_limits (QP / clipped controllers); None: -effort
-    tau_max: np.ndarray | None = None            # None: +effort of the URDF
-    actuation: Actuation | None = None
-    friction: Friction | None = None
-    noise: Noise | None = None
-    model_error: ModelError | None = None
-    disturbance: Disturbance | None = None
-    emergency_stop: EStop | None = None
-    observer: ObserverSpec | None = None
-    plant: str = "pinocchio"                     # "pinocchio" or "mujoco" (fndgen.mujoco_plant)
-    plant_integrator: str = "rk4"                # MuJoCo's integrator for plant "mujoco"
-    description: str = ""
-    path: Path | None = None
-
-    @property
-    def where(self) -> str:
-        return str(self.path) if self.path else self.name
-
-    @classmethod
-    def load(cls, path) -> "Scenario":
-        path = Path(path)
-        doc = yaml_lines.read(path, "scenario")
-        return cls.from_dict(doc, path)
-
-    @classmethod
-    def from_dict(cls, doc, path=None) -> "Scenario":
-        return _Parser(path).scenario(doc)
-
-    def with_(self, **changes) -> "Scenario":
-        """A copy with some fields replaced (e.g. a shorter duration for tests)."""
-        return dataclasses.replace(self, **changes)
-
-
-def find_urdf(sc: Scenario, urdf=None) -> Path:
-    """The plant's URDF: `urdf` if given, else the scenario's robot.urdf."""
-    if urdf is not None:
-        return Path(urdf)
-    if sc.urdf is None:
-        raise FndgenError(f"{sc.where}: scenario names no robot.urdf (or pass --urdf)")
-    return sc.urdf
-
-
-def step_variant(sc: Scenario, task: str, offset) -> Scenario:
-    """`sc` with the reference replaced by a constant step in `task` only (all other tasks start at zero
-    error, at rest in q_d(0))."""
-    return sc.with_(terms=(), q_offset=None, dq_init=None, q_init=None, name=f"{sc.name}_step_{task}",
-                    offset={task: tuple(float(v) for v in np.atleast_1d(np.asarray(offset, float)))})
-
-
-# ============================================================================ parser
 class _Parser:
+    """Reads the sections of one document; `fail(node, key, message)` raises with the key's file:line."""
+
     TOP = {"name", "description", "robot", "duration", "control_period", "substeps", "initial", "reference",
            "gains", "controllers", "wrap_angles", "hold", "torque_limits", "actuation", "friction", "noise",
            "model_error", "disturbance", "emergency_stop", "observer", "plant"}
 
     def __init__(self, path):
         self.path = Path(path) if path is not None else None
-        self.at = _Where(path)
+        self.at = Where(path if path is not None else "scenario")
+        self.fail = self.at.fail
         self.base = self.path.parent if self.path is not None else Path(".")
 
     # ----------------------------------------------------------------- primitives
-    def fail(self, doc, key, msg):
-        raise FndgenError(f"{self.at(doc, key)}: {msg}")
 
     def mapping(self, doc, key, allowed, what):
         v = doc.get(key)
@@ -281,13 +46,10 @@ class _Parser:
         return v
 
     def num(self, v, what, doc=None, key=None):
-        if isinstance(v, str):
-            m = _DEG.match(v)
-            if m:
-                return math.radians(float(m.group(1)))
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
+        x = number(v, deg=True)
+        if x is None:
             self.fail(doc, key, f"{what} must be a number (or '<number> deg'), got {v!r}")
-        return float(v)
+        return x
 
     def vec(self, v, what, doc=None, key=None):
         if v is None:
@@ -315,7 +77,7 @@ class _Parser:
                 self.fail(doc, key, f"{what} must be a {'non-negative' if allow_zero else 'positive'} integer, got {v!r}")
             return v
         x = self.num(v, what, doc, key)
-        if not (x >= 0 if allow_zero else x > 0) or not math.isfinite(x):
+        if not is_positive(x, allow_zero):
             self.fail(doc, key, f"{what} must be {'non-negative' if allow_zero else 'positive'}, got {v!r}")
         return x
 
@@ -326,7 +88,8 @@ class _Parser:
         return s
 
     # ----------------------------------------------------------------- sections
-    def scenario(self, doc) -> Scenario:
+    def scenario(self, doc) -> dict:
+        """The keyword arguments of `Scenario` for document `doc`."""
         if not isinstance(doc, dict):
             raise FndgenError(f"{self.at.file}: a scenario must be a YAML mapping")
         unknown = sorted(set(doc) - self.TOP)
@@ -354,7 +117,7 @@ class _Parser:
         init = self.initial(doc)
         ref = self.reference(doc)
         tau_min, tau_max = self.torque_limits(doc)
-        sc = Scenario(
+        sc = dict(
             name=str(doc.get("name") or (self.path.stem if self.path else "scenario")), duration=duration,
             control_period=dt, substeps=sub,
             urdf=self.base / robot["urdf"] if robot.get("urdf") else None,
@@ -365,7 +128,8 @@ class _Parser:
             emergency_stop=self.emergency_stop(doc), observer=self.observer(doc), **self.plant(doc),
             description=str(doc.get("description") or ""),
             path=self.path)
-        if hold == "continuous" and (sc.noise is not None or (sc.actuation is not None and sc.actuation != Actuation())):
+        act = sc["actuation"]
+        if hold == "continuous" and (sc["noise"] is not None or (act is not None and act != Actuation())):
             self.fail(doc, "hold", "hold: continuous evaluates the law at every RK4 stage and cannot be combined "
                                    "with actuation (torque loop, delay, saturation) or sensor noise")
         return sc
@@ -596,128 +360,6 @@ class _Parser:
                      self.positive(e, "torque_scale", "emergency_stop.torque_scale", 1.0))
 
 
-# ============================================================================ resolve
-@dataclass
-class Setup:
-    """A scenario resolved against a build: numeric initial state, gains, the reference and per-joint
-    vectors of the actuation, noise and emergency-stop bounds."""
-
-    q_init: np.ndarray
-    dq_init: np.ndarray
-    q_d0: np.ndarray
-    x_origin: np.ndarray
-    offset: np.ndarray
-    terms: list[Term]
-    K: np.ndarray
-    D: np.ndarray
-    tau_min: np.ndarray | None = None
-    tau_max: np.ndarray | None = None
-    effort: np.ndarray | None = None          # URDF effort limits (inf: none)
-    noise_q: np.ndarray | None = None         # sigma per joint (None: no noise)
-    noise_dq: np.ndarray | None = None
-    dq_stop: np.ndarray | None = None         # emergency-stop bounds per joint (None: no e-stop)
-    tau_stop: np.ndarray | None = None
-    friction_viscous: np.ndarray | None = None
-    friction_coulomb: np.ndarray | None = None
-    observer_gain: np.ndarray | None = None   # K_O per joint (None: F_ext feedback gets the true forces)
-
-    def reference(self, t: float):
-        """x_d, dx_d, ddx_d at time t, analytic."""
-        x, dx, ddx = self.x_origin + self.offset, np.zeros_like(self.offset), np.zeros_like(self.offset)
-        for term in self.terms:
-            ph = term.omega * t + term.phase
-            x[term.index] += term.a * (1.0 - math.cos(ph))
-            dx[term.index] += term.a * term.omega * math.sin(ph)
-            ddx[term.index] += term.a * term.omega ** 2 * math.cos(ph)
-        return x, dx, ddx
-
-
-def joint_limits(manifest: Manifest, key: str) -> np.ndarray:
-    """Per-joint URDF `velocity` or `effort` limits; missing, non-finite or <= 0 means none (inf)."""
-    v = manifest.joint_limits(key, math.inf)
-    return np.where(np.isfinite(v) & (v > 0), v, math.inf)
-
-
-def resolve(ctrl, sc: Scenario) -> Setup:
-    """Turn the scenario's task- and joint-keyed entries into vectors for build `ctrl`."""
-    n = ctrl.n
-    where = sc.where
-    names = ctrl.task_names
-    slices = dict(zip(names, ctrl.task_slices))
-
-    def task(name):
-        if name not in slices:
-            raise FndgenError(f"{where}: unknown task {name!r} (build tasks: {', '.join(names)})")
-        return slices[name]
-
-    def nvec(v, what, default):
-        if v is None:
-            return default.copy()
-        v = np.asarray(v, float)
-        if v.shape != (n,):
-            raise FndgenError(f"{where}: {what} must have {n} entries, got {v.size}")
-        return v
-
-    def per_joint(v, what):
-        if v is None:
-            return None
-        v = np.asarray(v, float)
-        if v.shape == (1,):
-            return np.full(n, v[0])
-        if v.shape != (n,):
-            raise FndgenError(f"{where}: {what} must have {n} entries (or be one number), got {v.size}")
-        return v
-
-    q0 = np.array(ctrl.manifest.q0, float)
-    q_d0 = nvec(sc.q_d0, "reference.q_d0", q0)
-    q_init = nvec(sc.q_init, "initial.q", q_d0)
-    if sc.q_offset is not None:
-        q_init = q_init + nvec(sc.q_offset, "initial.q_offset", q0)
-    dq_init = nvec(sc.dq_init, "initial.dq", np.zeros(n))
-
-    offset = np.zeros(n)
-    for name, vals in (sc.offset or {}).items():
-        s = task(name)
-        if len(vals) != s.stop - s.start:
-            raise FndgenError(f"{where}: reference.offset.{name} needs {s.stop - s.start} value(s), got {len(vals)}")
-        offset[s] = vals
-    terms = []
-    for t in sc.terms:
-        s = task(t.task)
-        if not 0 <= t.axis < s.stop - s.start:
-            raise FndgenError(f"{where}: task {t.task} has no axis {t.axis}")
-        terms.append(Term(s.start + t.axis, t.a, t.omega, t.phase))
-
-    K, D = ctrl.K0.copy(), ctrl.D0.copy()
-    for name, g in (sc.gains or {}).items():
-        s = task(name)
-        m = s.stop - s.start
-        for G, key in ((K, "K"), (D, "D")):
-            if key not in g:
-                continue
-            block = gain_block(np.asarray(g[key], float), m)
-            if block is None:
-                raise FndgenError(f"{where}: gains.{name}.{key} must be a scalar, {m} diagonal values or {m}x{m}")
-            G[s, s] = block
-    x_origin = ctrl.tasks(q_d0, np.zeros(n))[0].copy()
-    tau_min = tau_max = None
-    if sc.tau_max is not None:
-        tau_min, tau_max = per_joint(sc.tau_min, "torque_limits.min"), per_joint(sc.tau_max, "torque_limits.max")
-        if np.any(tau_min > tau_max):
-            raise FndgenError(f"{where}: torque_limits.min > torque_limits.max for some joint")
-    st = Setup(q_init, dq_init, q_d0, x_origin, offset, terms, K, D, tau_min, tau_max,
-               effort=joint_limits(ctrl.manifest, "effort"))
-    if sc.noise is not None:
-        st.noise_q, st.noise_dq = per_joint(sc.noise.q, "noise.q"), per_joint(sc.noise.dq, "noise.dq")
-    if sc.friction is not None:
-        st.friction_viscous = per_joint(sc.friction.viscous, "friction.viscous")
-        st.friction_coulomb = per_joint(sc.friction.coulomb, "friction.coulomb")
-    if sc.observer is not None:
-        st.observer_gain = per_joint(sc.observer.K_O, "observer.K_O")
-    if sc.emergency_stop is not None:
-        e = sc.emergency_stop
-        st.dq_stop = (per_joint(e.velocity, "emergency_stop.velocity") if e.velocity is not None
-                      else e.velocity_scale * joint_limits(ctrl.manifest, "velocity"))
-        st.tau_stop = (per_joint(e.torque, "emergency_stop.torque") if e.torque is not None
-                       else e.torque_scale * st.effort)
-    return st
+def fields(doc, path=None) -> dict:
+    """The keyword arguments of `Scenario` for the YAML document `doc` read from `path` (None: not a file)."""
+    return _Parser(path).scenario(doc)
