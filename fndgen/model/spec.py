@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fndgen.model import tasks_file, urdf
+from fndgen.model import physics, tasks_file, urdf
 from fndgen.model.tasks_file import (AXES, EULER, EXPRESSED_IN, FRAME_TASKS, ORIENTATION_COORDINATES,
                                      ORIENTATION_TASKS, TASK_TYPES, Task)
 from fndgen.model.yaml_values import gain_block
@@ -93,6 +93,7 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
     joints = urdf.joints(model, urdf_path)
     tasks, frames = tasks_file.tasks(tasks_path, doc, model, joints, locked)
     q0 = tasks_file.q0(tasks_path, doc, joints)
+    physics.check_mass_matrix(model, urdf.configuration(model, dict(zip(joints.names, q0))), urdf_path)
     return RobotSpec(
         name=name, urdf_path=urdf_path, tasks_path=tasks_path, gravity=gravity, locked_joints=locked_joints,
         joint_names=joints.names, joint_types=joints.types, lower=joints.lower, upper=joints.upper,

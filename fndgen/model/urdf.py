@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from fndgen.errors import FndgenError
+from fndgen.model import physics
 from fndgen.model.yaml_values import number
 
 
@@ -46,6 +47,7 @@ def read(path: Path):
         raise FndgenError(f"{path}:{e.position[0]}: malformed URDF XML: {e.msg if hasattr(e, 'msg') else e}") from None
     if root.tag != "robot":
         raise FndgenError(f"{path}: not a URDF: the root element is <{root.tag}>, expected <robot>")
+    physics.check_description(path, root)
     try:
         return pin.buildModelFromUrdf(str(path)), root
     except Exception as e:  # pinocchio raises plain RuntimeError/ValueError with its own text

@@ -1,0 +1,99 @@
+"""Robots that can be: a body's mass and inertia, a joint's axis and the joint-space inertia M(q0) are checked
+before anything is built from them. Each problem is one `FndgenError` naming the file, line and element."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from fndgen.errors import FndgenError
+
+_INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _line(text: str, tag: str, name: str) -> int:
+    """Line of `<tag name="name"` in the file's text (1 when it cannot be found)."""
+    m = re.search(rf"<{tag}\b[^>]*\bname\s*=\s*[\"']{re.escape(name)}[\"']", text)
+    return text.count("\n", 0, m.start()) + 1 if m else 1
+
+
+def _float(value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _body_problem(inertial) -> str | None:
+    """What makes an <inertial> impossible: a mass that is not a finite number >= 0, or an inertia that is not
+    symmetric positive semi-definite with principal moments satisfying the triangle inequality."""
+    mass = inertial.find("mass")
+    m = _float(mass.get("value")) if mass is not None else 0.0
+    if not (math.isfinite(m) and m >= 0):
+        return f"mass {mass.get('value')!r} is not a finite number >= 0"
+    el = inertial.find("inertia")
+    if el is None:
+        return None
+    v = [_float(el.get(k, 0.0)) for k in _INERTIA]
+    if not all(math.isfinite(x) for x in v):
+        return f"inertia {dict(zip(_INERTIA, (el.get(k) for k in _INERTIA)))} is not finite"
+    xx, xy, xz, yy, yz, zz = v
+    moments = np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+    tol = 1e-9 * max(1.0, float(np.abs(moments).max()))
+    if moments[0] < -tol:
+        return f"inertia is not positive semi-definite (principal moments {', '.join(f'{x:.4g}' for x in moments)})"
+    if moments[0] + moments[1] < moments[2] - tol:
+        return (f"principal moments {', '.join(f'{x:.4g}' for x in moments)} violate the triangle inequality "
+                f"(no rigid body has them)")
+    return None
+
+
+def check_description(path: Path, root) -> None:
+    """Every link's <inertial>, every joint's <axis>, and no <mimic> joint (fndgen models each joint as
+    independently actuated)."""
+    text = path.read_text(errors="replace")
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        problem = _body_problem(inertial) if inertial is not None else None
+        if problem:
+            name = link.get("name")
+            raise FndgenError(f"{path}:{_line(text, 'link', name)}: link '{name}': {problem}")
+    for joint in root.iter("joint"):
+        name = joint.get("name")
+        if joint.find("mimic") is not None:
+            raise FndgenError(f"{path}:{_line(text, 'joint', name)}: joint '{name}' is a mimic joint; fndgen models "
+                              f"every joint as actuated: lock it (locked_joints) or make it a joint of its own")
+        axis = joint.find("axis")
+        if axis is None or joint.get("type") in ("fixed", "floating", "planar"):
+            continue
+        xyz = [_float(x) for x in (axis.get("xyz") or "1 0 0").split()]
+        norm = math.sqrt(sum(x * x for x in xyz)) if len(xyz) == 3 else math.nan
+        if not (math.isfinite(norm) and norm > 1e-9):
+            raise FndgenError(f"{path}:{_line(text, 'joint', name)}: joint '{name}': axis {axis.get('xyz')!r} is "
+                              f"not a direction (3 finite numbers, not all zero)")
+
+
+def check_mass_matrix(model, q, path: Path) -> None:
+    """M(q) of the model (its armature included) is symmetric positive definite: each joint moves some inertia."""
+    import pinocchio as pin
+
+    M = pin.crba(model, model.createData(), q)
+    M = np.triu(M) + np.triu(M, 1).T
+    names = list(model.names)[1:]
+    scale = max(1e-12, float(np.abs(np.diag(M)).max(initial=0.0)))
+    idle = [names[j] for j in range(model.nv) if not M[j, j] > 1e-12 * scale]
+    if idle:
+        raise FndgenError(f"{path}: joint{'s' if len(idle) > 1 else ''} {', '.join(map(repr, idle))} move"
+                          f"{'' if len(idle) > 1 else 's'} no inertia at q0 (M_jj = 0): give the links they carry an "
+                          f"<inertial> with mass and inertia, or lock them")
+    if not np.all(np.isfinite(M)):
+        raise FndgenError(f"{path}: M(q0) is not finite")
+    try:
+        np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        lo = float(np.linalg.eigvalsh(M)[0])
+        raise FndgenError(f"{path}: M(q0) is not positive definite (smallest eigenvalue {lo:.3g}): the links' masses "
+                          f"and inertias cannot belong to a real robot") from None
