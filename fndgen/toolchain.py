@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -113,9 +114,12 @@ def compile_parallel(jobs: list[tuple[list[str], str]], workers: int | None = No
         if progress:
             progress(what, len(done), len(jobs))
 
-    with ThreadPoolExecutor(workers) as pool:
+    pool = ThreadPoolExecutor(workers)
+    try:
         for fut in [pool.submit(one, j) for j in jobs]:
             fut.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)   # a failure or a signal: the queued compiles never start
 
 
 def text_digest(text: str) -> str:
@@ -178,8 +182,7 @@ class Artefact:
         """Compile and link into `target` (replaced atomically; objects in a private folder, longest source
         first, one process per core)."""
         target.parent.mkdir(parents=True, exist_ok=True)
-        objdir = target.parent / f".obj-{target.name}-{os.getpid()}"
-        objdir.mkdir(parents=True, exist_ok=True)
+        objdir = Path(tempfile.mkdtemp(prefix=f".obj-{target.name}-{os.getpid()}-", dir=target.parent))
         if self.cache_objects:
             (cache_root() / "objects").mkdir(parents=True, exist_ok=True)
         try:
@@ -193,7 +196,7 @@ class Artefact:
                 if keep is not None and obj.exists():
                     os.replace(obj, keep)
             objects = [keep or obj for obj, keep in zip(local, kept)]
-            tmp = target.with_name(target.name + f".tmp{os.getpid()}")
+            tmp = objdir / target.name
             run([*self.link[0], *map(str, objects), "-o", str(tmp), *self.link[1]], f"linking {self.what}")
             os.replace(tmp, target)
         finally:
