@@ -7,9 +7,11 @@ usage: python benchmarks/target_sizes.py [FOLDER ...] [--opt "-O2 ..."] [--only 
                       OPT -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su
 (OPT default: the library's own per-file level, see fndgen.codegen.optimisation_flag). Per entry point:
   flash = text + data (arm-none-eabi-size) of a link with --gc-sections and the entry point as the only
-          root: "code" without libm (libm calls left unresolved), "+libm" with newlib's libm linked in;
+          root: "code" without libm and libc (calls out left unresolved), "+libm" with newlib linked in;
   stack = the entry point's own frame plus its deepest chain of callees in the generated code, from the
-          .su frame sizes and the -fcallgraph-info call graph; libm calls count 0 (they are listed).
+          .su frame sizes and the -fcallgraph-info call graph; calls out (libm, libc) count 0. DAQP's
+          one recursion (pivot_last -> remove_constraint -> pivot_last, one round per constraint in the
+          working set, at most n + 1) is added as n rounds of its frames: an upper bound.
 Prints a Markdown table on stdout, progress on stderr.
 """
 
@@ -123,24 +125,32 @@ def call_graph(out):
 
 
 def deepest(node, frames, calls, defined, memo, path=()):
-    """(bytes, chain, external callees) of the deepest call chain from `node` = (file, function)."""
+    """(bytes, chain, external callees, cycles) of the deepest call chain from `node` = (file, function)
+    without repeating a function; `cycles` holds (frame bytes of one round, names) of each recursion met."""
     if node in memo:
         return memo[node]
-    if node in path:
-        raise SystemExit(f"recursion through {node[1]}: the stack is not bounded statically")
-    best, chain, ext = 0, [], set()
+    best, chain, ext, cycles = 0, [], set(), set()
     for callee in calls.get(node, []):
         target = (node[0], callee) if (node[0], callee) in frames else (
             (defined[callee], callee) if callee in defined else None)
         if target is None:
             ext.add(callee)
             continue
-        size, sub, sub_ext = deepest(target, frames, calls, defined, memo, path + (node,))
+        if target in path + (node,):
+            ring = (path + (node,))[(path + (node,)).index(target):]
+            cycles.add((sum(frames[r] for r in ring), tuple(short(r[1]) for r in ring)))
+            continue
+        size, sub, sub_ext, sub_cycles = deepest(target, frames, calls, defined, memo, path + (node,))
         ext |= sub_ext
+        cycles |= sub_cycles
         if size > best:
             best, chain = size, sub
-    memo[node] = (frames[node] + best, [node[1].rsplit(":", 1)[-1], *chain], ext)
+    memo[node] = (frames[node] + best, [short(node[1]), *chain], ext, cycles)
     return memo[node]
+
+
+def short(title):
+    return title.rsplit(":", 1)[-1]
 
 
 def flash(objs, roots, out, tag, with_libm):
@@ -163,7 +173,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     opt = args.opt.split() if args.opt else None
     print(f"flags: {' '.join(TARGET + WARN)} {args.opt or '-O1 (-O0 for files > 600 kB)'}\n")
-    print("| robot | entry point | flash code B | flash +libm B | stack B | deepest chain | libm calls |")
+    print("| robot | entry point | flash code B | flash +libm B | stack B | deepest chain | calls out (libm, libc) |")
     print("|---|---|---:|---:|---:|---|---|")
     for folder in args.folders:
         manifest = json.loads((folder / "manifest.json").read_text())
@@ -179,9 +189,15 @@ def main(argv=None):
             frames, calls, defined = call_graph(out)
             memo = {}
             for ep in eps:
-                size, chain, ext = deepest((defined[ep], ep), frames, calls, defined, memo)
+                size, chain, ext, cycles = deepest((defined[ep], ep), frames, calls, defined, memo)
                 code, total = flash(objs, [ep], out, ep, False), flash(objs, [ep], out, ep, True)
-                print(f"| {manifest['name']} | {ep} | {code} | {total} | {size} | {' > '.join(chain)} | "
+                stack, path = str(size), " > ".join(chain)
+                if cycles:  # DAQP: pivot_last <-> remove_constraint, one round per active constraint
+                    ring, names = max(cycles)
+                    depth = manifest["dof"] + 1
+                    stack = f"{size + (depth - 1) * ring} ({size} + {depth - 1} x {ring})"
+                    path += f"; recursion {' > '.join(names)}, at most {depth} deep"
+                print(f"| {manifest['name']} | {ep} | {code} | {total} | {stack} | {path} | "
                       f"{', '.join(sorted(ext)) or '-'} |")
             code, total = flash(objs, eps, out, "all", False), flash(objs, eps, out, "all", True)
             print(f"| {manifest['name']} | all {len(eps)} together | {code} | {total} | | | |")

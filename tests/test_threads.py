@@ -15,16 +15,25 @@ from test_realtime import robot_macros
 THREADS = 4
 #: Calls per thread of each function in the ThreadSanitizer run (tests/c/threads4.c defaults to 1e5).
 TSAN_CALLS = int(os.environ.get("FNDGEN_TSAN_CALLS", "20000"))
-TSAN = ["-std=c99", "-O1", "-g", "-fsanitize=thread", "-pthread"]
-#: The library files the threads call; the others are linked uninstrumented (never called).
+TSAN = ["-std=c99", "-O1", "-g", "-fsanitize=thread", "-pthread", "-ffunction-sections"]
+#: The library files the threads call (linked with --gc-sections: the other wrappers are dropped).
 CALLED = ("planar6.c", "planar6_fnd.c", "planar6_tasks.c", "planar6_gravity.c", "planar6_observer.c",
           "planar6_observer_kernels.c", "planar6_qp_fnd_data.c", "planar6_qp_identity_data.c")
 
 
 @pytest.fixture(scope="module")
 def builds(tmp_path_factory):
+    """The two planar6 --qp builds, their (identical) controller library compiled once at -O0."""
+    from fndgen import codegen
+    from fndgen.manifest import Manifest
+
     root = tmp_path_factory.mktemp("threads")
-    return {b: qp_build(root, b) for b in ("daqp", "osqp")}
+    out = {b: qp_build(root, b) for b in ("daqp", "osqp")}
+    m = Manifest.load(out["daqp"])
+    lib = codegen.compile_library(out["daqp"], m, optimisation="-O0")
+    if codegen.sources_digest(out["osqp"], m.sources) == codegen.sources_digest(out["daqp"], m.sources):
+        shutil.copy2(lib, out["osqp"] / m.library)
+    return out
 
 
 def test_c_four_threads_under_tsan_equal_serial(builds, tmp_path):
@@ -41,11 +50,10 @@ def test_c_four_threads_under_tsan_equal_serial(builds, tmp_path):
     if run(["gcc", "-fsanitize=thread", probe, "-o", tmp_path / "probe"], check=False).returncode != 0:
         pytest.skip("gcc cannot link -fsanitize=thread here")
     objs = compile_objects("gcc", called + solver, TSAN, includes)
-    objs += compile_objects("gcc", [s for s in lib if s.name not in CALLED], ["-std=c99", "-O0"], [folder])
     env = {**os.environ, "TSAN_OPTIONS": "halt_on_error=1 exitcode=66"}
     for variant, defines in (("separate", []), ("shared", ["-DSHARE_WORKSPACE"])):
         exe = tmp_path / f"threads4-{variant}"
-        run(["gcc", *TSAN, *defines, *robot_macros("planar6", 6), '-DQP_HEADER="planar6_qp.h"', q0_define(folder),
+        run(["gcc", *TSAN, "-Wl,--gc-sections", *defines, *robot_macros("planar6", 6), '-DQP_HEADER="planar6_qp.h"', q0_define(folder),
              *[f"-I{i}" for i in includes], C_TESTS / "threads4.c", *objs, "-o", exe, "-lm"])
     # the sanitizer is live: one QP workspace shared by the threads is reported as a data race
     shared = run([tmp_path / "threads4-shared", "200"], env=env, check=False)
