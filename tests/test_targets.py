@@ -129,8 +129,11 @@ def test_qp_aarch64_equals_x86(backend, build, libm_agrees, tmp_path):
     assert len(rows["x86-64"]) == len(rows["aarch64"]) == 300
     statuses = [r[3] for r in rows["x86-64"]]
     assert statuses.count("0") >= 270, statuses
-    assert [r[:8] for r in rows["aarch64"]] == [r[:8] for r in rows["x86-64"]]   # status, iterations, info
-    taus = {a: np.array([[float.fromhex(v) for v in r[9:]] for r in rows[a]]) for a in ARCHES}
+    active = sum(int(r[9]) > 0 for r in rows["x86-64"])
+    print(f"QP {backend}: {statuses.count('0')}/300 solved, {active}/300 with a torque at a bound")
+    assert active >= 150
+    assert [r[:10] for r in rows["aarch64"]] == [r[:10] for r in rows["x86-64"]]   # status, iterations, bounds
+    taus = {a: np.array([[float.fromhex(v) for v in r[11:]] for r in rows[a]]) for a in ARCHES}
     compare(f"QP {backend}", taus["aarch64"], taus["x86-64"], out["aarch64"] == out["x86-64"], libm_agrees)
 
 

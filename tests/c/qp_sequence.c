@@ -1,7 +1,7 @@
 /* The embedded QP (OSQP or DAQP backend, -DQP_DAQP) along a fixed sequence of states, warm started from
    one solve to the next: prints status, iterations and tau (hex floats, exact) per solve, for comparing
-   builds of the same sources (e.g. x86-64 against AArch64). Torque bounds derive from the unconstrained
-   law, so most solves have active bounds. usage: qp_sequence [solves] */
+   builds of the same sources (e.g. x86-64 against AArch64), and how many torques sit at a bound. Torque
+   bounds derive from the unconstrained law, so most solves have active bounds. usage: qp_sequence [solves] */
 #include <stdio.h>
 #include <stdlib.h>
 #include ROBOT_HEADER
@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   static const double q0[NDOF] = Q0_INIT;
   double K[NDOF * NDOF], D[NDOF * NDOF], q[NDOF], dq[NDOF], x[NDOF], J[NDOF * NDOF], Jdot_dq[NDOF];
   double x_d[NDOF], dx_d[NDOF], ddx_d[NDOF], zero[NDOF] = {0}, law[NDOF], lo[NDOF], hi[NDOF], tau[NDOF];
-  int solves = argc > 1 ? atoi(argv[1]) : 200, k, i, status, iterations, info;
+  int solves = argc > 1 ? atoi(argv[1]) : 200, k, i, status, iterations, info, bound;
 #ifdef QP_DAQP
   FN(_qp_init)(&work);
 #else
@@ -57,7 +57,9 @@ int main(int argc, char** argv) {
 #else
     FN(_qp_last_info)(&work, &iterations, &info, &polished, &prim, &dual);
 #endif
-    printf("%d %s status %d iterations %d info %d tau", k, metric ? "identity" : "fnd", status, iterations, info);
+    for (i = 0, bound = 0; i < NDOF; ++i) bound += tau[i] == lo[i] || tau[i] == hi[i];
+    printf("%d %s status %d iterations %d info %d bounds %d tau", k, metric ? "identity" : "fnd", status, iterations,
+           info, bound);
     for (i = 0; i < NDOF; ++i) printf(" %a", tau[i]);
     printf("\n");
   }
