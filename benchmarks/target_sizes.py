@@ -165,8 +165,10 @@ def flash(objs, roots, out, tag, with_libm):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("folders", nargs="*", type=Path, default=[ROOT / "generated" / "lwr7", ROOT / "generated" / "upper17"])
-    ap.add_argument("--opt", default=None, help='optimisation flags for every file (default: the library\'s per-file level)')
+    ap.add_argument("folders", nargs="*", type=Path,
+                    default=[ROOT / "generated" / "lwr7", ROOT / "generated" / "upper17"])
+    ap.add_argument("--opt", default=None,
+                    help="optimisation flags for every file (default: the library's per-file level)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", default=None, help="comma-separated entry points without the robot's prefix "
                     "(e.g. fnd,observer_step): compile only the sources they need")

@@ -1,6 +1,7 @@
 """The generated C on ARM: AArch64 Linux (cross-compiled, run under qemu-aarch64, compared with the same
 program on x86-64) and Cortex-M7 (strict compile, libm only). Skipped when a toolchain is absent."""
 
+import platform
 import shutil
 
 import numpy as np
@@ -36,6 +37,8 @@ def daqp_build(tmp_path_factory):
 @pytest.fixture(scope="module")
 def build(daqp_build):
     need(A64_CC, QEMU[0])
+    if platform.machine() != "x86_64":
+        pytest.skip(f"the reference runs natively on x86-64; this host is {platform.machine()}")
     return daqp_build
 
 
@@ -147,7 +150,8 @@ def test_cmake_toolchain_file_builds_lwr7_for_aarch64(tmp_path):
     # tasks.yaml's wrist gains make the sampled 1 kHz loop diverge on this model (robots/lwr7/scenarios)
     K, D = np.diag([1000.0] * 3 + [2.0] * 3 + [5.0]), np.diag([60.0] * 3 + [0.2] * 3 + [0.5])
     numbers = {k: " ".join(repr(float(v)) for v in G.ravel(order="F")) for k, G in (("K", K), ("D", D))}
-    (tmp_path / "s.txt").write_text(f"duration 1.0\nx_err0 -0.05 0.05 -0.05 0 0 0 0\nK {numbers['K']}\nD {numbers['D']}\n")
+    (tmp_path / "s.txt").write_text(f"duration 1.0\nx_err0 -0.05 0.05 -0.05 0 0 0 0\n"
+                                    f"K {numbers['K']}\nD {numbers['D']}\n")
     out = run([*QEMU, exe, tmp_path / "s.txt"]).stdout
     assert "worst status 0" in out, out
     errors = [float(v) for v in out.split("final task errors:")[1].split("\n")[0].split()]
@@ -164,7 +168,8 @@ def test_cortex_m7_strict_compile_libm_only(daqp_build, tmp_path):
     srcs, includes = solver_sources(folder)
     library = compile_objects(M7_CC, library_sources(folder), flags, [folder])
     solver = compile_objects(M7_CC, srcs, flags, includes)
-    for name, objs, allowed in (("library", library, LIBM), ("with QP", library + solver, LIBM | {"memcpy", "memset"})):
+    parts = (("library", library, LIBM), ("with_qp", library + solver, LIBM | {"memcpy", "memset"}))
+    for name, objs, allowed in parts:
         combined = tmp_path / f"{name}.o"
         run(["arm-none-eabi-ld", "-r", "-o", combined, *objs])
         nm = run(["arm-none-eabi-nm", "-u", combined]).stdout

@@ -53,8 +53,8 @@ def test_c_four_threads_under_tsan_equal_serial(builds, tmp_path):
     env = {**os.environ, "TSAN_OPTIONS": "halt_on_error=1 exitcode=66"}
     for variant, defines in (("separate", []), ("shared", ["-DSHARE_WORKSPACE"])):
         exe = tmp_path / f"threads4-{variant}"
-        run(["gcc", *TSAN, "-Wl,--gc-sections", *defines, *robot_macros("planar6", 6), '-DQP_HEADER="planar6_qp.h"', q0_define(folder),
-             *[f"-I{i}" for i in includes], C_TESTS / "threads4.c", *objs, "-o", exe, "-lm"])
+        run(["gcc", *TSAN, "-Wl,--gc-sections", *defines, *robot_macros("planar6", 6), '-DQP_HEADER="planar6_qp.h"',
+             q0_define(folder), *[f"-I{i}" for i in includes], C_TESTS / "threads4.c", *objs, "-o", exe, "-lm"])
     # the sanitizer is live: one QP workspace shared by the threads is reported as a data race
     shared = run([tmp_path / "threads4-shared", "200"], env=env, check=False)
     assert shared.returncode == 66 and "data race" in shared.stderr, shared.stdout + shared.stderr[-2000:]

@@ -54,10 +54,11 @@ static void sample(int j, OBSERVER_STATE* obs, WORKSPACE* w, Outputs* out) {
 }
 
 static int same(const Outputs* a, const Outputs* b, int j) {
-  return !memcmp(a->tau[j], b->tau[j], sizeof a->tau[j]) && !memcmp(a->obs_tau[j], b->obs_tau[j], sizeof a->obs_tau[j]) &&
-         !memcmp(a->obs_F[j], b->obs_F[j], sizeof a->obs_F[j]) && !memcmp(a->qp_tau[j], b->qp_tau[j], sizeof a->qp_tau[j]) &&
-         a->status[j] == b->status[j] && a->obs_status[j] == b->obs_status[j] && a->qp_status[j] == b->qp_status[j] &&
-         a->qp_iter[j] == b->qp_iter[j];
+  return !memcmp(a->tau[j], b->tau[j], sizeof a->tau[j]) &&
+         !memcmp(a->obs_tau[j], b->obs_tau[j], sizeof a->obs_tau[j]) &&
+         !memcmp(a->obs_F[j], b->obs_F[j], sizeof a->obs_F[j]) &&
+         !memcmp(a->qp_tau[j], b->qp_tau[j], sizeof a->qp_tau[j]) && a->status[j] == b->status[j] &&
+         a->obs_status[j] == b->obs_status[j] && a->qp_status[j] == b->qp_status[j] && a->qp_iter[j] == b->qp_iter[j];
 }
 
 static void* worker(void* arg) {
@@ -97,7 +98,10 @@ int main(int argc, char** argv) {
       s = 1664525u * s + 1013904223u; DQ[j][i] = (s >> 8) / 16777216.0 - 0.5;
     }
     FN(_tasks)(Q[j], DQ[j], x, J, Jdot_dq);
-    for (i = 0; i < NDOF; ++i) { s = 1664525u * s + 1013904223u; XD[j][i] = x[i] + 0.2 * ((s >> 8) / 16777216.0 - 0.5); }
+    for (i = 0; i < NDOF; ++i) {
+      s = 1664525u * s + 1013904223u;
+      XD[j][i] = x[i] + 0.2 * ((s >> 8) / 16777216.0 - 0.5);
+    }
     FN(_fnd)(Q[j], DQ[j], XD[j], ZERO, ZERO, ZERO, ZERO, 0.0, K, D, law);
     for (i = 0; i < NDOF; ++i) {
       s = 1664525u * s + 1013904223u;
