@@ -5,7 +5,7 @@ usage: python benchmarks/target_sizes.py [FOLDER ...] [--opt "-O2 ..."] [--only 
 --qp-solver daqp build) is compiled with
     arm-none-eabi-gcc -mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard -std=c99 -Wall -Wextra -Werror
                       OPT -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su
-(OPT default: the library's own per-file level, see fndgen.codegen.optimisation_flag). Per entry point:
+(OPT default: the library's own per-file level, see fndgen.toolchain.optimisation_flag). Per entry point:
   flash = text + data (arm-none-eabi-size) of a link with --gc-sections and the entry point as the only
           root: "code" without libm and libc (calls out left unresolved), "+libm" with newlib linked in;
   stack = the entry point's own frame plus its deepest chain of callees in the generated code, from the
@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET = ["-mcpu=cortex-m7", "-mthumb", "-mfpu=fpv5-d16", "-mfloat-abi=hard"]
 WARN = ["-std=c99", "-Wall", "-Wextra", "-Werror"]
 ANALYSIS = ["-ffunction-sections", "-fdata-sections", "-fstack-usage", "-fcallgraph-info=su"]
-LARGE_SOURCE_BYTES = 600_000  # fndgen.codegen.LARGE_SOURCE_BYTES: the library's -O0 threshold
+LARGE_SOURCE_BYTES = 600_000  # fndgen.toolchain.LARGE_SOURCE_BYTES: the library's -O0 threshold
 
 NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
 FRAME = re.compile(r'\\n(\d+) bytes \(([^)]*)\)')

@@ -1,4 +1,4 @@
-"""What tests/test_targets.py and tests/test_threads.py share: planar6 --qp builds (C only, once per session)
+"""What tests/codegen/test_targets.py and tests/test_threads.py share: planar6 --qp builds (C only, once per session)
 and compiling a list of sources with any compiler, in parallel."""
 
 import json

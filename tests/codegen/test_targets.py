@@ -9,7 +9,8 @@ import pytest
 
 from target_builds import (C_TESTS, GENERATED, ROOT, compile_objects, library_sources, manifest, q0_define,
                            qp_build, qp_sources, rel_diff, run)
-from test_realtime import LIBM, robot_macros, scenario_file
+from programs import robot_macros
+from test_realtime import LIBM, scenario_file
 
 A64_CC = "aarch64-linux-gnu-gcc"
 QEMU = ["qemu-aarch64", "-L", "/usr/aarch64-linux-gnu"]

@@ -9,8 +9,11 @@ import time
 import numpy as np
 import pytest
 
+from programs import robot_macros
 from target_builds import C_TESTS, compile_objects, library_sources, manifest, q0_define, qp_build, run
-from test_realtime import robot_macros
+
+from fndgen.codegen import controller as codegen
+from fndgen.codegen.manifest import Manifest
 
 THREADS = 4
 #: Calls per thread of each function in the ThreadSanitizer run (tests/c/threads4.c defaults to 1e5).
@@ -24,14 +27,11 @@ CALLED = ("planar6.c", "planar6_fnd.c", "planar6_tasks.c", "planar6_gravity.c", 
 @pytest.fixture(scope="module")
 def builds(tmp_path_factory):
     """The two planar6 --qp builds, their (identical) controller library compiled once at -O0."""
-    from fndgen import codegen
-    from fndgen.manifest import Manifest
-
     root = tmp_path_factory.mktemp("threads")
     out = {b: qp_build(root, b) for b in ("daqp", "osqp")}
     m = Manifest.load(out["daqp"])
-    lib = codegen.compile_library(out["daqp"], m, optimisation="-O0")
-    if codegen.sources_digest(out["osqp"], m.sources) == codegen.sources_digest(out["daqp"], m.sources):
+    lib = codegen.library(out["daqp"], m, "-O0").build(out["daqp"] / m.library)
+    if all((out["osqp"] / s).read_bytes() == (out["daqp"] / s).read_bytes() for s in m.sources):
         shutil.copy2(lib, out["osqp"] / m.library)
     return out
 
