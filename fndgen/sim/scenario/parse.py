@@ -18,6 +18,7 @@ from fndgen.sim.scenario.schema import (HOLDS, LOOP_TYPES, MUJOCO_INTEGRATORS, P
                                         Disturbance, EStop, Friction, JointTorque, ModelError, Noise, ObserverSpec,
                                         Profile, TaskTerm, TorqueLoop, Wrench)
 
+
 class _Parser:
     """Reads the sections of one document; `fail(node, key, message)` raises with the key's file:line."""
 
@@ -32,7 +33,6 @@ class _Parser:
         self.base = self.path.parent if self.path is not None else Path(".")
 
     # ----------------------------------------------------------------- primitives
-
     def mapping(self, doc, key, allowed, what):
         v = doc.get(key)
         if v is None:
