@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -13,7 +13,7 @@ from fndgen.model.yaml_values import gain
 from fndgen.sim.scenario.schema import Term
 
 
-@dataclass
+@dataclasses.dataclass
 class Setup:
     """A scenario resolved against a build: numeric initial state, gains, the reference and per-joint
     vectors of the actuation, noise and emergency-stop bounds."""
@@ -114,7 +114,7 @@ def _reference(b: _Build, sc) -> tuple[np.ndarray, list[Term]]:
         s = b.task(t.task)
         if not 0 <= t.axis < s.stop - s.start:
             b.fail(f"task {t.task} has no axis {t.axis}")
-        terms.append(Term(s.start + t.axis, t.a, t.omega, t.phase))
+        terms.append(dataclasses.replace(t, index=s.start + t.axis))
     return offset, terms
 
 

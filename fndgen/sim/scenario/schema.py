@@ -18,23 +18,19 @@ PROFILES = {"constant": (), "ramp": ("t0", "duration"), "smooth_step": ("t0", "d
 
 @dataclass(frozen=True)
 class TaskTerm:
-    """One reference term a (1 - cos(omega t + phase)) on coordinate `axis` of task `task`."""
+    """One reference term a (1 - cos(omega t + phase)) on coordinate `axis` of task `task`; `resolve` sets
+    `index`, the task coordinate (0..n-1) it moves."""
 
     task: str
     axis: int
     a: float
     omega: float
     phase: float = 0.0
+    index: int = -1
 
 
-@dataclass(frozen=True)
-class Term:
-    """A reference term resolved to task coordinate `index` (0..n-1)."""
-
-    index: int
-    a: float
-    omega: float
-    phase: float = 0.0
+#: A reference term resolved to its task coordinate (`TaskTerm.index` set).
+Term = TaskTerm
 
 
 @dataclass(frozen=True)
