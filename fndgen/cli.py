@@ -56,6 +56,17 @@ def _can_write_in(folder: Path) -> bool:
         return False
 
 
+#: The image formats of --plot (matplotlib's savefig reads the format off the suffix).
+IMAGE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
+def writable_image(path) -> None:
+    """An output image: writable, with a suffix matplotlib can write."""
+    writable_file(path)
+    if Path(path).suffix.lower() not in IMAGE_SUFFIXES:
+        raise FndgenError(f"{path}: unknown image format '{Path(path).suffix}' (use {', '.join(IMAGE_SUFFIXES)})")
+
+
 def writable_file(path) -> None:
     """Refuse an output file path that is a folder or lies in a missing/unwritable folder, before any work."""
     path = Path(path)
@@ -92,9 +103,10 @@ def _check(args) -> int:
 
 
 def _scaling(args) -> int:
-    for path in (args.json, args.plot):
-        if path is not None:
-            writable_file(path)
+    if args.json is not None:
+        writable_file(args.json)
+    if args.plot is not None:
+        writable_image(args.plot)
     analysis.run(args.build_dir, args.samples, args.seed, args.json, args.plot, progress=not args.quiet)
     return 0
 
@@ -133,9 +145,10 @@ def _simulate(args) -> int:
 
 
 def _robustness(args) -> int:
-    for path in (args.json, args.plot):
-        if path is not None:
-            writable_file(path)
+    if args.json is not None:
+        writable_file(args.json)
+    if args.plot is not None:
+        writable_image(args.plot)
     bandwidths = robustness.log_range(args.bandwidth, "--bandwidth")
     scales = robustness.log_range(args.gain_scale, "--gain-scale")
     names = robustness.controller_list(args.controllers)

@@ -185,10 +185,15 @@ def _render(outdir: Path, templates: list[Template], info: QPSolver, qctx: dict)
     return info
 
 
+#: OSQP instances of one build: each is one more OSQP code generation and its static workspace (lwr7: 10.6 kB).
+MAX_INSTANCES = 64
+
+
 def check_instances(instances, backend: str = "osqp") -> None:
     """`--qp-instances`: a whole number >= 1; only the OSQP backend has generated instances."""
-    if isinstance(instances, bool) or not isinstance(instances, int) or instances < 1:
-        raise FndgenError(f"--qp-instances must be a whole number >= 1, got {instances!r}")
+    if isinstance(instances, bool) or not isinstance(instances, int) or not 1 <= instances <= MAX_INSTANCES:
+        raise FndgenError(f"--qp-instances must be a whole number in [1, {MAX_INSTANCES}], got {instances!r} (each "
+                          f"is an OSQP workspace generated as static data)")
     if backend != "osqp" and instances != 1:
         raise FndgenError(f"--qp-instances is for the OSQP backend; {backend} workspaces are caller-owned structs, "
                           "as many as the caller declares")

@@ -133,6 +133,10 @@ SYSTEM_HEADERS = frozenset("""assert complex ctype errno fenv float inttypes iso
 _C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
+#: Robot names name files `<name>_forward_dynamics_scaled.c` and symbols: well within the usual 255-byte file names.
+MAX_NAME = 64
+
+
 def c_identifier_problem(name: str) -> str | None:
     """Why `name` cannot name the generated C (file `<name>.h`, identifiers `<name>_...`), or None."""
     if not isinstance(name, str) or not _C_IDENTIFIER.match(name):
@@ -143,6 +147,8 @@ def c_identifier_problem(name: str) -> str | None:
         return f"{name!r} would emit {name}.h, which shadows the system header <{name.lower()}.h>"
     if name.startswith("_"):
         return f"{name!r} starts with an underscore (reserved for the C implementation at file scope)"
+    if len(name) > MAX_NAME:
+        return f"'{name[:20]}...' has {len(name)} characters, more than {MAX_NAME} (it names every file and symbol)"
     return None
 
 

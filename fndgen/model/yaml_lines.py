@@ -43,9 +43,14 @@ LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _cons
 def read(path: Path, what: str):
     """The YAML document of `path` (mappings as `Map`); `what` names the file in the read error."""
     try:
-        text = Path(path).read_text()
+        data = Path(path).read_bytes()
     except OSError as e:
         raise FndgenError(f"{path}: cannot read {what} ({e.strerror})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise FndgenError(f"{path}:{line}: {what} is not UTF-8 text (byte 0x{data[e.start]:02x})") from None
     loader = LineLoader(text)
     loader.name = str(path)
     try:

@@ -11,6 +11,7 @@ import numpy as np
 
 from fndgen.codegen.closed_loop import MAX_DELAY, layout, library
 from fndgen.errors import FndgenError
+from fndgen.progress import check_memory
 from fndgen.runtime import binding
 from fndgen.runtime.controller import Controller
 from fndgen.status import LOOP_REASONS, LOOP_STATES
@@ -71,18 +72,6 @@ MAX_STEPS = 10_000_000
 MAX_SUBSTEPS = 1000
 
 
-def _check_memory(size: int, what: str) -> None:
-    """Refuse to allocate `size` bytes that exceed half of the memory available now."""
-    try:
-        with open("/proc/meminfo") as f:
-            avail = next(int(line.split()[1]) * 1024 for line in f if line.startswith("MemAvailable:"))
-    except (OSError, StopIteration):
-        return
-    if size > avail // 2:
-        raise FndgenError(f"closed loop: {what} need {size / 2**30:.1f} GiB, more than half of the "
-                          f"{avail / 2**30:.1f} GiB available; run fewer runs or steps at a time")
-
-
 class ClosedLoop:
     """The compiled batch loop of one build folder."""
 
@@ -110,7 +99,7 @@ class ClosedLoop:
             raise FndgenError(f"closed loop: parameter rows must have {self.param_size} values, got {params.shape[1]}")
         rows = self._check_rows(params) + 1
         if trajectory:
-            _check_memory(runs * rows * 3 * self.n * 8, "the trajectories")
+            check_memory(runs * rows * 3 * self.n * 8, "closed loop: the trajectories", "run fewer runs or steps at a time")
         if noise is not None:
             noise = np.ascontiguousarray(noise, dtype=float)
             if noise.shape != (runs, rows, 2, self.n):

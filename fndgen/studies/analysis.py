@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from fndgen.progress import check_memory
 from fndgen.controllers import LABELS, TABLE_I as CONTROLLERS
 from fndgen.runtime.controller import Controller
 from fndgen.studies.presentation import pyplot
@@ -49,11 +50,18 @@ def _element_statistics(abs_S: np.ndarray, counts: list[int]):
     return out
 
 
+def check_samples(samples: int, n: int) -> None:
+    """Refuse a Sim #3 whose configurations and scaling matrices cannot fit in memory."""
+    check_memory(samples * (n + len(CONTROLLERS) * n * n) * 8 * 2, f"Sim #3 with {samples} samples",
+                 "give fewer --samples")
+
+
 def scaling_sweep(ctrl: Controller, samples: int = 100_000, seed: int = 0, thresholds=None,
                   progress: bool = True, q_ref=None) -> dict:
     """Fig. 11 data. Inverse dynamics #2 freezes Ω_d at `q_ref` (default: the build's q0)."""
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples <= 0:
         raise ValueError(f"samples must be a positive integer, got {samples!r}")
+    check_samples(samples, ctrl.n)
     thresholds = list(DEFAULT_THRESHOLDS if thresholds is None else thresholds)
     n = ctrl.n
     # a continuous joint (lower/upper null) is sampled over one turn

@@ -14,13 +14,14 @@ from pathlib import Path
 import numpy as np
 
 from fndgen.model import robot_data
+from fndgen.model import spec as robot_spec
 from fndgen.sim import scenario
 from fndgen.sim import loop as sim
 from fndgen.controllers import LABELS, TABLE_I as ORDER
 from fndgen.errors import FndgenError
 from fndgen.studies.metrics import settling_times
 from fndgen.studies.presentation import cell, ordered, pyplot, short, stacked
-from fndgen.studies.analysis import plot_scaling, scaling_sweep
+from fndgen.studies.analysis import check_samples, plot_scaling, scaling_sweep
 from fndgen.pipeline.assemble import build
 from fndgen.codegen.templating import Templates
 from fndgen.runtime.controller import Controller
@@ -257,6 +258,7 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     for p in (urdf, tasks, scenarios / "sim1_tracking.yaml", scenarios / "sim2_regulation.yaml"):
         if not p.is_file():
             raise FndgenError(f"{p}: not found (fndgen paper needs the planar6 robot and its scenarios)")
+    check_samples(samples, len(robot_spec.load(urdf, tasks).joint_names))
     if progress is None:
         progress = sys.stderr.isatty()
 

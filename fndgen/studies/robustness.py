@@ -31,6 +31,8 @@ from fndgen.codegen import closed_loop as cl_emit
 from fndgen.sim import batch as cl
 from fndgen import controllers
 from fndgen.errors import FndgenError
+from fndgen.progress import check_memory
+from fndgen.runtime.batch import MAX_STEPS
 from fndgen.sim.scenario import Actuation, EStop, ModelError, Scenario, TorqueLoop, resolve
 from fndgen.studies.presentation import pyplot
 
@@ -106,10 +108,29 @@ def base_scenario(sc: Scenario, duration: float | None, model_error: float | Non
     if sc.hold != "zoh":
         raise FndgenError(f"{sc.where}: the stability map samples the law (hold: zoh), not hold: {sc.hold}")
     if duration is not None:
-        if not (duration > 0 and math.isfinite(duration)):
-            raise FndgenError(f"--duration must be positive, got {duration}")
+        if not (math.isfinite(duration) and duration >= sc.control_period):
+            raise FndgenError(f"--duration must be at least one control period ({sc.control_period:g} s), got {duration}")
+        if duration / sc.control_period > MAX_STEPS:
+            raise FndgenError(f"--duration {duration:g} s is {duration / sc.control_period:.3g} control periods; a run "
+                              f"has at most {MAX_STEPS:.0e}")
         changes["duration"] = duration
     return sc.with_(**changes), dropped, kind, damping
+
+
+#: RK4 steps a map may take in all: about a CPU day for upper17 at its 19 µs per step (docs/robustness.md).
+MAX_RK4_STEPS = 5e9
+
+
+def _check_size(ctrl, sc: Scenario, total: int) -> None:
+    """Refuse a map whose rows cannot fit in memory or whose RK4 steps exceed MAX_RK4_STEPS, before any row is made."""
+    lay = cl_emit.layout(ctrl.n, len(ctrl.task_names))
+    what = f"the map's {total} closed loops"
+    fix = "use fewer grid points, controllers, delays or --runs-per-cell"
+    check_memory(total * (lay["P_SIZE"][0] + lay["S_SIZE"][0]) * 8 * 2, what, fix)
+    steps = total * round(sc.duration / sc.control_period) * sc.substeps
+    if steps > MAX_RK4_STEPS:
+        raise FndgenError(f"{what} of {sc.duration:g} s take {steps:.3g} RK4 steps, more than the {MAX_RK4_STEPS:.0e} "
+                          f"a map may take; {fix}, or a shorter --duration")
 
 
 def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: int = 20, seed: int = 0,
@@ -123,6 +144,7 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
         raise FndgenError(f"--initial-spread must be non-negative, got {spread}")
     base, dropped, kind, damping = base_scenario(sc, duration, model_error)
     gain_scales = with_nominal(np.asarray(gain_scales, float))
+    _check_size(ctrl, base, len(names) * len(delay_list) * len(bandwidths) * len(gain_scales) * runs)
     st0 = resolve(ctrl, base)
     draws = [np.random.default_rng([seed, r]) for r in range(runs)]
     offsets = [g.uniform(-spread, spread, ctrl.n) for g in draws]

@@ -218,6 +218,16 @@ def test_bad_build_folders(command, case, capsys, broken_builds, tmp_path):
     (["robustness", "B"], ["--scenario"]),
     (["robustness", "B", "--scenario", "missing.yaml"], ["missing.yaml", "cannot read scenario"]),
     (["robustness", "B", "--scenario", "S", "--runs-per-cell", "0"], ["--runs-per-cell", "positive integer"]),
+    (["build", "U", "T", "--qp-instances", "100000"], ["--qp-instances", "[1, 64]", "100000"]),
+    (["scaling", "B", "--samples", "1000000000", "-q"], ["Sim #3 with 1000000000 samples", "GiB"]),
+    (["paper", "-o", "B", "--samples", "1000000000", "-q"], ["Sim #3 with 1000000000 samples", "GiB"]),
+    (["scaling", "B", "--samples", "10", "--plot", "x.xyz"], ["x.xyz", "unknown image format '.xyz'"]),
+    (["robustness", "B", "--scenario", "S", "--plot", "x.xyz"], ["x.xyz", "unknown image format '.xyz'"]),
+    (["robustness", "B", "--scenario", "S", "--duration", "0.0001"], ["--duration", "one control period"]),
+    (["robustness", "B", "--scenario", "S", "--duration", "1e9"], ["--duration", "at most 1e+07"]),
+    (["robustness", "B", "--scenario", "S", "--duration", "nan"], ["--duration", "one control period"]),
+    (["robustness", "B", "--scenario", "S", "--bandwidth", "5:500:1000", "--gain-scale", "0.25:4:1000"],
+     ["the map's", "closed loops", "GiB"]),
 ])
 def test_bad_arguments(args, fragments, capsys, previous_build):
     subst = {"B": previous_build, "U": URDF, "T": TASKS, "S": ROOT / "robots/planar6/scenarios/sim2_regulation.yaml"}

@@ -6,6 +6,8 @@ Errors are one-line `FndgenError`s with file:line; task and joint names are chec
 
 from __future__ import annotations
 
+import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -14,9 +16,12 @@ from fndgen import controllers
 from fndgen.errors import FndgenError
 from fndgen.model.yaml_lines import Where
 from fndgen.model.yaml_values import is_positive, number
+from fndgen.runtime.batch import MAX_STEPS, MAX_SUBSTEPS
 from fndgen.sim.scenario.schema import (HOLDS, LOOP_TYPES, MUJOCO_INTEGRATORS, PLANTS, PROFILES, Actuation,
                                         Disturbance, EStop, Friction, JointTorque, ModelError, Noise, ObserverSpec,
                                         Profile, TaskTerm, TorqueLoop, Wrench)
+
+_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}")
 
 
 class _Parser:
@@ -44,6 +49,14 @@ class _Parser:
             self.fail(v, unknown[0], f"unknown {what} key(s) {', '.join(map(str, unknown))} "
                                      f"(known: {', '.join(sorted(allowed))})")
         return v
+
+    def name(self, doc) -> str:
+        """The scenario's name, used in output file names: letters, digits, '_', '-', '.', not starting with '.'."""
+        name = str(doc.get("name") or (self.path.stem if self.path else "scenario"))
+        if not _NAME.fullmatch(name):
+            self.fail(doc, "name", f"name {name!r} must be 1-100 letters, digits, '_', '-' or '.' (not first): it "
+                                   f"names output files")
+        return name
 
     def num(self, v, what, doc=None, key=None):
         x = number(v, deg=True)
@@ -104,10 +117,16 @@ class _Parser:
         duration = self.num(doc["duration"], "duration", doc, "duration")
         dt = self.num(doc.get("control_period", 1e-3), "control_period", doc, "control_period")
         sub = doc.get("substeps", 4)
-        if isinstance(sub, bool) or not isinstance(sub, int) or sub < 1:
-            self.fail(doc, "substeps", f"substeps must be a positive integer, got {sub!r}")
-        if duration <= 0 or dt <= 0:
-            self.fail(doc, "duration", "duration and control_period must be positive")
+        if isinstance(sub, bool) or not isinstance(sub, int) or not 1 <= sub <= MAX_SUBSTEPS:
+            self.fail(doc, "substeps", f"substeps must be a whole number in [1, {MAX_SUBSTEPS}], got {sub!r}")
+        if not (math.isfinite(duration) and math.isfinite(dt) and duration > 0 and dt > 0):
+            self.fail(doc, "duration", "duration and control_period must be finite and positive")
+        if duration < dt:
+            self.fail(doc, "duration", f"duration {duration:g} s is shorter than one control period ({dt:g} s): "
+                                       f"no step would run")
+        if duration / dt > MAX_STEPS:
+            self.fail(doc, "duration", f"duration {duration:g} s is {duration / dt:.3g} control periods; a run has at "
+                                       f"most {MAX_STEPS:.0e}")
         wrap_angles = doc.get("wrap_angles", True)
         if not isinstance(wrap_angles, bool):
             self.fail(doc, "wrap_angles", "wrap_angles must be true or false")
@@ -118,7 +137,7 @@ class _Parser:
         ref = self.reference(doc)
         tau_min, tau_max = self.torque_limits(doc)
         sc = dict(
-            name=str(doc.get("name") or (self.path.stem if self.path else "scenario")), duration=duration,
+            name=self.name(doc), duration=duration,
             control_period=dt, substeps=sub,
             urdf=self.base / robot["urdf"] if robot.get("urdf") else None,
             tasks=self.base / robot["tasks"] if robot.get("tasks") else None,
