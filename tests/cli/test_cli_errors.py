@@ -236,7 +236,7 @@ def test_bad_arguments(args, fragments, capsys, previous_build):
 
 @pytest.mark.parametrize("option", ["--json", "--plot"])
 def test_scaling_outputs_that_cannot_be_written_fail_before_the_sweep(option, capsys, previous_build, tmp_path):
-    keep = _write(tmp_path / "keep.json", "keep me")
+    keep = _write(tmp_path / ("keep.json" if option == "--json" else "keep.png"), "keep me")
     for target, fragment in ((tmp_path, "is a folder"), (tmp_path / "nowhere" / "x.out", "does not exist"),
                              (Path("/proc/fndgen-x.out"), "not writable")):
         main_error(capsys, "scaling", previous_build, "--samples", 10, option, target, "-q", fragments=[fragment])
