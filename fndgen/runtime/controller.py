@@ -22,6 +22,19 @@ from fndgen.runtime import qp
 from fndgen.runtime.binding import EntryPoint, library_path, library_problem
 from fndgen.runtime.observer import Observer
 
+def _check_gain(label: str, G: np.ndarray) -> None:
+    """A gain the storage function (30) can use: finite, symmetric, positive semi-definite (the C entry points take
+    any matrix, at the caller's risk: checking costs an eigen-decomposition per call)."""
+    if not np.all(np.isfinite(G)):
+        raise ValueError(f"{label} must be finite")
+    scale = max(1.0, float(np.abs(G).max()))
+    if np.abs(G - G.T).max() > 1e-12 * scale:
+        raise ValueError(f"{label} must be symmetric (max |{label} - {label}^T| = {np.abs(G - G.T).max():.3g})")
+    lowest = float(np.linalg.eigvalsh(G).min())
+    if lowest < -1e-12 * scale:
+        raise ValueError(f"{label} must be positive semi-definite (smallest eigenvalue {lowest:.3g})")
+
+
 class Controller:
     """The generated controllers of one build folder, run through the compiled C."""
 
@@ -70,6 +83,8 @@ class Controller:
                 raise ValueError(f"{label} must have shape ({self.n}, {self.n}), got {G.shape}")
             if np.any(G[self._off_block] != 0):
                 raise ValueError(f"{label} must be block-diagonal per task (26)-(27); off-block entries are nonzero")
+            if G is not G0:
+                _check_gain(label, G)
             gains.append(G)
         return tuple(gains)
 

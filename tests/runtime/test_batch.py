@@ -53,3 +53,22 @@ def test_trajectories_that_cannot_fit_are_refused(loop, row):
     big[cl_emit.layout(loop.n, loop.nt)["P_STEPS"][0]] = 10_000_000
     with pytest.raises(FndgenError, match="GiB"):
         loop.raw(np.stack([big] * 200), trajectory=True)
+
+
+@pytest.mark.parametrize("change, fragment", [(lambda K: np.where(K != 0, np.nan, 0.0), "finite"), (lambda K: K - 2 * np.diag(np.diag(K)),
+                                               "positive semi-definite")])
+def test_runtime_gains_are_checked(controller, change, fragment):
+    ctrl = controller("planar6")
+    q, z = np.array(ctrl.manifest.q0), np.zeros(ctrl.n)
+    x = ctrl.tasks(q, z)[0]
+    with pytest.raises(ValueError, match=fragment):
+        ctrl.fnd(q, z, x, z, z, K=change(ctrl.K0))
+
+
+def test_runtime_gains_must_be_symmetric(controller):
+    ctrl = controller("planar6")
+    q, z = np.array(ctrl.manifest.q0), np.zeros(ctrl.n)
+    K = ctrl.K0.copy()
+    K[0, 1] += 1.0
+    with pytest.raises(ValueError, match="symmetric"):
+        ctrl.fnd(q, z, ctrl.tasks(q, z)[0], z, z, K=K)
