@@ -4,7 +4,8 @@ Nothing here uses casadi or fndgen's symbolic path: frame Jacobians come from Pi
 Euler-rate mapping, Ω from (15) with numpy inverses, the laws term by term. A continuous joint's
 angle q_i enters Pinocchio as (cos q_i, sin q_i). J̇ of the relative and euler_zyx tasks comes from
 Richardson-extrapolated central differences of J along q̇, the centre of mass from Pinocchio's
-`jacobianCenterOfMass` and `centerOfMass` (its acceleration at q̈ = 0 is J̇q̇).
+`jacobianCenterOfMass` and `centerOfMass` (its acceleration at q̈ = 0 is J̇q̇). The tasks file's `armature`
+is set as Pinocchio's `model.armature`.
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ class Reference:
             full = pin.buildReducedModel(full, [full.getJointId(j) for j in locked], q_ref)
         self.model = full
         self.model.gravity.linear = np.array(doc.get("gravity", [0, 0, -9.81]), float)
+        self.model.armature = self._armature(doc.get("armature", 0.0), list(full.names)[1:], full.armature)
         self.data, self.fd_data = self.model.createData(), self.model.createData()
         self.n = self.model.nv
         joints = [self.model.joints[i] for i in range(1, self.model.njoints)]
@@ -83,6 +85,17 @@ class Reference:
                 if key in t:
                     a = np.asarray(t[key], float)
                     G[s, s] = a * np.eye(m) if a.ndim == 0 else (np.diag(a) if a.ndim == 1 else a)
+
+    @staticmethod
+    def _armature(raw, names, parsed):
+        """Rotor inertia per joint (added by crba to M's diagonal, used by aba): one value, a list in joint
+        order or {joint: value} over the parser's `parsed` values."""
+        if isinstance(raw, dict):
+            out = np.array(parsed, float)
+            for j, v in raw.items():
+                out[names.index(j)] = float(v)
+            return out
+        return np.broadcast_to(np.asarray(raw, float), (len(names),)).copy()
 
     @staticmethod
     def _dim(t):

@@ -105,10 +105,11 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
         name=spec.name,
         dof=spec.dof,
         joints=[{"name": j, "type": ty, "unit": u, "lower": None if c else lo, "upper": None if c else hi,
-                 "effort": ef, "velocity": ve}
-                for j, ty, c, u, lo, hi, ef, ve in zip(spec.joint_names, spec.joint_types, spec.continuous,
-                                                       joint_units, spec.lower.tolist(), spec.upper.tolist(),
-                                                       spec.effort.tolist(), spec.velocity.tolist())],
+                 "effort": ef, "velocity": ve, "armature": a}
+                for j, ty, c, u, lo, hi, ef, ve, a in zip(spec.joint_names, spec.joint_types, spec.continuous,
+                                                          joint_units, spec.lower.tolist(), spec.upper.tolist(),
+                                                          spec.effort.tolist(), spec.velocity.tolist(),
+                                                          spec.armature.tolist())],
         locked_joints=spec.locked_joints,
         gravity=spec.gravity.tolist(),
         q0=spec.q0.tolist(),

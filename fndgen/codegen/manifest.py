@@ -74,7 +74,8 @@ REQUIRED = ("name", "dof", "library", "sources", "entry_points", "default_gains"
 
 @dataclass(frozen=True, kw_only=True)
 class Manifest:
-    """joints and tasks are the JSON records of the file (one dict per joint / task)."""
+    """joints and tasks are the JSON records of the file (one dict per joint / task); a joint's `armature`
+    is the rotor inertia the build put on M's diagonal (absent in manifests of earlier versions: 0)."""
     generator: str = GENERATOR
     name: str
     dof: int
@@ -143,7 +144,8 @@ class Manifest:
     # ------------------------------------------------------------------------------------ reads
     def computed_build_id(self) -> str:
         """16 hex digits of a SHA-256 over what ties the library to this manifest: the input hashes, the fndgen
-        version and the entry-point table (C names, port names and shapes, work sizes; the observer's too).
+        version, the entry-point table (C names, port names and shapes, work sizes; the observer's too) and
+        the joints' armature.
         The build compiles it into the library as `<name>_build_id()` and stores it as `build_id`."""
         ports = lambda ps: [[p.name, p.shape] for p in ps]  # noqa: E731
         observer = {k: v for k, v in (self.observer or {}).items() if k != "status_codes"}
@@ -151,6 +153,8 @@ class Manifest:
                  "entry_points": [[e.name, e.c_name, ports(e.inputs), ports(e.outputs), e.work, e.batch, e.guarded]
                                   for e in self.entry_points],
                  "observer": observer}
+        if any("armature" in j for j in self.joints):     # the dynamics compiled in (earlier manifests: none)
+            table["armature"] = self.armature().tolist()
         text = json.dumps(table, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -163,6 +167,10 @@ class Manifest:
     def gains(self) -> tuple[np.ndarray, np.ndarray]:
         """Default (K, D) of the tasks file, n x n."""
         return np.array(self.default_gains["K"], float), np.array(self.default_gains["D"], float)
+
+    def armature(self) -> np.ndarray:
+        """Per joint the rotor inertia in the build's M (kg m² or kg; 0 where the manifest has none)."""
+        return np.array([j.get("armature", 0.0) for j in self.joints], float)
 
     def joint_limits(self, key: str, absent: float) -> np.ndarray:
         """Per joint `lower`, `upper`, `effort` or `velocity`, `absent` where the URDF gives none."""

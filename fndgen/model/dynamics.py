@@ -5,9 +5,10 @@ The C++ bridge (`fndgen/bridge`, compiled once by `bridge_build`) evaluates Pino
 `computeGeneralizedGravity`, `aba` (also with symbolic body-inertia factors), `centerOfMass`, the frame
 Jacobians with their time variation (`computeJointJacobiansTimeVariation`,
 `getFrameJacobian[TimeVariation]`, LOCAL_WORLD_ALIGNED) and the centroidal map with its time variation
-(J_com, J̇_com) on SX and saves them as casadi Functions of Pinocchio's configuration. This module runs it and exposes the results as SX expressions in one
-angle or position per joint, q ∈ ℝⁿ, and dq: a continuous joint's angle enters Pinocchio as
-(cos q_i, sin q_i), inside the same graph.
+(J_com, J̇_com) on SX and saves them as casadi Functions of Pinocchio's configuration, with the spec's rotor
+inertia on the joints (model.armature: crba adds it to the diagonal of M, aba includes it). This module runs it
+and exposes the results as SX expressions in one angle or position per joint, q ∈ ℝⁿ, and dq: a continuous
+joint's angle enters Pinocchio as (cos q_i, sin q_i), inside the same graph.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def _run_bridge(spec: RobotSpec, outdir: Path) -> None:
     for name, value in spec.locked_joints.items():
         args += [name, repr(float(value))]
     args += [str(len(spec.frames)), *spec.frames]
-    args += ["0"]
+    args += [str(spec.dof), *(repr(float(a)) for a in spec.armature)]
     proc = subprocess.run(args, capture_output=True, text=True)
     if proc.returncode != 0:
         raise FndgenError(f"{spec.urdf_path}: the Pinocchio bridge failed: {proc.stderr.strip()}")

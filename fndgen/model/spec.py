@@ -40,6 +40,12 @@ class RobotSpec:
     q0: np.ndarray
     tasks: list[Task]
     frames: list[str] = field(default_factory=list)
+    #: rotor inertia per joint on the diagonal of M (1) (model joint order; None: zeros)
+    armature: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.armature is None:
+            self.armature = np.zeros(len(self.joint_names))
 
     @property
     def dof(self) -> int:
@@ -93,8 +99,9 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
     joints = urdf.joints(model, urdf_path)
     tasks, frames = tasks_file.tasks(tasks_path, doc, model, joints, locked)
     q0 = tasks_file.q0(tasks_path, doc, joints)
+    armature = tasks_file.armature(tasks_path, doc, joints, locked, np.asarray(model.armature, float))
     return RobotSpec(
         name=name, urdf_path=urdf_path, tasks_path=tasks_path, gravity=gravity, locked_joints=locked_joints,
         joint_names=joints.names, joint_types=joints.types, lower=joints.lower, upper=joints.upper,
-        effort=joints.effort, velocity=joints.velocity, q0=q0, tasks=tasks, frames=frames,
+        effort=joints.effort, velocity=joints.velocity, q0=q0, tasks=tasks, frames=frames, armature=armature,
     )

@@ -1,5 +1,5 @@
-"""The tasks file (YAML): the robot's name, gravity, locked joints, q0 and the tasks x_i = f_i(q) with their
-default gains K_ii, D_ii (Section II-B; (26)-(27)).
+"""The tasks file (YAML): the robot's name, gravity, locked joints, q0, the joints' rotor inertia (armature)
+and the tasks x_i = f_i(q) with their default gains K_ii, D_ii (Section II-B; (26)-(27)).
 
 Every problem raises `FndgenError` with a one-line message naming the file and line.
 """
@@ -16,7 +16,7 @@ import numpy as np
 from fndgen.errors import FndgenError
 from fndgen.model import urdf, yaml_lines
 from fndgen.model.yaml_lines import Map, Where
-from fndgen.model.yaml_values import gain, is_positive, number, numbers
+from fndgen.model.yaml_values import gain, is_positive, joint_values, number, numbers, per_joint
 
 AXES = ("x", "y", "z")
 EULER = ("euler_xyz", "euler_zyx")
@@ -25,7 +25,7 @@ TASK_TYPES = ("position", "orientation", "relative_position", "relative_orientat
 FRAME_TASKS = ("position", "orientation", "relative_position", "relative_orientation")
 ORIENTATION_TASKS = ("orientation", "relative_orientation")
 EXPRESSED_IN = ("relative_to", "world")
-TOP_KEYS = {"name", "gravity", "locked_joints", "q0", "tasks", "description"}
+TOP_KEYS = {"name", "gravity", "locked_joints", "q0", "armature", "tasks", "description"}
 _TASK_KEYS = {
     "position": {"frame", "axes"},
     "orientation": {"frame", "coordinates"},
@@ -151,6 +151,21 @@ def q0(path: Path, doc: Map, joints: urdf.Joints) -> np.ndarray:
         if not lo - 1e-12 <= v <= hi + 1e-12:
             at.fail(doc, "q0", f"q0[{i}] = {v} for joint '{joints.names[i]}' is outside its limits [{lo}, {hi}]")
     return q
+
+
+def armature(path: Path, doc: Map, joints: urdf.Joints, locked, parsed: np.ndarray) -> np.ndarray:
+    """The rotor inertia reflected to each joint, added to the diagonal of M in (1) (kg m² revolute, kg
+    prismatic): `armature:` of the file (one number, a list in joint order or a mapping joint -> value over
+    some joints), else `parsed`, the model file's (an MJCF joint's armature, 0 in a URDF)."""
+    if "armature" not in doc:
+        return np.array(parsed, float)
+    at, raw = Where(path), doc["armature"]
+
+    def fail(key, message):
+        at.fail(raw if key is not None else doc, key if key is not None else "armature", message)
+
+    values = joint_values(raw, "armature", fail)
+    return per_joint(values, joints.names, parsed, "armature", fail, locked)
 
 
 # ----------------------------------------------------------------------------- the tasks

@@ -84,3 +84,47 @@ def gain(raw, dim: int, what: str, fail) -> np.ndarray:
     if eig.min() <= 0:
         fail(f"{what} is not symmetric positive definite (smallest eigenvalue {eig.min():.3g})")
     return m
+
+
+def joint_values(raw, what: str, fail):
+    """A per-joint value as written, each entry finite and >= 0: one number (every joint), a list (one per
+    joint, in the model's joint order) or a mapping joint -> number. `fail(key, message)` raises at the
+    mapping's `key` (None: at the value itself). The result is a float, a 1-D array or a dict."""
+    if isinstance(raw, dict):
+        out = {}
+        for joint, v in raw.items():
+            x = number(v)
+            if x is None or not is_positive(x, allow_zero=True):
+                fail(joint, f"{what}.{joint} must be a finite number >= 0, got {v!r}")
+            out[str(joint)] = x
+        return out
+    a = numbers(raw) if isinstance(raw, list) else None
+    x = number(raw)
+    if x is None and (a is None or a.ndim != 1):
+        fail(None, f"{what} must be a number, a list of one number per joint or a mapping joint: number, "
+                   f"got {raw!r}")
+    if not np.all([is_positive(v, allow_zero=True) for v in np.atleast_1d(a if x is None else x)]):
+        fail(None, f"{what} must be finite and >= 0, got {raw!r}")
+    return a if x is None else x
+
+
+def per_joint(values, names: list[str], base: np.ndarray, what: str, fail, locked=()) -> np.ndarray:
+    """`joint_values`' result for the joints `names`: a number for every joint, a list of len(names) values,
+    or a mapping over some of them whose other joints keep `base`; a joint of `locked` or not in `names` is
+    refused. `fail(key, message)` as in `joint_values`."""
+    if isinstance(values, dict):
+        out = np.array(base, float)
+        for joint, v in values.items():
+            if joint in locked:
+                fail(joint, f"{what}: joint '{joint}' is locked (a locked joint has no {what})")
+            if joint not in names:
+                fail(joint, f"{what}: unknown joint {joint!r} (joints: {', '.join(names)})")
+            out[names.index(joint)] = v
+        return out
+    a = np.asarray(values, float)
+    if a.ndim == 0:
+        return np.full(len(names), float(a))
+    if a.shape != (len(names),):
+        fail(None, f"{what} has {a.size} values; give one per joint ({len(names)}: {', '.join(names)}), "
+                   f"one number for all or a mapping joint: number")
+    return a

@@ -1,9 +1,9 @@
 """`fndgen check`: what a build would do with a robot and its tasks, without generating C.
 
-The spec and the symbolic model come from the same `assemble.prepare` a build runs, then everything
-is evaluated numerically at q0: σ_min(J(q0)) (Assumption 4), the natural inertias Ω_ii(q0) (15), (19)
-and the modes of each closed-loop block Ω_ii x̃̈ + D_ii x̃̇ + K_ii x̃ = 0 ((28) at rest, μ_d = 0), with
-D_ii = ζ(Ω_ii^½K_ii^½ + K_ii^½Ω_ii^½) for a task damped by ratio (the FND law's D at q0).
+The spec and the symbolic model come from the same `assemble.prepare` a build runs (M with the joints'
+armature), then everything is evaluated numerically at q0: σ_min(J(q0)) (Assumption 4), the natural inertias
+Ω_ii(q0) (15), (19) and the modes of each closed-loop block Ω_ii x̃̈ + D_ii x̃̇ + K_ii x̃ = 0 ((28) at rest,
+μ_d = 0), with D_ii = ζ(Ω_ii^½K_ii^½ + K_ii^½Ω_ii^½) for a task damped by ratio (the FND law's D at q0).
 Where J(q0) cannot be used (an Euler pitch at ±π/2, entries not finite) the report says so and
 looks for a nearby configuration instead.
 """
@@ -140,7 +140,8 @@ def _joints(spec, q0: np.ndarray, warnings: list[str]) -> list[dict]:
         joints.append({"index": i, "name": name, "type": kind,
                        "lower": float(spec.lower[i]) if bounded else None,
                        "upper": float(spec.upper[i]) if bounded else None,
-                       "effort": float(spec.effort[i]), "velocity": float(spec.velocity[i]), "q0": float(q0[i])})
+                       "effort": float(spec.effort[i]), "velocity": float(spec.velocity[i]),
+                       "armature": float(spec.armature[i]), "q0": float(q0[i])})
         if bounded:
             margin = LIMIT_MARGIN * (spec.upper[i] - spec.lower[i])
             if min(q0[i] - spec.lower[i], spec.upper[i] - q0[i]) < margin:
@@ -280,14 +281,16 @@ def render(report: dict) -> str:
     """The human-readable form of `analyse`'s report."""
     r = report
     out = [f"{r['robot']}: {r['dof']} DOF from {r['urdf']}, tasks {r['tasks_file']}", "", "joints"]
-    rows = [["#", "name", "type", "lower", "upper", "effort", "velocity", "q0"]]
+    rows = [["#", "name", "type", "lower", "upper", "effort", "velocity", "armature", "q0"]]
     for j in r["joints"]:
         lim = ("none", "none") if j["lower"] is None else (f"{j['lower']:.4g}", f"{j['upper']:.4g}")
         rows.append([str(j["index"]), j["name"], j["type"], *lim, f"{j['effort']:.4g}", f"{j['velocity']:.4g}",
-                     f"{j['q0']:.4g}"])
+                     f"{j['armature']:.4g}", f"{j['q0']:.4g}"])
     out += _table(rows)
     if any(j["type"] == "continuous" for j in r["joints"]):
         out.append("  continuous joints have no position limits (one angle each, in rad)")
+    if any(j["armature"] for j in r["joints"]):
+        out.append("  armature: rotor inertia on M's diagonal (kg m^2 revolute, kg prismatic)")
     if r["locked_joints"]:
         out.append("  locked: " + ", ".join(f"{k} = {v:g}" for k, v in r["locked_joints"].items()))
     dims = " + ".join(str(t["dim"]) for t in r["tasks"])
