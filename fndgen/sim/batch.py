@@ -39,6 +39,7 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
         raise FndgenError(f"{where}: the C closed loop runs the Table I laws ({', '.join(LAWS)}), not {info.name}")
     unsupported = [what for what, present in (
         ("model_error.plant_urdf", sc.model_error is not None and sc.model_error.plant_urdf is not None),
+        ("model_error.armature", sc.model_error is not None and sc.model_error.armature is not None),
         ("disturbance", sc.disturbance is not None and (sc.disturbance.wrenches or sc.disturbance.joint_torques)),
         ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous"),
         (f"plant: {sc.plant}", sc.plant != "pinocchio")) if present]

@@ -17,7 +17,9 @@ import numpy as np
 import pytest
 import yaml
 
+from armature import armature_build, armature_files
 from conftest import ROBOTS, ROOT, robot_files
+from reference import Reference
 
 os.environ.setdefault("MUJOCO_GL", "egl")      # before mujoco is imported: its GL back end is chosen then
 mujoco = pytest.importorskip("mujoco", reason="the MuJoCo plant needs pip install 'fndgen[mujoco]'")
@@ -126,6 +128,38 @@ def test_scenario_plant_refuses_scaled_model_error(planar6):
     sc = scenario.Scenario.load(SIM2).with_(model_error=scenario.ModelError(None, 0.1, 0))
     with pytest.raises(FndgenError, match="model_error.scale"):
         mujoco_plant.scenario_plant(planar6, sc)
+
+
+def _with_armature(manifest, armature):
+    return dataclasses.replace(manifest, joints=[{**j, "armature": a} for j, a in zip(manifest.joints, armature)])
+
+
+@pytest.mark.parametrize("name", ["planar6", "lwr7"])
+def test_armature_is_the_builds_on_both_plants(controller, build_root, tmp_path, name):
+    """MuJoCo's M with dof_armature from the manifest is numeric Pinocchio's crba with model.armature
+    (tests/reference.py) and, for the planar6 build with that armature, the generated M; q̈ agree."""
+    urdf, tasks = armature_files(name, tmp_path)
+    ref = Reference(urdf, tasks)
+    manifest = _with_armature(controller(name).manifest, ref.model.armature)
+    mj, pp = mujoco_plant.MuJoCoPlant(urdf, manifest), plants.PinocchioPlant(urdf, manifest)
+    built = armature_build(name, build_root) if name == "planar6" else None
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        q, dq, tau = rng.uniform(-1, 1, ref.n), rng.uniform(-2, 2, ref.n), rng.uniform(-5, 5, ref.n)
+        M = ref.dynamics(q, dq)[0]
+        scale = max(1.0, np.max(np.abs(M)))
+        for got in [mj.mass_matrix(q), pp.mass_matrix(q)] + ([built.dynamics(q, dq)[0]] if built else []):
+            np.testing.assert_allclose(got, M, rtol=0, atol=DYN_TOL * scale)
+        ddq = ref.aba(q, dq, tau)
+        for got in (mj.accel(q, dq, tau), pp.accel(q, dq, tau)):
+            np.testing.assert_allclose(got, ddq, rtol=0, atol=DYN_TOL * max(1.0, np.max(np.abs(ddq))))
+    np.testing.assert_array_equal(mj.model.dof_armature[mj.vadr], ref.model.armature)
+
+
+def test_model_error_armature_on_the_mujoco_plant(planar6):
+    sc = scenario.Scenario.load(SIM2).with_(plant="mujoco", model_error=scenario.ModelError(armature={"j3": 0.4}))
+    p = mujoco_plant.scenario_plant(planar6, sc)
+    np.testing.assert_array_equal(p.model.dof_armature[p.vadr], [0, 0, 0.4, 0, 0, 0])
 
 
 def _stl(path, size=0.1):

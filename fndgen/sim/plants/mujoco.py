@@ -2,9 +2,9 @@
 
 Nothing here goes through Pinocchio, casadi or the generated C, so it cross-checks both the generated
 dynamics (M(q), C(q, q̇)q̇ + g(q) of (1)) and the Pinocchio plant of `fndgen.plant`. Joints are mapped
-by name to the controller's order; the base is fixed; gravity is the build's. What MuJoCo would add to
-the rigid body of (1) -- joint limits, contacts, damping and friction loss from the URDF, armature -- is
-switched off, so the two plants model the same system (docs/mujoco.md).
+by name to the controller's order; the base is fixed; gravity and the rotor inertia (dof_armature) are the
+build's. What MuJoCo would add to the rigid body of (1) -- joint limits, contacts, damping and friction
+loss from the URDF -- is switched off, so the two plants model the same system (docs/mujoco.md).
 
 `MuJoCoPlant` has the plant interface of `fndgen.plant` (`accel`, `rk4`, `mass_matrix`, `frame_id`,
 `frame_jacobian`); its `rk4` runs MuJoCo's own integrator (RK4 by default, or Euler / implicit) with
@@ -24,6 +24,7 @@ from fndgen.errors import FndgenError
 from fndgen.sim.plants.base import rk4
 from fndgen.sim.scenario import MUJOCO_INTEGRATORS
 from fndgen.sim.scenario import find_urdf
+from fndgen.sim.scenario.resolve import plant_armature
 
 #: Lower bound MuJoCo needs on each body's principal inertias (it refuses zero ones, e.g. planar6's point
 #: masses); each revolute joint of a chain of k bodies sees at most k times this in M(q).
@@ -92,9 +93,10 @@ def urdf_text(urdf, mesh_dir=None) -> str:
     return re.sub(r"(<robot\b[^>]*>)", lambda m: m.group(1) + COMPILER, text, count=1)
 
 
-def load_model(urdf, manifest, mesh_dir=None):
+def load_model(urdf, manifest, mesh_dir=None, armature=None):
     """MuJoCo model of `urdf` for the build `manifest`: joints checked against the build's by name, gravity
-    of the build, limits, contacts, armature, damping and friction loss off."""
+    of the build, rotor inertia `armature` (default: the build's); limits, contacts, damping and friction
+    loss off."""
     mujoco = _mujoco()
     urdf = Path(urdf)
     if not urdf.is_file():
@@ -122,6 +124,8 @@ def load_model(urdf, manifest, mesh_dir=None):
                 dis.mjDSBL_SPRING, dis.mjDSBL_DAMPER):
         model.opt.disableflags |= int(bit)
     model.dof_armature[:] = 0.0
+    model.dof_armature[[int(model.joint(name).dofadr[0]) for name in want]] = (
+        manifest.armature() if armature is None else armature)
     model.dof_damping[:] = 0.0
     model.dof_frictionloss[:] = 0.0
     model.jnt_stiffness[:] = 0.0
@@ -131,12 +135,12 @@ def load_model(urdf, manifest, mesh_dir=None):
 class MuJoCoPlant:
     """MuJoCo's rigid body of a URDF in the controller's joint order (plant interface of fndgen.plant)."""
 
-    def __init__(self, urdf, manifest, integrator: str = "rk4", mesh_dir=None, model=None):
+    def __init__(self, urdf, manifest, integrator: str = "rk4", mesh_dir=None, model=None, armature=None):
         self.mujoco = _mujoco()
         if integrator not in INTEGRATORS:
             raise FndgenError(f"unknown MuJoCo integrator {integrator!r} (known: {', '.join(INTEGRATORS)})")
         self.urdf = Path(urdf)
-        self.model = model if model is not None else load_model(urdf, manifest, mesh_dir)
+        self.model = model if model is not None else load_model(urdf, manifest, mesh_dir, armature)
         self.model.opt.integrator = int(getattr(self.mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}"))
         self.integrator = integrator
         self.data = self.mujoco.MjData(self.model)
@@ -205,12 +209,14 @@ class MuJoCoPlant:
 
 
 def scenario_plant(ctrl, sc, urdf=None, integrator: str | None = None, mesh_dir=None) -> MuJoCoPlant:
-    """The MuJoCo plant of scenario `sc`: its URDF (or model_error.plant_urdf), integrator `integrator`
-    (default the scenario's plant.integrator); per-body scaled model error is a Pinocchio-plant feature."""
+    """The MuJoCo plant of scenario `sc`: its URDF (or model_error.plant_urdf) with the build's armature (or
+    model_error.armature), integrator `integrator` (default the scenario's plant.integrator); per-body scaled
+    model error is a Pinocchio-plant feature."""
 
     me = sc.model_error
     if me is not None and me.plant_urdf is None and me.scale > 0:
         raise FndgenError(f"{sc.where}: model_error.scale perturbs the Pinocchio plant's bodies; with the MuJoCo "
                           f"plant give model_error.plant_urdf")
     path = me.plant_urdf if me is not None and me.plant_urdf is not None else find_urdf(sc, urdf)
-    return MuJoCoPlant(path, ctrl.manifest, integrator=integrator or sc.plant_integrator, mesh_dir=mesh_dir)
+    return MuJoCoPlant(path, ctrl.manifest, integrator=integrator or sc.plant_integrator, mesh_dir=mesh_dir,
+                       armature=plant_armature(ctrl.manifest, me, sc.where))

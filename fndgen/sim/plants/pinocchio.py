@@ -1,9 +1,10 @@
 """The simulated robot: numeric Pinocchio forward dynamics, independent of the generated C.
 
-`PinocchioPlant` is the rigid body of (1) from a URDF (`pin.aba`); joints that Pinocchio models with
-nq = 2, nv = 1 (URDF `continuous`, revolute-unbounded: (cos theta, sin theta)) are mapped from the angle
-theta, and the state is integrated in angles. Model error: `perturbed` scales each body's mass, centre of
-mass and I_com by factors `model_error_factors` draws; `build` is a scenario's rigid plant.
+`PinocchioPlant` is the rigid body of (1) from a URDF (`pin.aba`, with the build's rotor inertia
+as `model.armature`); joints that Pinocchio models with nq = 2, nv = 1 (URDF `continuous`, revolute-unbounded:
+(cos theta, sin theta)) are mapped from the angle theta, and the state is integrated in angles. Model error:
+`perturbed` scales each body's mass, centre of mass and I_com by factors `model_error_factors` draws; `build`
+is a scenario's rigid plant.
 """
 
 from __future__ import annotations
@@ -15,9 +16,10 @@ import numpy as np
 from fndgen.codegen.manifest import Manifest
 from fndgen.errors import FndgenError
 from fndgen.sim.plants.base import rk4
+from fndgen.sim.scenario.resolve import plant_armature
 
 
-def _load_model(urdf, manifest: Manifest):
+def _load_model(urdf, manifest: Manifest, armature: np.ndarray):
     import pinocchio as pin
 
     urdf = Path(urdf)
@@ -44,18 +46,22 @@ def _load_model(urdf, manifest: Manifest):
     if names != want or odd:
         raise FndgenError(f"{urdf}: joints {names} do not match the build's {want}" if names != want else
                           f"{urdf}: joints {odd} have more than one degree of freedom (only 1-DOF joints)")
+    model.armature = np.array(armature, float)
     return model
 
 
 class PinocchioPlant:
-    """Numeric Pinocchio rigid-body dynamics of a URDF in the controller's angle coordinates."""
+    """Numeric Pinocchio rigid-body dynamics of a URDF in the controller's angle coordinates, with rotor
+    inertia `armature` on the joints (default: the build's)."""
 
-    def __init__(self, urdf, manifest: Manifest, model=None):
+    def __init__(self, urdf, manifest: Manifest, model=None, armature=None):
         import pinocchio as pin
 
         self.pin = pin
         self.urdf = Path(urdf)
-        self.model = model if model is not None else _load_model(urdf, manifest)
+        if model is None:
+            model = _load_model(urdf, manifest, manifest.armature() if armature is None else armature)
+        self.model = model
         self.data = self.model.createData()
         self.n = self.model.nv
         self.joint_names = [self.model.names[i] for i in range(1, self.model.njoints)]
@@ -133,13 +139,15 @@ def perturbed(plant: PinocchioPlant, scale: float, seed: int, manifest: Manifest
 
 
 def build(urdf, manifest: Manifest, model_error=None, where: str = "") -> PinocchioPlant:
-    """The rigid plant of a scenario: the controller's URDF, or a model-error variant of it."""
+    """The rigid plant of a scenario: the controller's URDF, or a model-error variant of it; the rotor inertia
+    is the build's or model_error.armature (not scaled by model_error.scale)."""
+    armature = plant_armature(manifest, model_error, where)
     if model_error is not None and model_error.plant_urdf is not None:
         try:
-            return PinocchioPlant(model_error.plant_urdf, manifest)
+            return PinocchioPlant(model_error.plant_urdf, manifest, armature=armature)
         except FndgenError as e:
             raise FndgenError(f"{where}: model_error.plant_urdf: {e}") from None
-    plant = PinocchioPlant(urdf, manifest)
+    plant = PinocchioPlant(urdf, manifest, armature=armature)
     if model_error is not None and model_error.scale > 0:
         return perturbed(plant, model_error.scale, model_error.seed, manifest)
     return plant

@@ -13,7 +13,7 @@ import numpy as np
 from fndgen import controllers
 from fndgen.errors import FndgenError
 from fndgen.model.yaml_lines import Where
-from fndgen.model.yaml_values import is_positive, number
+from fndgen.model.yaml_values import is_positive, joint_values, number
 from fndgen.sim.scenario.schema import (HOLDS, LOOP_TYPES, MUJOCO_INTEGRATORS, PLANTS, PROFILES, Actuation,
                                         Disturbance, EStop, Friction, JointTorque, ModelError, Noise, ObserverSpec,
                                         Profile, TaskTerm, TorqueLoop, Wrench)
@@ -271,7 +271,7 @@ class _Parser:
                      self.seed(nz))
 
     def model_error(self, doc):
-        me = self.mapping(doc, "model_error", {"plant_urdf", "scale", "seed"}, "model_error")
+        me = self.mapping(doc, "model_error", {"plant_urdf", "scale", "seed", "armature"}, "model_error")
         if me is None:
             return None
         urdf = me.get("plant_urdf")
@@ -282,12 +282,18 @@ class _Parser:
         scale = self.positive(me, "scale", "model_error.scale", 0.0, allow_zero=True)
         if scale >= 1:
             self.fail(me, "scale", f"model_error.scale must be below 1 (factors in [1 - x, 1 + x]), got {scale}")
-        if urdf is None and "scale" not in me:
-            self.fail(me, None, "model_error needs plant_urdf or scale")
+        if urdf is None and "scale" not in me and "armature" not in me:
+            self.fail(me, None, "model_error needs plant_urdf, scale or armature")
         plant = self.base / urdf if urdf else None
         if plant is not None and not plant.is_file():
             self.fail(me, "plant_urdf", f"model_error.plant_urdf {plant} not found")
-        return ModelError(plant, scale, self.seed(me))
+        return ModelError(plant, scale, self.seed(me), self.armature(me) if "armature" in me else None)
+
+    def armature(self, me):
+        """model_error.armature as written (checked against the build's joints by resolve.plant_armature)."""
+        raw = me["armature"]
+        return joint_values(raw, "model_error.armature", lambda key, message: self.fail(
+            raw if key is not None else me, key if key is not None else "armature", message))
 
     def profile(self, doc, key, what):
         p = doc.get(key, "constant")

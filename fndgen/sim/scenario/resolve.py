@@ -9,7 +9,7 @@ import numpy as np
 
 from fndgen.codegen.manifest import Manifest
 from fndgen.errors import FndgenError
-from fndgen.model.yaml_values import gain
+from fndgen.model.yaml_values import gain, per_joint
 from fndgen.sim.scenario.schema import Term
 
 
@@ -156,6 +156,19 @@ def _plant_vectors(b: _Build, sc, st: Setup):
                       else e.velocity_scale * joint_limits(b.ctrl.manifest, "velocity"))
         st.tau_stop = (b.per_joint(e.torque, "emergency_stop.torque") if e.torque is not None
                        else e.torque_scale * st.effort)
+
+
+def plant_armature(manifest: Manifest, model_error, where: str) -> np.ndarray:
+    """The plant's rotor inertia per joint: model_error.armature for the build's joints (a mapping over some
+    joints keeps the build's on the others), else the build's."""
+    if model_error is None or model_error.armature is None:
+        return manifest.armature()
+
+    def fail(key, message):
+        raise FndgenError(f"{where}: {message}")
+
+    return per_joint(model_error.armature, [j["name"] for j in manifest.joints], manifest.armature(),
+                     "model_error.armature", fail)
 
 
 def resolve(ctrl, sc) -> Setup:

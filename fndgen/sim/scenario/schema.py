@@ -82,11 +82,13 @@ class Noise:
 @dataclass(frozen=True)
 class ModelError:
     """The plant from another URDF, or the controller's with per-body mass, centre of mass and rotational
-    inertia each scaled by a factor drawn uniformly in [1 - scale, 1 + scale] (seeded)."""
+    inertia each scaled by a factor drawn uniformly in [1 - scale, 1 + scale] (seeded); either with the
+    rotor inertia `armature` (one value, one per joint or {joint: value}; None: the build's)."""
 
     plant_urdf: Path | None = None
     scale: float = 0.0
     seed: int = 0
+    armature: float | np.ndarray | dict | None = None
 
 
 @dataclass(frozen=True)
