@@ -1,6 +1,11 @@
-"""Robots with rotor inertia for the tests: tasks-file copies with `armature:` and their builds."""
+"""Robots with rotor inertia for the tests: tasks-file copies with `armature:`, their builds, and MJCF files
+that MuJoCo writes from the shipped URDFs."""
 
+import re
 from pathlib import Path
+
+import numpy as np
+import yaml
 
 from conftest import robot_files
 
@@ -12,6 +17,11 @@ ARMATURE = {
     "panda": "0.1",
 }
 SHIPPED = ("planar6", "lwr7")
+
+#: The compiler options of the MJCF test files: fixed links stay bodies (frames such as `tcp`), inertias
+#: as written (planar6's point masses get MuJoCo's floor), no visual shapes.
+COMPILER = ('<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="false" '
+            'boundinertia="1e-14"/></mujoco>')
 
 
 def with_armature(tasks: Path, armature: str, to: Path) -> Path:
@@ -43,3 +53,32 @@ def armature_build(name: str, folder: Path):
                      **({} if name in SHIPPED else {"optimisation": "-O0"}))
         _built[name] = fndgen.load(out)
     return _built[name]
+
+
+def armature_by_joint(name: str, joints: list[str]) -> dict[str, float]:
+    """ARMATURE[name] as joint -> value."""
+    value = yaml.safe_load(ARMATURE[name])
+    if isinstance(value, dict):
+        return {j: float(value.get(j, 0.0)) for j in joints}
+    return dict(zip(joints, np.broadcast_to(np.asarray(value, float), (len(joints),)).tolist()))
+
+
+def write_mjcf(urdf: Path, armature: dict[str, float], to: Path) -> Path:
+    """MJCF of `urdf` as MuJoCo compiles it, with dof_armature set per joint, written by mj_saveLastXML."""
+    import mujoco
+
+    text = re.sub(r"(<robot\b[^>]*>)", lambda m: m.group(1) + COMPILER, urdf.read_text(), count=1)
+    model = mujoco.MjModel.from_xml_string(text)
+    for joint, a in armature.items():
+        model.dof_armature[model.joint(joint).dofadr[0]] = a
+    mujoco.mj_saveLastXML(str(to), model)
+    return to
+
+
+def mjcf_file(name: str, folder: Path) -> Path:
+    """The MJCF of shipped robot `name` with ARMATURE[name] on its joints, in `folder`."""
+    import pinocchio as pin
+
+    urdf = robot_files(name)[0]
+    joints = list(pin.buildModelFromUrdf(str(urdf)).names)[1:]
+    return write_mjcf(urdf, armature_by_joint(name, joints), folder / f"{name}.xml")

@@ -1,8 +1,9 @@
-"""Load and validate a robot (URDF) and its tasks (YAML) into a `RobotSpec`.
+"""Load and validate a robot (URDF or MJCF) and its tasks (YAML) into a `RobotSpec`.
 
 Every problem raises `FndgenError` with a one-line message naming the file (and line).
-Task semantics follow Section II-B of the paper: r tasks, dimensions m_i adding up to n. The URDF half is
-fndgen.model.urdf, the tasks-file half fndgen.model.tasks_file.
+Task semantics follow Section II-B of the paper: r tasks, dimensions m_i adding up to n. The robot half is
+fndgen.model.urdf (fndgen.model.mjcf reads an MJCF file into the same Pinocchio model), the tasks-file half
+fndgen.model.tasks_file.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fndgen.model import tasks_file, urdf
+from fndgen.model import mjcf, tasks_file, urdf
 from fndgen.model.tasks_file import (AXES, EULER, EXPRESSED_IN, FRAME_TASKS, ORIENTATION_COORDINATES,
                                      ORIENTATION_TASKS, TASK_TYPES, Task)
 from fndgen.model.yaml_values import gain_block
@@ -88,12 +89,22 @@ class RobotSpec:
         }
 
 
+def _read_model(path: Path):
+    """The Pinocchio model of the robot file (URDF, or MJCF for a .xml file) and the robot's name in it."""
+    if mjcf.is_mjcf(path):
+        model, name = mjcf.read(path)
+        return model, name or path.stem
+    model, root = urdf.read(path)
+    return model, root.get("name", path.stem)
+
+
 def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
-    """Parse and validate both inputs; the result is consistent (dimensions add up to n)."""
+    """Parse and validate both inputs (the robot a URDF or an MJCF file); the result is consistent (dimensions
+    add up to n)."""
     urdf_path, tasks_path = Path(urdf_path), Path(tasks_path)
-    full, root = urdf.read(urdf_path)
+    full, default_name = _read_model(urdf_path)
     doc = tasks_file.read(tasks_path)
-    name, gravity, locked = tasks_file.header(tasks_path, doc, root.get("name", urdf_path.stem))
+    name, gravity, locked = tasks_file.header(tasks_path, doc, default_name)
     locked_joints = tasks_file.locked_joints(tasks_path, locked, full)
     model = urdf.reduce(full, locked_joints)
     joints = urdf.joints(model, urdf_path)

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
-from armature import armature_build, armature_files
+from armature import armature_build, armature_files, mjcf_file
 from conftest import ROBOTS, ROOT, robot_files
 from reference import Reference
 
@@ -160,6 +160,49 @@ def test_model_error_armature_on_the_mujoco_plant(planar6):
     sc = scenario.Scenario.load(SIM2).with_(plant="mujoco", model_error=scenario.ModelError(armature={"j3": 0.4}))
     p = mujoco_plant.scenario_plant(planar6, sc)
     np.testing.assert_array_equal(p.model.dof_armature[p.vadr], [0, 0, 0.4, 0, 0, 0])
+
+
+@pytest.mark.parametrize("name", ["planar6", "lwr7"])
+def test_mjcf_file_on_both_plants(controller, tmp_path, name):
+    """The MJCF MuJoCo writes of the URDF (with armature): both plants read it, and agree with each other and
+    with the URDF's Pinocchio plant (M and q̈), the armature the manifest's."""
+    xml = mjcf_file(name, tmp_path)
+    ref = Reference(*armature_files(name, tmp_path))
+    manifest = _with_armature(controller(name).manifest, ref.model.armature)
+    mj, pp = mujoco_plant.MuJoCoPlant(xml, manifest), plants.PinocchioPlant(xml, manifest)
+    urdf_plant = plants.PinocchioPlant(robot_files(name)[0], manifest)
+    rng = np.random.default_rng(9)
+    for _ in range(10):
+        q, dq, tau = rng.uniform(-1, 1, ref.n), rng.uniform(-2, 2, ref.n), rng.uniform(-5, 5, ref.n)
+        M, ddq = urdf_plant.mass_matrix(q), urdf_plant.accel(q, dq, tau)
+        for p in (mj, pp):
+            np.testing.assert_allclose(p.mass_matrix(q), M, rtol=0, atol=DYN_TOL * max(1.0, np.max(np.abs(M))))
+            np.testing.assert_allclose(p.accel(q, dq, tau), ddq, rtol=0,
+                                       atol=DYN_TOL * max(1.0, np.max(np.abs(ddq))))
+    np.testing.assert_allclose(mj.frame_jacobian(mj.frame_id("tcp"), q), pp.frame_jacobian(pp.frame_id("tcp"), q),
+                               rtol=0, atol=1e-13)
+
+
+def test_mjcf_actuators_flags_and_refusals(planar6, tmp_path):
+    """What an MJCF file adds beyond the rigid body is off (actuators, its <flag>s, gravity compensation); what
+    the build would refuse, the MuJoCo plant refuses with the same line."""
+    xml = mjcf_file("planar6", tmp_path).read_text()
+    extra = tmp_path / "extra.xml"
+    extra.write_text(xml.replace("</worldbody>", '</worldbody><actuator><position joint="j2" kp="500"/>'
+                                                 '</actuator><option><flag gravity="disable"/></option>')
+                     .replace('<body name="link3"', '<body name="link3" gravcomp="1"'))
+    manifest = _with_armature(planar6.manifest, yaml.safe_load("[0.2, 0.01, 0.02, 0.03, 0.015, 0.005]"))
+    a = mujoco_plant.MuJoCoPlant(tmp_path / "planar6.xml", manifest)
+    b = mujoco_plant.MuJoCoPlant(extra, manifest)
+    q, dq = np.array(planar6.manifest.q0) + 0.1, np.full(6, 0.3)
+    np.testing.assert_array_equal(b.accel(q, dq, np.zeros(6)), a.accel(q, dq, np.zeros(6)))
+    tendon = tmp_path / "tendon.xml"
+    tendon.write_text(xml.replace("</worldbody>", '</worldbody><tendon><fixed name="t"><joint joint="j2" coef="1"/>'
+                                                  '</fixed></tendon>'))
+    with pytest.raises(FndgenError, match=r"tendon.xml:\d+: tendons"):
+        mujoco_plant.MuJoCoPlant(tendon, manifest)
+    with pytest.raises(FndgenError, match="--mesh-dir is for URDFs"):
+        mujoco_plant.MuJoCoPlant(extra, manifest, mesh_dir=tmp_path)
 
 
 def _stl(path, size=0.1):

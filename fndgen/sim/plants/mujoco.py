@@ -1,10 +1,12 @@
-"""MuJoCo as a second plant: the same URDF through MuJoCo's own URDF compiler, dynamics and integrator.
+"""MuJoCo as a second plant: the same URDF through MuJoCo's own URDF compiler (or the same MJCF file),
+dynamics and integrator.
 
 Nothing here goes through Pinocchio, casadi or the generated C, so it cross-checks both the generated
 dynamics (M(q), C(q, q̇)q̇ + g(q) of (1)) and the Pinocchio plant of `fndgen.plant`. Joints are mapped
 by name to the controller's order; the base is fixed; gravity and the rotor inertia (dof_armature) are the
-build's. What MuJoCo would add to the rigid body of (1) -- joint limits, contacts, damping and friction
-loss from the URDF -- is switched off, so the two plants model the same system (docs/mujoco.md).
+build's. What MuJoCo would add to the rigid body of (1) -- joint limits, contacts, actuators, damping,
+friction loss and springs from the file, gravity compensation, fluid forces -- is switched off, so the two
+plants model the same system (docs/mujoco.md).
 
 `MuJoCoPlant` has the plant interface of `fndgen.plant` (`accel`, `rk4`, `mass_matrix`, `frame_id`,
 `frame_jacobian`); its `rk4` runs MuJoCo's own integrator (RK4 by default, or Euler / implicit) with
@@ -21,6 +23,7 @@ from xml.etree import ElementTree
 import numpy as np
 
 from fndgen.errors import FndgenError
+from fndgen.model import mjcf
 from fndgen.sim.plants.base import rk4
 from fndgen.sim.scenario import MUJOCO_INTEGRATORS
 from fndgen.sim.scenario import find_urdf
@@ -93,19 +96,29 @@ def urdf_text(urdf, mesh_dir=None) -> str:
     return re.sub(r"(<robot\b[^>]*>)", lambda m: m.group(1) + COMPILER, text, count=1)
 
 
+def _check_file(urdf: Path, mesh_dir) -> None:
+    """A URDF that exists, or an MJCF file (.xml) the build could read (fndgen.model.mjcf.check)."""
+    if mjcf.is_mjcf(urdf):
+        if mesh_dir is not None:
+            raise FndgenError(f"{urdf}: --mesh-dir is for URDFs; an MJCF file names its own meshdir")
+        mjcf.check(urdf)
+    elif not urdf.is_file():
+        raise FndgenError(f"{urdf}: URDF not found")
+
+
 def load_model(urdf, manifest, mesh_dir=None, armature=None):
-    """MuJoCo model of `urdf` for the build `manifest`: joints checked against the build's by name, gravity
-    of the build, rotor inertia `armature` (default: the build's); limits, contacts, damping and friction
-    loss off."""
+    """MuJoCo model of `urdf` (or of an MJCF file, as it is) for the build `manifest`: joints checked against
+    the build's by name, gravity of the build, rotor inertia `armature` (default: the build's); limits,
+    contacts, actuators, damping, friction loss, springs, gravity compensation and fluid forces off."""
     mujoco = _mujoco()
     urdf = Path(urdf)
-    if not urdf.is_file():
-        raise FndgenError(f"{urdf}: URDF not found")
+    _check_file(urdf, mesh_dir)
     if manifest.locked_joints:
         raise FndgenError(f"the MuJoCo plant does not model locked joints (the build locks "
                           f"{', '.join(manifest.locked_joints)})")
     try:
-        model = mujoco.MjModel.from_xml_string(urdf_text(urdf, mesh_dir))
+        model = (mujoco.MjModel.from_xml_path(str(urdf)) if mjcf.is_mjcf(urdf)
+                 else mujoco.MjModel.from_xml_string(urdf_text(urdf, mesh_dir)))
     except ValueError as e:
         msg = " ".join(str(e).replace("Error: ", "").split())
         raise FndgenError(f"{urdf}: MuJoCo cannot load it ({msg})") from None
@@ -120,9 +133,12 @@ def load_model(urdf, manifest, mesh_dir=None, armature=None):
         raise FndgenError(f"{urdf}: MuJoCo's joints {sorted(names)} do not match the build's {want}")
     model.opt.gravity[:] = manifest.gravity
     dis = mujoco.mjtDisableBit
+    model.opt.disableflags, model.opt.enableflags = 0, 0      # an MJCF file's <flag> settings too
     for bit in (dis.mjDSBL_CONTACT, dis.mjDSBL_LIMIT, dis.mjDSBL_FRICTIONLOSS, dis.mjDSBL_EQUALITY,
-                dis.mjDSBL_SPRING, dis.mjDSBL_DAMPER):
+                dis.mjDSBL_SPRING, dis.mjDSBL_DAMPER, dis.mjDSBL_ACTUATION):
         model.opt.disableflags |= int(bit)
+    model.opt.density, model.opt.viscosity, model.opt.wind[:] = 0.0, 0.0, 0.0
+    model.body_gravcomp[:] = 0.0
     model.dof_armature[:] = 0.0
     model.dof_armature[[int(model.joint(name).dofadr[0]) for name in want]] = (
         manifest.armature() if armature is None else armature)

@@ -1,6 +1,6 @@
 """The simulated robot: numeric Pinocchio forward dynamics, independent of the generated C.
 
-`PinocchioPlant` is the rigid body of (1) from a URDF (`pin.aba`, with the build's rotor inertia
+`PinocchioPlant` is the rigid body of (1) from a URDF or MJCF file (`pin.aba`, with the build's rotor inertia
 as `model.armature`); joints that Pinocchio models with nq = 2, nv = 1 (URDF `continuous`, revolute-unbounded:
 (cos theta, sin theta)) are mapped from the angle theta, and the state is integrated in angles. Model error:
 `perturbed` scales each body's mass, centre of mass and I_com by factors `model_error_factors` draws; `build`
@@ -15,20 +15,30 @@ import numpy as np
 
 from fndgen.codegen.manifest import Manifest
 from fndgen.errors import FndgenError
+from fndgen.model import mjcf
 from fndgen.sim.plants.base import rk4
 from fndgen.sim.scenario.resolve import plant_armature
+
+
+def _read(urdf: Path):
+    """Pinocchio's model of a URDF, or of an MJCF file (.xml, fndgen.model.mjcf)."""
+    import pinocchio as pin
+
+    if mjcf.is_mjcf(urdf):
+        return mjcf.read(urdf)[0]
+    if not urdf.is_file():
+        raise FndgenError(f"{urdf}: URDF not found")
+    try:
+        return pin.buildModelFromUrdf(str(urdf))
+    except Exception as e:  # pinocchio raises plain exceptions on bad files
+        raise FndgenError(f"{urdf}: cannot load URDF ({str(e).splitlines()[0] if str(e) else type(e).__name__})")
 
 
 def _load_model(urdf, manifest: Manifest, armature: np.ndarray):
     import pinocchio as pin
 
     urdf = Path(urdf)
-    if not urdf.is_file():
-        raise FndgenError(f"{urdf}: URDF not found")
-    try:
-        model = pin.buildModelFromUrdf(str(urdf))
-    except Exception as e:  # pinocchio raises plain exceptions on bad files
-        raise FndgenError(f"{urdf}: cannot load URDF ({str(e).splitlines()[0] if str(e) else type(e).__name__})")
+    model = _read(urdf)
     locked = manifest.locked_joints
     if locked:
         missing = [j for j in locked if not model.existJointName(j)]
@@ -51,8 +61,8 @@ def _load_model(urdf, manifest: Manifest, armature: np.ndarray):
 
 
 class PinocchioPlant:
-    """Numeric Pinocchio rigid-body dynamics of a URDF in the controller's angle coordinates, with rotor
-    inertia `armature` on the joints (default: the build's)."""
+    """Numeric Pinocchio rigid-body dynamics of a URDF (or MJCF file) in the controller's angle coordinates,
+    with rotor inertia `armature` on the joints (default: the build's)."""
 
     def __init__(self, urdf, manifest: Manifest, model=None, armature=None):
         import pinocchio as pin

@@ -1,0 +1,133 @@
+"""MJCF input: `fndgen build robot.xml tasks.yaml` reads the file through Pinocchio (the Python side and the
+bridge) and takes the armature from its joints. The MJCF files are MuJoCo's compilation of the shipped URDFs
+with armature added, written by mj_saveLastXML: their build equals the URDF build whose tasks file gives the
+same `armature:`, through the compiled callables."""
+
+import numpy as np
+import pytest
+
+from armature import armature_build, armature_by_joint, mjcf_file, with_armature
+from conftest import expect_error, rel_err, robot_files, run_cli
+
+import fndgen
+from fndgen.errors import FndgenError
+from fndgen.model import mjcf, spec
+
+pytest.importorskip("mujoco", reason="the test writes its MJCF files with MuJoCo (pip install 'fndgen[mujoco]')")
+
+TOL = 1e-12
+STATES = 40
+#: States with σ_min(J) below this are skipped (as tests/reference.py's random_state does): Ω and the laws
+#: amplify M's last-bit differences (measured 1.5e-15) by J's condition.
+SIGMA_MIN = 0.05
+_builds = {}
+
+
+@pytest.fixture(scope="module")
+def mjcf_build(build_root):
+    """(MJCF file, its controller) of a shipped robot: the MJCF with ARMATURE, built with the robot's own
+    tasks file (no armature: the MJCF's)."""
+
+    def get(name):
+        if name not in _builds:
+            xml = mjcf_file(name, build_root)
+            fndgen.build(xml, robot_files(name)[1], build_root / f"{name}-mjcf", quiet=True)
+            _builds[name] = xml, fndgen.load(build_root / f"{name}-mjcf")
+        return _builds[name]
+
+    return get
+
+
+def _outputs(c, q, dq, x_d, dx_d, ddx_d, tau) -> dict:
+    """M, C, g, x, J, J̇q̇, Ω, Ω_d, the FND and ID #2 torques and aba of controller `c`."""
+    out = dict(zip(("M", "C", "g"), c.dynamics(q, dq)))
+    out.update(zip(("x", "J", "Jdot_dq"), c.tasks(q, dq)))
+    out.update(zip(("Omega", "Omega_d"), c.inertia(q)))
+    return {**out, "fnd": c.fnd(q, dq, x_d, dx_d, ddx_d), "id2": c.id2(q, dq, x_d, dx_d, ddx_d),
+            "forward_dynamics": c.forward_dynamics(q, dq, tau)}
+
+
+@pytest.mark.parametrize("name", ["planar6", "lwr7"])
+def test_mjcf_build_equals_the_urdf_build_with_armature(name, mjcf_build, build_root):
+    xml, got = mjcf_build(name)
+    want = armature_build(name, build_root)
+    assert [j["name"] for j in got.manifest.joints] == [j["name"] for j in want.manifest.joints]
+    np.testing.assert_array_equal(got.manifest.armature(), want.manifest.armature())
+    assert got.manifest.inputs.keys() == {xml.name, "tasks.yaml"}
+    rng, worst, states = np.random.default_rng(31), {}, 0
+    while states < STATES:
+        q, dq = rng.uniform(-1, 1, got.n), rng.uniform(-2, 2, got.n)
+        if np.linalg.svd(want.tasks(q, dq)[1], compute_uv=False)[-1] < SIGMA_MIN:
+            continue
+        states += 1
+        args = [q, dq, *(rng.normal(size=got.n) for _ in range(4))]
+        for key, value in _outputs(got, *args).items():
+            worst[key] = max(worst.get(key, 0.0), rel_err(value, _outputs(want, *args)[key]))
+    bad = {k: v for k, v in worst.items() if not v <= TOL}
+    assert not bad, f"{name}: relative errors above {TOL}: {bad}"
+
+
+def test_tasks_file_armature_overrides_the_mjcf(tmp_path):
+    xml = mjcf_file("lwr7", tmp_path)
+    tasks = robot_files("lwr7")[1]
+    assert spec.load(xml, tasks).armature.tolist() == [0.195] * 4 + [0.074] * 3
+    override = with_armature(tasks, "{a1: 0.5}", tmp_path / "t.yaml")
+    assert spec.load(xml, override).armature.tolist() == [0.5] + [0.195] * 3 + [0.074] * 3
+    every = with_armature(tasks, "0", tmp_path / "t0.yaml")
+    assert spec.load(xml, every).armature.tolist() == [0.0] * 7
+
+
+def test_mjcf_spec_is_the_urdf_spec(tmp_path):
+    """Joints, types, frames and the name from the MJCF; limits as MuJoCo wrote them (6 digits), no velocity
+    limits (MJCF has none)."""
+    for name in ("planar6", "lwr7"):
+        urdf, tasks = robot_files(name)
+        a, b = spec.load(mjcf_file(name, tmp_path), tasks), spec.load(urdf, tasks)
+        assert (a.name, a.joint_names, a.joint_types, a.frames) == (b.name, b.joint_names, b.joint_types, b.frames)
+        np.testing.assert_allclose(a.lower, b.lower, atol=5e-6)
+        np.testing.assert_array_equal(a.effort, b.effort)
+        assert np.isinf(a.velocity).all()
+        assert a.armature.tolist() == list(armature_by_joint(name, b.joint_names).values())
+
+
+_ARM = '<body name="b1"><inertial pos="0 0 0.1" mass="1" diaginertia="0.01 0.01 0.01"/>'
+_REFUSED = {
+    "free joint": ('<body name="b1"><freejoint/>', "a free joint (a floating base"),
+    "ball": (_ARM + '<joint name="j" type="ball"/>', "joint 'j' is a ball joint"),
+    "two joints": (_ARM + '<joint name="j" axis="1 0 0"/><joint name="k" axis="0 1 0"/>',
+                   "body 'b1' has 2 joints (j, k); Pinocchio's MJCF reader makes one composite joint"),
+    "ref": (_ARM + '<joint name="j" ref="0.2"/>', "joint 'j' has ref=\"0.2\""),
+    "geom inertia": ('<body name="b1"><joint name="j"/><geom type="box" size="0.1 0.1 0.1"/>',
+                     "body 'b1' takes its inertia from its geoms"),
+    "frame": (_ARM + '<joint name="j"/><frame pos="0 0 1"/>', "<frame>"),
+    "tendon": (_ARM + '<joint name="j"/>', "tendons (Pinocchio's MJCF reader has none)"),
+    "equality": (_ARM + '<joint name="j"/>', "equality constraints"),
+    "include": (_ARM + '<joint name="j"/>', "<include>"),
+}
+_AFTER = {"tendon": '<tendon><fixed name="t"><joint joint="j" coef="1"/></fixed></tendon>',
+          "equality": '<equality><joint joint1="j"/></equality>', "include": '<include file="other.xml"/>'}
+
+
+@pytest.mark.parametrize("case", list(_REFUSED))
+def test_what_pinocchio_does_not_map_one_to_one_is_refused(case, tmp_path):
+    body, words = _REFUSED[case]
+    text = f'<mujoco model="m">\n<worldbody>\n{body}\n</body>\n</worldbody>\n{_AFTER.get(case, "")}\n</mujoco>\n'
+    path = tmp_path / "m.xml"
+    path.write_text(text)
+    line = 6 if case in _AFTER else 3
+    with pytest.raises(FndgenError) as e:
+        mjcf.check(path)
+    assert str(e.value).startswith(f"{path}:{line}: ") and words in str(e.value), e.value
+
+
+def test_bad_mjcf_files_are_one_line_and_exit_2(tmp_path):
+    tasks = robot_files("planar6")[1]
+    bad = tmp_path / "bad.xml"
+    bad.write_text('<mujoco model="m">\n<worldbody>\n<body name="b1"><freejoint/>\n</body></worldbody></mujoco>\n')
+    expect_error(run_cli("build", bad, tasks, "-o", tmp_path / "o", "-q"), f"{bad}:3: a free joint")
+    urdf = tmp_path / "robot.xml"
+    urdf.write_text(robot_files("planar6")[0].read_text())
+    expect_error(run_cli("check", urdf, tasks), "not an MJCF file: the root element is <robot>")
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<mujoco>\n<worldbody>\n</mujoco>\n")
+    expect_error(run_cli("check", broken, tasks), f"{broken}:3: malformed MJCF XML")
