@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from armature import armature_build, armature_by_joint, mjcf_file, with_armature
-from conftest import expect_error, rel_err, robot_files, run_cli
+from conftest import ROOT, expect_error, rel_err, robot_files, run_cli
 
 import fndgen
 from fndgen.errors import FndgenError
@@ -131,3 +131,25 @@ def test_bad_mjcf_files_are_one_line_and_exit_2(tmp_path):
     broken = tmp_path / "broken.xml"
     broken.write_text("<mujoco>\n<worldbody>\n</mujoco>\n")
     expect_error(run_cli("check", broken, tasks), f"{broken}:3: malformed MJCF XML")
+
+
+def test_simulate_on_the_mjcf_with_both_plants(mjcf_build, build_root):
+    """Sim #2 of the planar6 MJCF build: its Pinocchio and MuJoCo plants both read the MJCF, and agree with
+    the URDF build with the same armature on the URDF far within RK4's own error (4 vs 8 substeps); measured
+    over 1 s: 4.6e-14 (MuJoCo), 8.4e-15 (URDF) against 6.3e-13."""
+    from fndgen import sim
+    from fndgen.sim import scenario
+    from fndgen.sim.plants import mujoco as mujoco_plant
+
+    xml, ctrl = mjcf_build("planar6")
+    sc = scenario.Scenario.load(ROOT / "robots" / "planar6" / "scenarios" / "sim2_regulation.yaml")
+    sc = sc.with_(duration=1.0, urdf=xml)
+    on_urdf = sim.simulate(armature_build("planar6", build_root), sc.with_(urdf=robot_files("planar6")[0]), "fnd",
+                           progress=False)
+    pin = sim.simulate(ctrl, sc, "fnd", progress=False)
+    mj = sim.simulate(ctrl, sc, "fnd", plant=mujoco_plant.scenario_plant(ctrl, sc.with_(plant="mujoco")),
+                      progress=False)
+    rk4_error = np.max(np.abs(pin.q - sim.simulate(ctrl, sc, "fnd", substeps=8, progress=False).q))
+    assert not (pin.diverged or mj.diverged) and len(pin.t) == len(mj.t) == len(on_urdf.t)
+    for other in (mj, on_urdf):
+        assert np.max(np.abs(pin.q - other.q)) < 0.1 * rk4_error, (np.max(np.abs(pin.q - other.q)), rk4_error)
