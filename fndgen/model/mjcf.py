@@ -5,7 +5,7 @@ bodies, joints and sites as frames.
 What Pinocchio's reading would not map 1:1 onto the model MuJoCo compiles from the file is refused with one
 line naming the file and line: includes, a floating base (free joint), ball joints, several joints in one
 body (Pinocchio merges them into one composite joint), joint `ref` offsets, tendons, equality constraints,
-`<frame>` and the model-composing elements, and inertias MuJoCo would compute from geoms.
+`<frame>` and the model-composing elements, and moving bodies whose inertia MuJoCo would compute from geoms.
 """
 
 from __future__ import annotations
@@ -73,20 +73,22 @@ def parse(path: Path) -> Element:
     return top
 
 
-def _walk(e: Element, inside: tuple[str, ...] = ()):
-    yield e, inside
+def _walk(e: Element, ancestors: tuple[Element, ...] = ()):
+    """Every element under `e` with its ancestors."""
+    yield e, ancestors
     for c in e.children:
-        yield from _walk(c, inside + (e.tag,))
+        yield from _walk(c, ancestors + (e,))
 
 
-def _body_problem(body: Element, geom_inertia: str) -> str | None:
+def _body_problem(body: Element, ancestors: tuple[Element, ...], geom_inertia: str) -> str | None:
     joints = [c for c in body.children if c.tag in ("joint", "freejoint")]
     name = body.attrs.get("name", "")
     if len(joints) > 1:
         return (f"body '{name}' has {len(joints)} joints ({', '.join(j.attrs.get('name', '?') for j in joints)}); "
                 "Pinocchio's MJCF reader makes one composite joint of them (give each joint its own body)")
     tags = {c.tag for c in body.children}
-    if "geom" in tags and (geom_inertia == "true" or (geom_inertia != "false" and "inertial" not in tags)):
+    moving = joints or any(c.tag == "joint" for a in ancestors if a.tag == "body" for c in a.children)
+    if moving and "geom" in tags and (geom_inertia == "true" or (geom_inertia != "false" and "inertial" not in tags)):
         return (f"body '{name}' takes its inertia from its geoms in MuJoCo; give it an <inertial> "
                 '(and no compiler inertiafromgeom="true")')
     return None
@@ -108,7 +110,8 @@ def _float(text: str) -> float | None:
         return None
 
 
-def _problem(e: Element, inside: tuple[str, ...], geom_inertia: str) -> str | None:
+def _problem(e: Element, ancestors: tuple[Element, ...], geom_inertia: str) -> str | None:
+    inside = {a.tag for a in ancestors}
     if e.tag in REFUSED:
         return REFUSED[e.tag]
     if e.tag in REFUSED_SECTIONS and e.children:
@@ -116,7 +119,7 @@ def _problem(e: Element, inside: tuple[str, ...], geom_inertia: str) -> str | No
     if "default" in inside:
         return None
     if e.tag == "body":
-        return _body_problem(e, geom_inertia)
+        return _body_problem(e, ancestors, geom_inertia)
     if e.tag == "joint" and "body" in inside:
         return _joint_problem(e)
     return None
@@ -129,8 +132,8 @@ def check(path) -> Element:
     root = parse(path)
     compilers = [e for e, _ in _walk(root) if e.tag == "compiler"]
     geom_inertia = compilers[-1].attrs.get("inertiafromgeom", "auto") if compilers else "auto"
-    for e, inside in _walk(root):
-        problem = _problem(e, inside, geom_inertia)
+    for e, ancestors in _walk(root):
+        problem = _problem(e, ancestors, geom_inertia)
         if problem:
             raise FndgenError(f"{path}:{e.line}: {problem}")
     return root

@@ -120,6 +120,19 @@ def test_what_pinocchio_does_not_map_one_to_one_is_refused(case, tmp_path):
     assert str(e.value).startswith(f"{path}:{line}: ") and words in str(e.value), e.value
 
 
+def test_what_maps_one_to_one_is_read(tmp_path):
+    """A fixed body's geoms (its inertia is no part of M), visual geoms next to an <inertial>, armature from a
+    default class, sites as frames, actuators and keyframes (unused)."""
+    path = tmp_path / "m.xml"
+    path.write_text('<mujoco model="m"><default><default class="arm"><joint armature="0.3"/></default></default>'
+                    '<worldbody><body name="base"><geom type="box" size="0.1 0.1 0.1"/>'
+                    f'{_ARM}<joint name="j" class="arm"/><geom type="sphere" size="0.05"/>'
+                    '<site name="tool" pos="0 0 0.2"/></body></body></worldbody>'
+                    '<actuator><position joint="j" kp="10"/></actuator><keyframe><key qpos="0.1"/></keyframe></mujoco>')
+    model, name = mjcf.read(path)
+    assert name == "m" and model.armature.tolist() == [0.3] and model.existFrame("tool")
+
+
 def test_bad_mjcf_files_are_one_line_and_exit_2(tmp_path):
     tasks = robot_files("planar6")[1]
     bad = tmp_path / "bad.xml"
