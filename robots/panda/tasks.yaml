@@ -1,6 +1,8 @@
 name: panda
 locked_joints: {panda_finger_joint1: 0.02, panda_finger_joint2: 0.02}
 q0: [-0.82, 0.04, -0.07, -2.43, -0.09, 1.51, 1.37]
+# Rotor inertia [kg m^2]: MuJoCo Menagerie's Panda model (franka_emika_panda/panda.xml), 0.1 on every joint.
+armature: 0.1
 tasks:
   - name: hand_position
     description: panda_hand_tcp position in world axes
