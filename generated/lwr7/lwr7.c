@@ -96,7 +96,7 @@ int lwr7_coriolis(const double q[7], const double dq[7], double mu[49], double m
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[584];
+  casadi_real w[585];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -109,7 +109,7 @@ int lwr7_fnd(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[647];
+  casadi_real w[648];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -151,7 +151,7 @@ int lwr7_scaling_fnd(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[218];
+  casadi_real w[219];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -170,7 +170,7 @@ int lwr7_id1(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[10];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[640];
+  casadi_real w[641];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -212,7 +212,7 @@ int lwr7_id2(const double q[7], const double dq[7], const double x_d[7], const d
   const casadi_real* arg[11];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[652];
+  casadi_real w[653];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -256,7 +256,7 @@ int lwr7_pdplus(const double q[7], const double dq[7], const double x_d[7], cons
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[664];
+  casadi_real w[665];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -334,7 +334,7 @@ int lwr7_scaling_id1(const double q[7], double S[49]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[217];
+  casadi_real w[218];
   arg[0] = q;
   res[0] = S;
   return lwr7_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -353,7 +353,7 @@ int lwr7_scaling_id2(const double q[7], const double Omega_d_ref[49], double S[4
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[236];
+  casadi_real w[237];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -425,7 +425,7 @@ int lwr7_forward_dynamics(const double q[7], const double dq[7], const double ta
   const casadi_real* arg[3];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[175];
+  casadi_real w[185];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = tau;
@@ -437,7 +437,7 @@ int lwr7_forward_dynamics_scaled(const double q[7], const double dq[7], const do
   const casadi_real* arg[4];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[188];
+  casadi_real w[200];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = tau;
@@ -504,3 +504,5 @@ void lwr7_default_gains(double K[49], double D[49]) {
   int i;
   for (i = 0; i < 49; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
 }
+
+const char* lwr7_build_id(void) { return "1aba5acfb7f70a02"; }

@@ -85,7 +85,7 @@ int upper17_inertia(const double q[17], double Omega[289], double Omega_d[289]) 
   const casadi_real* arg[1];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[413];
+  casadi_real w[415];
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
@@ -96,7 +96,7 @@ int upper17_coriolis(const double q[17], const double dq[17], double mu[289], do
   const casadi_real* arg[2];
   casadi_real* res[3];
   casadi_int iw[1];
-  casadi_real w[1338];
+  casadi_real w[1339];
   arg[0] = q;
   arg[1] = dq;
   res[0] = mu;
@@ -151,7 +151,7 @@ int upper17_scaling_fnd(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[388];
+  casadi_real w[390];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_fnd_kernel(arg, res, iw, w, 0);
@@ -256,7 +256,7 @@ int upper17_pdplus(const double q[17], const double dq[17], const double x_d[17]
   const casadi_real* arg[7];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[1758];
+  casadi_real w[1759];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -334,7 +334,7 @@ int upper17_scaling_id1(const double q[17], double S[289]) {
   const casadi_real* arg[1];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[388];
+  casadi_real w[390];
   arg[0] = q;
   res[0] = S;
   return upper17_scaling_id1_kernel(arg, res, iw, w, 0);
@@ -353,7 +353,7 @@ int upper17_scaling_id2(const double q[17], const double Omega_d_ref[289], doubl
   const casadi_real* arg[2];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[406];
+  casadi_real w[408];
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
@@ -411,7 +411,7 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
   const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[469];
+  casadi_real w[471];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = x_d;
@@ -425,7 +425,7 @@ int upper17_forward_dynamics(const double q[17], const double dq[17], const doub
   const casadi_real* arg[3];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[363];
+  casadi_real w[365];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = tau;
@@ -437,7 +437,7 @@ int upper17_forward_dynamics_scaled(const double q[17], const double dq[17], con
   const casadi_real* arg[4];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[356];
+  casadi_real w[362];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = tau;
@@ -504,3 +504,5 @@ void upper17_default_gains(double K[289], double D[289]) {
   int i;
   for (i = 0; i < 289; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
 }
+
+const char* upper17_build_id(void) { return "e4c3745a622068e7"; }
