@@ -82,7 +82,8 @@ def _build(args) -> int:
     out = args.output or Path("generated") / Path(args.urdf).stem
     assemble.build(args.urdf, args.tasks, out, compile=not args.no_compile, quiet=args.quiet,
           qp=args.qp or args.qp_solver is not None or args.qp_instances is not None,
-          qp_solver=args.qp_solver or "osqp", qp_instances=1 if args.qp_instances is None else args.qp_instances)
+          qp_solver=args.qp_solver or "osqp", qp_instances=1 if args.qp_instances is None else args.qp_instances,
+          real=args.real)
     return 0
 
 
@@ -191,6 +192,9 @@ def _add_build(sub) -> None:
     b.add_argument("--qp-instances", type=_count, metavar="N",
                    help="OSQP backend (implies --qp): generated OSQP instances, i.e. workspaces usable at once "
                         "(default 1; docs/qp.md)")
+    b.add_argument("--real", choices=("double", "float"), default="double",
+                   help="the C type of every value: double (default) or float, for FPUs without double "
+                        "(docs/float.md; not with --qp)")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     b.set_defaults(run=_build)
 

@@ -1,6 +1,7 @@
 """The controller's emitted files: the entry points as CasADi kernels (codegen/kernels.py) under a
 friendly header and fixed-size wrappers, the observer (codegen/observer.py), CMake and a pure-C example,
-all declared as one file list; and the manifest's controller part.
+all declared as one file list; and the manifest's controller part. Every value is of the build's real
+type: double, or float (`--real float`, docs/float.md).
 
 Each entry point `<robot>_<name>` becomes one CasADi kernel file `<robot>_<name>.c` plus a
 fixed-size wrapper in `<robot>.c`/`<robot>.h` whose work arrays live on the caller's stack:
@@ -16,9 +17,10 @@ import casadi as ca
 
 from fndgen import __version__
 from fndgen import status, toolchain
+from fndgen.errors import FndgenError
 from fndgen.codegen import observer as observer_emit
 from fndgen.codegen import templating
-from fndgen.codegen.kernels import KernelFile, kernel, work
+from fndgen.codegen.kernels import REALS, KernelFile, kernel, work
 # MANIFEST and GENERATOR are re-exported for the pipeline and the runtime, OBSERVER_STATE_FIELDS for the runtime.
 from fndgen.codegen.manifest import FILE as MANIFEST, GENERATOR, EntryPointInfo, Manifest, Port  # noqa: F401
 from fndgen.codegen.observer import OBSERVER_STATE_FIELDS  # noqa: F401
@@ -34,6 +36,8 @@ from fndgen.model.spec import RobotSpec
 RT_C_FLAGS = ["-ffp-contract=fast", "-fno-math-errno", "-fno-trapping-math", "-fno-omit-frame-pointer"]
 #: Default singularity threshold on the estimate 1/||J⁻¹||_F ≤ σ_min(J) ≤ √n/||J⁻¹||_F.
 SIGMA_MIN_DEFAULT = 1e-6
+#: The same of a float build: near a singularity float's τ error grows as 1/σ_min² (docs/float.md).
+SIGMA_MIN_FLOAT = 1e-6
 EXAMPLE = "examples/closed_loop.c"
 
 #: Manifest note on a task with `damping_ratio` (laws/damping.py, docs/damping.md).
@@ -42,15 +46,33 @@ DAMPING_BY_RATIO = ("D_ii = zeta (L^1/2 K_ii^1/2 + K_ii^1/2 L^1/2) inside the la
                     "nullspace: Lambda_i(q)); the D input block of this task is not read")
 
 
-def files(name: str, entries: list[EntryPoint], kernels: list[ca.Function], observer_functions) -> list:
+def files(name: str, entries: list[EntryPoint], kernels: list[ca.Function], observer_functions,
+          real: str = "double") -> list:
     """Every emitted file of the controller, in the order of the manifest's sources: the entry points'
     kernels, the wrapper, the observer, CMake and the example."""
-    return [*(KernelFile(f"{name}_{e.name}", (f,)) for e, f in zip(entries, kernels)),
+    return [*(KernelFile(f"{name}_{e.name}", (f,), real) for e, f in zip(entries, kernels)),
             Template("controller/robot.h.in", f"{name}.h"),
             Template("controller/robot.c.in", f"{name}.c", compiled=True),
-            *observer_emit.files(name, observer_functions),
+            *observer_emit.files(name, observer_functions, real),
             Template("controller/CMakeLists.txt.in", "CMakeLists.txt"),
             Template("controller/closed_loop.c.in", EXAMPLE)]
+
+
+def sigma_min_default(real: str) -> float:
+    return SIGMA_MIN_FLOAT if real == "float" else SIGMA_MIN_DEFAULT
+
+
+def check_real(real: str) -> None:
+    if real not in REALS:
+        raise FndgenError(f"--real {real}: expected {' or '.join(REALS)}")
+
+
+def real_context(name: str, real: str) -> dict:
+    """How the templates spell the build's real type: `real` in declarations (double, or the header's typedef
+    `<ROBOT>_real`), `real_base` the C type, `f` the suffix that keeps a literal of that type."""
+    check_real(real)
+    return {"real": "double" if real == "double" else f"{name.upper()}_real", "real_base": real,
+            "f": "" if real == "double" else "f"}
 
 
 def _shape(expr: ca.SX) -> list[int]:
@@ -62,7 +84,7 @@ def _port(p) -> dict:
 
 
 def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Function],
-            observer_functions: list[ca.Function], sources: list[str]) -> dict:
+            observer_functions: list[ca.Function], sources: list[str], real: str = "double") -> dict:
     """The plain values every controller template is rendered from (templates/controller/, observer/);
     the user's strings as `UserText`."""
     K, D = spec.default_gains()
@@ -73,19 +95,19 @@ def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Functio
                    "start": s.start, "stop": s.stop}
                   for t, s in zip(spec.tasks, spec.task_slices())],
         "status_codes": [{"code": c, "value": v, "meaning": m} for c, (v, m) in status.CONTROLLER.items()],
-        "sigma_min": SIGMA_MIN_DEFAULT,
+        "sigma_min": sigma_min_default(real), **real_context(spec.name, real),
         "entries": [{"name": e.name, "doc": e.doc, "kernel": e.kernel_name(spec), "batch": e.batch,
                      "inputs": [_port(p) for p in e.inputs], "outputs": [_port(p) for p in e.outputs],
                      "guard": e.guard.name if e.guard is not None else None, "work": work(f)}
                     for e, f in zip(entries, kernels)],
         "K": K.flatten(order="F").tolist(), "D": D.flatten(order="F").tolist(), "q0": spec.q0.tolist(),
-        **observer_emit.context(spec, observer_functions),
+        **observer_emit.context(spec, observer_functions, real),
         "rt_c_flags": RT_C_FLAGS, "example": EXAMPLE, "sources": sources,
     }
 
 
 def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Function],
-              sources: list[str], observer: dict) -> Manifest:
+              sources: list[str], observer: dict, real: str) -> Manifest:
     K, D = spec.default_gains()
     joint_units = ["m" if t == "prismatic" else "rad" for t in spec.joint_types]
     tasks = []
@@ -115,9 +137,10 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
         tasks=tasks,
         default_gains={"K": K.tolist(), "D": D.tolist()},
         layout="matrices are column-major; every entry point returns 0 on success",
+        real=real,
         status_codes={code: {"value": v, "meaning": m.replace("<ROBOT>_", "")}
                       for code, (v, m) in status.CONTROLLER.items()},
-        sigma_min_default=SIGMA_MIN_DEFAULT,
+        sigma_min_default=sigma_min_default(real),
         entry_points=[
             EntryPointInfo(name=e.name, c_name=f"{spec.name}_{e.name}", doc=e.doc,
                            inputs=[Port(p.name, _shape(p.expr), p.doc) for p in e.inputs],
@@ -139,18 +162,20 @@ def library_name(name: str) -> str:
 
 
 def generate(spec: RobotSpec, entries: list[EntryPoint], observer: ObserverKernels,
-             outdir: Path) -> tuple[Manifest, dict]:
-    """Write the C sources, headers, CMakeLists.txt and the example into `outdir`; return the
-    manifest (not written: the pipeline writes it once, with the QP part) and the template context."""
+             outdir: Path, real: str = "double") -> tuple[Manifest, dict]:
+    """Write the C sources, headers, CMakeLists.txt and the example into `outdir`, every value of type
+    `real` (`REALS`); return the manifest (not written: the pipeline writes it once, with the QP part) and
+    the template context."""
     templating.check_c_identifier(spec.name, str(spec.tasks_path))
+    check_real(real)
     outdir.mkdir(parents=True, exist_ok=True)
     kernels = [kernel(spec, e) for e in entries]
     observer_functions = observer_emit.functions(spec, observer)
-    emitted = files(spec.name, entries, kernels, observer_functions)
+    emitted = files(spec.name, entries, kernels, observer_functions, real)
     sources = templating.sources(emitted)
-    manifest = _manifest(spec, entries, kernels, sources, observer_emit.manifest(spec, observer_functions))
+    manifest = _manifest(spec, entries, kernels, sources, observer_emit.manifest(spec, observer_functions, real), real)
     manifest = dataclasses.replace(manifest, build_id=manifest.computed_build_id())
-    ctx = {**context(spec, entries, kernels, observer_functions, sources), "build_id": manifest.build_id}
+    ctx = {**context(spec, entries, kernels, observer_functions, sources, real), "build_id": manifest.build_id}
     for f in emitted:
         if isinstance(f, KernelFile):
             f.write(outdir)

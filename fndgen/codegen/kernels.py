@@ -1,5 +1,6 @@
 """The CasADi side of the emitted C: each entry point (and the observer's init/step) as a CasADi function,
-written by CasADi's code generator as `<base>.c/.h` with the work sizes the fixed-size wrappers need."""
+written by CasADi's code generator as `<base>.c/.h` with the work sizes the fixed-size wrappers need, in
+the build's real type (`REALS`; docs/float.md)."""
 
 from __future__ import annotations
 
@@ -9,13 +10,24 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
+from fndgen.errors import FndgenError
 from fndgen.laws import EntryPoint
 from fndgen.model.spec import RobotSpec
 
-#: Options of the generated kernels: double precision, one shared CSE pass per function.
+#: Options of the generated kernels: one shared CSE pass per function; casadi_real is the build's real type.
 FUNCTION_OPTIONS = {"cse": True}
 CODEGEN_OPTIONS = {"with_header": True, "casadi_int": "int", "verbose": False}
+#: The real types of a build (`fndgen build --real`): the first is the default.
+REALS = ("double", "float")
+#: sizeof of each real type, as `<kernel>_casadi_real_size()` returns it.
+REAL_BYTES = {"double": 8, "float": 4}
+#: The libm functions of C99 that CasADi calls with their double names; a float build calls the float ones.
+_LIBM = re.compile(r"\b(sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|asinh|acosh|atanh|exp|expm1|log|log1p|"
+                   r"log10|log2|sqrt|cbrt|pow|hypot|fabs|fmin|fmax|floor|ceil|fmod|round|trunc|copysign|erf|erfc)\(")
+#: A floating constant of CasADi's code (`a1=2.5e-01;`, `(2.*a3)`, `(1./a4)`, `a5=-4.;`), not one of a comment.
+_LITERAL = re.compile(r"(?<=[=(\-])(\d+\.\d*(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+)(?![\w.])")
 
 
 def kernel(spec: RobotSpec, e: EntryPoint) -> ca.Function:
@@ -46,11 +58,25 @@ def mark_parameters_used(c_source: str) -> str:
     return _PARAMS.sub(add, c_source)
 
 
+def float_source(c_source: str, where: str) -> str:
+    """CasADi's float code without double arithmetic: it still calls the double libm functions (`sin(` becomes
+    `sinf(`) and writes double constants (`2.*a3` becomes `2.f*a3`). FndgenError for a constant that float
+    cannot hold (`where` names the file)."""
+    def suffix(match):
+        value = float(match.group(1))
+        single = np.float32(value)
+        if not np.isfinite(single) or (value != 0 and single == 0):
+            raise FndgenError(f"{where}: the constant {match.group(1)} does not fit a float; build with --real double")
+        return match.group(1) + "f"
+    return _LITERAL.sub(suffix, _LIBM.sub(r"\1f(", c_source))
+
+
 @dataclass(frozen=True)
 class KernelFile:
-    """`<base>.c/.h` of `functions`, written by CasADi's code generator; a source of the library."""
+    """`<base>.c/.h` of `functions`, written by CasADi's code generator in `real`; a source of the library."""
     base: str
     functions: tuple
+    real: str = "double"
     compiled = True
 
     @property
@@ -58,9 +84,11 @@ class KernelFile:
         return self.base + ".c"
 
     def write(self, outdir: Path) -> None:
-        cg = ca.CodeGenerator(self.output, CODEGEN_OPTIONS)
+        options = CODEGEN_OPTIONS if self.real == "double" else {**CODEGEN_OPTIONS, "casadi_real": self.real}
+        cg = ca.CodeGenerator(self.output, options)
         for f in self.functions:
             cg.add(f)
         cg.generate(str(outdir) + os.sep)
         path = outdir / self.output
-        path.write_text(mark_parameters_used(path.read_text()))
+        text = mark_parameters_used(path.read_text())
+        path.write_text(float_source(text, self.output) if self.real == "float" else text)

@@ -74,7 +74,8 @@ REQUIRED = ("name", "dof", "library", "sources", "entry_points", "default_gains"
 
 @dataclass(frozen=True, kw_only=True)
 class Manifest:
-    """joints and tasks are the JSON records of the file (one dict per joint / task)."""
+    """joints and tasks are the JSON records of the file (one dict per joint / task); `real` is written
+    only when it is not double."""
     generator: str = GENERATOR
     name: str
     dof: int
@@ -85,6 +86,7 @@ class Manifest:
     tasks: list[dict]
     default_gains: dict[str, list]
     layout: str = ""
+    real: str = "double"           # the C type of every value: "double" or "float" (docs/float.md)
     status_codes: dict[str, dict] = field(default_factory=dict)
     sigma_min_default: float | None = None
     entry_points: list[EntryPointInfo]
@@ -104,6 +106,8 @@ class Manifest:
             del d["qp"]
         if self.observer is None:
             del d["observer"]
+        if self.real == "double":
+            del d["real"]
         return d
 
     def write(self, folder: Path) -> None:
@@ -143,14 +147,15 @@ class Manifest:
     # ------------------------------------------------------------------------------------ reads
     def computed_build_id(self) -> str:
         """16 hex digits of a SHA-256 over what ties the library to this manifest: the input hashes, the fndgen
-        version and the entry-point table (C names, port names and shapes, work sizes; the observer's too).
+        version and the entry-point table (C names, port names and shapes, work sizes; the observer's too),
+        and the real type when it is not double.
         The build compiles it into the library as `<name>_build_id()` and stores it as `build_id`."""
         ports = lambda ps: [[p.name, p.shape] for p in ps]  # noqa: E731
         observer = {k: v for k, v in (self.observer or {}).items() if k != "status_codes"}
         table = {"name": self.name, "dof": self.dof, "inputs": self.inputs, "fndgen": self.versions.get("fndgen"),
                  "entry_points": [[e.name, e.c_name, ports(e.inputs), ports(e.outputs), e.work, e.batch, e.guarded]
                                   for e in self.entry_points],
-                 "observer": observer}
+                 "observer": observer, **({"real": self.real} if self.real != "double" else {})}
         text = json.dumps(table, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import casadi as ca
 
 from fndgen import status
-from fndgen.codegen.kernels import KernelFile, function, work
+from fndgen.codegen.kernels import REAL_BYTES, KernelFile, function, work
 from fndgen.codegen.templating import Template
 from fndgen.laws.observer import ObserverKernels
 from fndgen.model.spec import RobotSpec
@@ -15,9 +15,9 @@ OBSERVER_STATE_FIELDS = ("p", "beta", "tau_ext", "F_ext")
 KINDS = ("init", "step")
 
 
-def observer_state_bytes(n: int) -> int:
-    """sizeof(<ROBOT>_observer_state): n doubles per field and the time (checked at C compile time)."""
-    return 8 * (len(OBSERVER_STATE_FIELDS) * n + 1)
+def observer_state_bytes(n: int, real: str = "double") -> int:
+    """sizeof(<ROBOT>_observer_state): n reals per field and the time (checked at C compile time)."""
+    return REAL_BYTES[real] * (len(OBSERVER_STATE_FIELDS) * n + 1)
 
 
 def functions(spec: RobotSpec, obs: ObserverKernels) -> list[ca.Function]:
@@ -27,27 +27,27 @@ def functions(spec: RobotSpec, obs: ObserverKernels) -> list[ca.Function]:
                                     ("step", obs.step_inputs, obs.step_outputs))]
 
 
-def files(name: str, fs: list[ca.Function]) -> list:
+def files(name: str, fs: list[ca.Function], real: str = "double") -> list:
     """The observer's emitted files, in the order of the manifest's sources."""
-    return [KernelFile(f"{name}_observer_kernels", tuple(fs)),
+    return [KernelFile(f"{name}_observer_kernels", tuple(fs), real),
             Template("observer/observer.h.in", f"{name}_observer.h"),
             Template("observer/observer.c.in", f"{name}_observer.c", compiled=True)]
 
 
-def context(spec: RobotSpec, fs: list[ca.Function]) -> dict:
+def context(spec: RobotSpec, fs: list[ca.Function], real: str = "double") -> dict:
     """The observer's part of the controller templates' context."""
     code, meaning = status.OBSERVER["BAD_ARGUMENT"]
     return {"observer_work": {kind: work(f) for kind, f in zip(KINDS, fs)},
-            "observer_state_bytes": observer_state_bytes(spec.dof),
+            "observer_state_bytes": observer_state_bytes(spec.dof, real),
             "bad_argument": {"value": code, "meaning": meaning}}
 
 
-def manifest(spec: RobotSpec, fs: list[ca.Function]) -> dict:
+def manifest(spec: RobotSpec, fs: list[ca.Function], real: str = "double") -> dict:
     """The manifest's `observer` record: C names, state layout, ports, work sizes and status codes."""
     vec = lambda *names: [{"name": k, "shape": [1, 1] if k == "dt" else [spec.dof, 1]} for k in names]  # noqa: E731
     return {
         "init": f"{spec.name}_observer_init", "step": f"{spec.name}_observer_step",
-        "state_type": f"{spec.name.upper()}_observer_state", "state_bytes": observer_state_bytes(spec.dof),
+        "state_type": f"{spec.name.upper()}_observer_state", "state_bytes": observer_state_bytes(spec.dof, real),
         "state_fields": [*OBSERVER_STATE_FIELDS, "t"],
         "init_inputs": vec("q", "dq"),
         "step_inputs": vec("q", "dq", "tau", "dt", "K_O"),

@@ -253,11 +253,11 @@ def _make_staging_folder(real: Path, out: Path) -> Path:
 
 
 def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, qp: bool = False,
-             qp_solver: str = "osqp", qp_instances: int = 1) -> Manifest:
-    """Every emitted file of the build into `outdir` (codegen, and with `qp` the embedded QP solver,
-    `qp_solver` "osqp" or "daqp", OSQP with `qp_instances` instances), then manifest.json, written once
-    from both parts."""
-    manifest, ctx = codegen.generate(spec, entries, observer_kernels, outdir)
+             qp_solver: str = "osqp", qp_instances: int = 1, real: str = "double") -> Manifest:
+    """Every emitted file of the build into `outdir` (codegen in `real`, and with `qp` the embedded QP
+    solver, `qp_solver` "osqp" or "daqp", OSQP with `qp_instances` instances), then manifest.json, written
+    once from both parts."""
+    manifest, ctx = codegen.generate(spec, entries, observer_kernels, outdir, real)
     if qp:
         manifest = dataclasses.replace(manifest, qp=qp_mod.emit_solver(outdir, spec, ctx, manifest,
                                                                        backend=qp_solver,
@@ -266,8 +266,16 @@ def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, 
     return manifest
 
 
+def check_real(real: str, qp: bool) -> None:
+    """Refuse a real type but double and float, and a float build with the embedded QP solver."""
+    codegen.check_real(real)
+    if qp and real != "double":
+        raise FndgenError(f"--qp with --real {real}: the embedded OSQP and DAQP solvers are built in double "
+                          "here; build the QP without --real")
+
+
 def _build_into(tmp: Path, spec, compile: bool, quiet: bool, qp: bool, optimisation: str | None,
-                qp_solver: str, qp_instances: int, start: float) -> Manifest:
+                qp_solver: str, qp_instances: int, start: float, real: str) -> Manifest:
     ts, problem = prepare(spec, quiet)
     if problem:
         raise FndgenError(problem)
@@ -275,7 +283,7 @@ def _build_into(tmp: Path, spec, compile: bool, quiet: bool, qp: bool, optimisat
     what = f" and the embedded {qp_solver.upper()} solver" if qp else ""
     _say(f"generating C{what} ({time.monotonic() - start:.1f} s)", quiet)
     manifest = generate(spec, entries, observer.kernels(ts), tmp, qp=qp, qp_solver=qp_solver,
-                        qp_instances=qp_instances)
+                        qp_instances=qp_instances, real=real)
     if compile:
         _say(f"compiling {len(manifest.sources)} C files ({time.monotonic() - start:.1f} s)", quiet)
         codegen.library(tmp, manifest, optimisation).build(tmp / manifest.library)
@@ -286,26 +294,29 @@ def _build_into(tmp: Path, spec, compile: bool, quiet: bool, qp: bool, optimisat
 
 
 def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: bool = False,
-          optimisation: str | None = None, qp_solver: str = "osqp", qp_instances: int = 1) -> Manifest:
+          optimisation: str | None = None, qp_solver: str = "osqp", qp_instances: int = 1,
+          real: str = "double") -> Manifest:
     """Generate the controller C code (and its shared library) for `urdf` + `tasks_file` into `out`;
     `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level; `qp_solver` names the
     embedded QP solver of a `qp` build ("osqp", the default, or "daqp"; docs/qp.md), `qp_instances` the
-    number of OSQP instances (workspaces bound at once). A symlinked `out` builds into the link's target; a
-    rebuild replaces what the earlier build wrote and keeps everything else (`_swap_in`)."""
+    number of OSQP instances (workspaces bound at once); `real` the C type of every value, "double" or
+    "float" (docs/float.md; a float build warns on stderr, also when `quiet`). A symlinked `out` builds into
+    the link's target; a rebuild replaces what the earlier build wrote and keeps everything else (`_swap_in`)."""
     out = Path(out)
-    real = Path(os.path.realpath(out))
+    target = Path(os.path.realpath(out))
     start = time.monotonic()
-    remove_stale(real)
+    remove_stale(target)
     check_output_folder(out)
     qp_mod.check_backend(qp_solver)
     qp_mod.check_instances(qp_instances, qp_solver)
+    check_real(real, qp)
     spec = spec_mod.load(urdf, tasks_file)
     tmp = None
     with _SIGNALS.installed():
         try:
-            tmp = _make_staging_folder(real, out)
-            manifest = _build_into(tmp, spec, compile, quiet, qp, optimisation, qp_solver, qp_instances, start)
-            _swap_in(tmp, real)
+            tmp = _make_staging_folder(target, out)
+            manifest = _build_into(tmp, spec, compile, quiet, qp, optimisation, qp_solver, qp_instances, start, real)
+            _swap_in(tmp, target)
         except OSError as e:
             _remove(tmp)
             raise FndgenError(f"{out}: cannot write the build ({e.strerror}: {e.filename})") from None

@@ -89,6 +89,9 @@ class ClosedLoop:
     def __init__(self, build):
         self.ctrl = build if hasattr(build, "manifest") else Controller(build)
         m = self.ctrl.manifest
+        if m.real != "double":
+            raise FndgenError(f"{self.ctrl.path}: a --real {m.real} build; the C batch closed loop runs double builds "
+                              "only (fndgen.sim.simulate runs this one)")
         self.n, self.nt = m.dof, len(m.tasks)
         self.joint_names = [j["name"] for j in m.joints]
         self.path = library(self.ctrl.path, m).cached(f"libs/{m.name}-closed-loop")

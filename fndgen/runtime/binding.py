@@ -1,19 +1,47 @@
 """The one ctypes layer over the compiled C: the library of a build (from the folder or the cache) and
 its check against the manifest, C signatures, one entry point as a numpy-in/numpy-out callable, a
-non-zero status as an error."""
+non-zero status as an error. The callables of a float build (docs/float.md) take and return float64
+numpy arrays like a double build's and convert them at the C boundary."""
 
 from __future__ import annotations
 
 import ctypes
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from fndgen.codegen import controller as codegen
+from fndgen.codegen.kernels import REAL_BYTES
 from fndgen.codegen.manifest import EntryPointInfo, Manifest
 from fndgen.errors import ControllerStatusError, FndgenError
 
 DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+@dataclass(frozen=True)
+class Real:
+    """The C real type of a build as ctypes and numpy see it."""
+    name: str
+    scalar: type
+    pointer: type
+    dtype: type
+
+    def outputs(self, arrays: list) -> list:
+        """The C outputs as float64 arrays (a float build's are converted)."""
+        return arrays if self.dtype is np.float64 else [a.astype(np.float64) for a in arrays]
+
+
+REALS = {"double": Real("double", ctypes.c_double, DOUBLE_P, np.float64),
+         "float": Real("float", ctypes.c_float, ctypes.POINTER(ctypes.c_float), np.float32)}
+
+
+def real_of(manifest: Manifest) -> Real:
+    """The `Real` of a manifest's `real`; FndgenError for a type fndgen does not emit."""
+    try:
+        return REALS[manifest.real]
+    except (KeyError, TypeError):
+        raise FndgenError(f"real type {manifest.real!r} in the manifest: expected {' or '.join(REALS)}") from None
 
 
 def library_path(folder: Path, manifest: Manifest) -> Path:
@@ -73,15 +101,27 @@ def _kernel_problem(lib: ctypes.CDLL, kernel: str, inputs: list, outputs: list |
     return None
 
 
+def _real_problem(lib: ctypes.CDLL, base: str, real: str) -> str | None:
+    """How the real type of kernel file `base` as compiled differs from the manifest's `real`."""
+    try:
+        size = c_function(lib, f"{base}_casadi_real_size", ctypes.c_int, [])()
+    except AttributeError:
+        return None
+    if size == REAL_BYTES.get(real):
+        return None
+    return f"{base}: its reals have {size} bytes in the library, the manifest's real type is {real}"
+
+
 def library_problem(lib: ctypes.CDLL, manifest: Manifest) -> str | None:
     """How `lib` differs from the library `manifest` was written with, found without calling an entry point:
-    every kernel's inputs, outputs and work sizes as compiled, then `<name>_build_id()` against the
+    every kernel's real type, inputs, outputs and work sizes as compiled, then `<name>_build_id()` against the
     manifest's `build_id` and the id computed from its entries (an edited manifest). A library and a
     manifest of an fndgen without build ids are compared by their kernels only. Missing symbols raise
     AttributeError."""
     for e in manifest.entry_points:
         outputs = [(p.name, p.shape) for p in e.outputs] + ([("guard", [1, 1])] if e.guarded else [])
-        problem = _kernel_problem(lib, f"{e.c_name}_kernel", [(p.name, p.shape) for p in e.inputs], outputs, e.work)
+        problem = (_real_problem(lib, e.c_name, manifest.real) or
+                   _kernel_problem(lib, f"{e.c_name}_kernel", [(p.name, p.shape) for p in e.inputs], outputs, e.work))
         if problem:
             return problem
     obs = manifest.observer or {}
@@ -115,15 +155,17 @@ def raise_for_status(status: int, what: str, status_names: dict, outs=None) -> N
 class EntryPoint:
     """One compiled function: inputs (arrays or scalars) -> outputs (numpy arrays)."""
 
-    def __init__(self, lib: ctypes.CDLL, info: EntryPointInfo, status_names: dict | None = None):
+    def __init__(self, lib: ctypes.CDLL, info: EntryPointInfo, status_names: dict | None = None,
+                 real: Real = REALS["double"]):
         self.name, self.c_name = info.name, info.c_name
         self.status_names = status_names or {}
+        self.real = real
         self.inputs = [(p.name, tuple(p.shape)) for p in info.inputs]
         self.outputs = [(p.name, tuple(p.shape)) for p in info.outputs]
         self._fn = getattr(lib, self.c_name)
         self._fn.restype = ctypes.c_int
-        self._fn.argtypes = [ctypes.c_double if shape == (1, 1) else DOUBLE_P for _, shape in self.inputs] + \
-                            [DOUBLE_P] * len(self.outputs)
+        self._fn.argtypes = [real.scalar if shape == (1, 1) else real.pointer for _, shape in self.inputs] + \
+                            [real.pointer] * len(self.outputs)
         self._batch = None
         if info.batch:
             self._batch = getattr(lib, self.c_name + "_batch")
@@ -143,8 +185,8 @@ class EntryPoint:
         want = (rows,) if cols == 1 else (rows, cols)
         if arr.shape != want and not (cols == 1 and arr.shape == (rows, 1)):
             raise ValueError(f"{self.name}: '{name}' must have shape {want}, got {arr.shape}")
-        arr = np.asfortranarray(arr)
-        return arr.ctypes.data_as(DOUBLE_P), arr
+        arr = np.asfortranarray(arr, dtype=self.real.dtype)
+        return arr.ctypes.data_as(self.real.pointer), arr
 
     def __call__(self, *args):
         outs, status = self.call_with_status(*args)
@@ -161,8 +203,9 @@ class EntryPoint:
             ptr, arr = self._prepare(name, shape, value)
             c_args.append(ptr)
             keep.append(arr)
-        outs = [np.zeros(shape if shape[1] != 1 else shape[0], order="F") for _, shape in self.outputs]
-        status = self._fn(*c_args, *[o.ctypes.data_as(DOUBLE_P) for o in outs])
+        outs = [np.zeros(shape if shape[1] != 1 else shape[0], self.real.dtype, order="F") for _, shape in self.outputs]
+        status = self._fn(*c_args, *[o.ctypes.data_as(self.real.pointer) for o in outs])
+        outs = self.real.outputs(outs)
         return (outs[0] if len(outs) == 1 else tuple(outs)), status
 
     def bind(self, fixed: dict):
@@ -171,7 +214,7 @@ class EntryPoint:
         slots = [self._prepare(name, shape, fixed[name]) if name in fixed else None for name, shape in self.inputs]
         free = [(i, name, shape) for i, (name, shape) in enumerate(self.inputs) if name not in fixed]
         out_shapes = [shape if shape[1] != 1 else shape[0] for _, shape in self.outputs]
-        fn, prepare, status_names, c_name = self._fn, self._prepare, self.status_names, self.c_name
+        fn, prepare, status_names, c_name, real = self._fn, self._prepare, self.status_names, self.c_name, self.real
 
         def call(*args):
             if len(args) != len(free):
@@ -181,8 +224,9 @@ class EntryPoint:
             for (i, name, shape), value in zip(free, args):
                 c_args[i], arr = prepare(name, shape, value)
                 keep.append(arr)
-            outs = [np.zeros(shape, order="F") for shape in out_shapes]
-            status = fn(*c_args, *[o.ctypes.data_as(DOUBLE_P) for o in outs])
+            outs = [np.zeros(shape, real.dtype, order="F") for shape in out_shapes]
+            status = fn(*c_args, *[o.ctypes.data_as(real.pointer) for o in outs])
+            outs = real.outputs(outs)
             res = outs[0] if len(outs) == 1 else tuple(outs)
             raise_for_status(status, c_name, status_names, res)
             return res
@@ -203,22 +247,22 @@ class EntryPoint:
             raise TypeError(f"{self.name}.batch takes {len(self.inputs)} inputs, got {len(shared) + 1}")
         name, (rows, cols) = self.inputs[0]
         try:
-            items = np.ascontiguousarray(first, dtype=float)
+            items = np.ascontiguousarray(np.asarray(first, dtype=float), dtype=self.real.dtype)
         except (TypeError, ValueError):
             raise ValueError(f"{self.name}.batch: '{name}' must be numbers, got {type(first).__name__}") from None
         if items.ndim != 2 or items.shape[1] != rows * cols:
             raise ValueError(f"{self.name}.batch: '{name}' must have shape (count, {rows * cols}), got {items.shape}")
         count = items.shape[0]
-        c_args, keep = [items.ctypes.data_as(DOUBLE_P)], [items]
+        c_args, keep = [items.ctypes.data_as(self.real.pointer)], [items]
         for (pname, shape), value in zip(self.inputs[1:], shared):
             ptr, arr = self._prepare(pname, shape, value)
             c_args.append(ptr)
             keep.append(arr)
-        outs = [np.empty((count, c, r)) for _, (r, c) in self.outputs]
-        status = self._batch(count, *c_args, *[o.ctypes.data_as(DOUBLE_P) for o in outs])
+        outs = [np.empty((count, c, r), self.real.dtype) for _, (r, c) in self.outputs]
+        status = self._batch(count, *c_args, *[o.ctypes.data_as(self.real.pointer) for o in outs])
         if status != 0:
             raise FndgenError(f"{self.c_name}_batch returned status {status}")
-        outs = [o[:, 0, :] if o.shape[1] == 1 else o.transpose(0, 2, 1) for o in outs]
+        outs = self.real.outputs([o[:, 0, :] if o.shape[1] == 1 else o.transpose(0, 2, 1) for o in outs])
         return outs[0] if len(outs) == 1 else tuple(outs)
 
 

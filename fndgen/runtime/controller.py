@@ -3,7 +3,8 @@
 `Controller(path)` reads `manifest.json`, loads `lib<name>.so` (compiling it from the C sources
 into a cache folder when the build folder has none, e.g. the committed `generated/`), refuses it
 unless it is the library that manifest was written with (`binding.library_problem`), and
-exposes every entry point with shape-checked numpy arguments.
+exposes every entry point with shape-checked numpy arguments (float64 in and out, also of a float build:
+docs/float.md).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from fndgen import controllers
 from fndgen.errors import FndgenError
 from fndgen.codegen.manifest import Manifest
 from fndgen.runtime import qp
-from fndgen.runtime.binding import EntryPoint, library_path, library_problem
+from fndgen.runtime.binding import EntryPoint, library_path, library_problem, real_of
 from fndgen.runtime.observer import Observer
 
 class Controller:
@@ -30,6 +31,7 @@ class Controller:
         if not self.path.is_dir():
             raise FndgenError(f"{self.path}: no such build folder")
         self.manifest = Manifest.load(self.path)
+        self.real = real_of(self.manifest)
         manifest_path = self.path / codegen.MANIFEST
         lost = [s for s in self.manifest.sources if not (self.path / s).is_file()]
         if lost and not (self.path / self.manifest.library).is_file():
@@ -42,7 +44,7 @@ class Controller:
             self._lib = ctypes.CDLL(os.fspath(self.library_path))
             problem = library_problem(self._lib, self.manifest)
             names = {c["value"]: f"{k}: {c['meaning']}" for k, c in self.manifest.status_codes.items()}
-            self.functions = {e.name: EntryPoint(self._lib, e, names) for e in self.manifest.entry_points}
+            self.functions = {e.name: EntryPoint(self._lib, e, names, self.real) for e in self.manifest.entry_points}
         except (OSError, AttributeError, KeyError, TypeError, ValueError, IndexError) as e:
             raise FndgenError(f"{lib}: does not match {manifest_path} ({e})") from None
         if problem:
