@@ -36,8 +36,8 @@ from fndgen.model.spec import RobotSpec
 RT_C_FLAGS = ["-ffp-contract=fast", "-fno-math-errno", "-fno-trapping-math", "-fno-omit-frame-pointer"]
 #: Default singularity threshold on the estimate 1/||J⁻¹||_F ≤ σ_min(J) ≤ √n/||J⁻¹||_F.
 SIGMA_MIN_DEFAULT = 1e-6
-#: The same of a float build: near a singularity float's τ error grows as 1/σ_min² (docs/float.md).
-SIGMA_MIN_FLOAT = 1e-6
+#: The same of a float build: below it float's τ is not even finite near singularities (docs/float.md).
+SIGMA_MIN_FLOAT = 1e-4
 EXAMPLE = "examples/closed_loop.c"
 
 #: Manifest note on a task with `damping_ratio` (laws/damping.py, docs/damping.md).

@@ -266,6 +266,36 @@ def generate(spec: spec_mod.RobotSpec, entries, observer_kernels, outdir: Path, 
     return manifest
 
 
+#: Rounding unit of float, and the predicted error of fnd's float τ above which a float build names the task.
+FLOAT_EPS = 2.0 ** -24
+FLOAT_ERROR_WARNING = 1e-5
+
+
+def omega_conditioning(spec, ts: TaskSpaceDynamics) -> list[tuple[str, float]]:
+    """(task, κ_i) at q0 with κ_i = ‖(J⁻¹)_i‖² ‖M‖ / λ_min(Ω_ii) (2-norms): how much forming Ω_ii =
+    (J⁻¹)_iᵀ M (J⁻¹)_i (15) and solving with it (Ω_d⁻¹ of (25)) amplifies rounding; fnd's τ is off by
+    about 0.05 κ ε (docs/float.md)."""
+    M, J = (np.array(v) for v in ca.Function("MJ", [ts.q], [ts.M, ts.J])(spec.q0))
+    X = np.linalg.inv(J)
+    return [(t.name, float(np.linalg.norm(X[:, s], 2) ** 2 * np.linalg.norm(M, 2) /
+                           np.linalg.eigvalsh(X[:, s].T @ M @ X[:, s])[0]))
+            for t, s in zip(spec.tasks, spec.task_slices())]
+
+
+def float_warnings(spec, ts: TaskSpaceDynamics) -> list[str]:
+    """The lines a float build prints on stderr: where float is not good enough (docs/float.md)."""
+    lines = [f"fndgen: warning: --real float: {spec.name.upper()}_SIGMA_MIN is {codegen.SIGMA_MIN_FLOAT:.0e}, not "
+             f"{codegen.SIGMA_MIN_DEFAULT:.0e} (nearer a singularity float's τ is not finite or off by 100 % and more); "
+             "the observer's t is a float sum of dt (1.9 % short after 1 h at 1 kHz, frozen after 9.1 h); "
+             "see docs/float.md"]
+    task, kappa = max(omega_conditioning(spec, ts), key=lambda tk: tk[1])
+    if 0.05 * kappa * FLOAT_EPS > FLOAT_ERROR_WARNING:
+        lines.append(f"fndgen: warning: --real float: task {task!r} has κ = ‖(J⁻¹)_i‖²‖M‖/λ_min(Ω_ii) = {kappa:.2g} "
+                     f"at q0: fnd's τ in float is off by about 0.05 κ ε = {0.05 * kappa * FLOAT_EPS:.1g} of ‖τ‖ "
+                     "there, more towards singularities; see docs/float.md")
+    return lines
+
+
 def check_real(real: str, qp: bool) -> None:
     """Refuse a real type but double and float, and a float build with the embedded QP solver."""
     codegen.check_real(real)
@@ -279,6 +309,8 @@ def _build_into(tmp: Path, spec, compile: bool, quiet: bool, qp: bool, optimisat
     ts, problem = prepare(spec, quiet)
     if problem:
         raise FndgenError(problem)
+    if real == "float":
+        print("\n".join(float_warnings(spec, ts)), file=sys.stderr, flush=True)
     entries = entry_points(ts, LawInputs.symbols(spec.dof))
     what = f" and the embedded {qp_solver.upper()} solver" if qp else ""
     _say(f"generating C{what} ({time.monotonic() - start:.1f} s)", quiet)
@@ -300,7 +332,7 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
     `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level; `qp_solver` names the
     embedded QP solver of a `qp` build ("osqp", the default, or "daqp"; docs/qp.md), `qp_instances` the
     number of OSQP instances (workspaces bound at once); `real` the C type of every value, "double" or
-    "float" (docs/float.md; a float build warns on stderr, also when `quiet`). A symlinked `out` builds into
+    "float" (docs/float.md; a float build warns on stderr, also when `quiet`: `float_warnings`). A symlinked `out` builds into
     the link's target; a rebuild replaces what the earlier build wrote and keeps everything else (`_swap_in`)."""
     out = Path(out)
     target = Path(os.path.realpath(out))

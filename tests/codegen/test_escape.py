@@ -64,6 +64,7 @@ def _header_context(names, urdf, tasks_file):
     code, meaning = status.OBSERVER["BAD_ARGUMENT"]
     return {"robot": "planar6", "ROBOT": "PLANAR6", "n": 6, "version": "0", "urdf": UserText(urdf),
             "tasks_file": UserText(tasks_file), "sigma_min": 1e-6, "entries": [], "observer_state_bytes": 200,
+            "real": "double", "real_base": "double", "f": "",
             "tasks": [{"name": UserText(t), "kind": "joint", "damping_ratio": None, "start": i, "stop": i + 1}
                       for i, t in enumerate(names)],
             "status_codes": [{"code": c, "value": v, "meaning": m} for c, (v, m) in status.CONTROLLER.items()],
