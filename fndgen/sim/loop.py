@@ -44,6 +44,7 @@ from fndgen.errors import FndgenError
 from fndgen.progress import Progress
 from fndgen.sim.control import HeldObserver, controller_law, law_at
 from fndgen.sim.plants import Plant, actuation_chain, scenario_plant
+from fndgen.sim.plants.sensors import SensorPath
 from fndgen.sim.result import Recorder, Sample, SimResult
 from fndgen.sim.scenario import HOLDS, Scenario, Setup, resolve
 from fndgen.status import DQ_LIMIT, ERROR_LIMIT, LOOP_REASONS
@@ -80,7 +81,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
     sub = substeps or sc.substeps
     step = ControlStep(ctrl, sc, st, info, rigid, dt, sub, hold, estimator, record == "lean")
     rows = int(round(sc.duration / dt)) + 1
-    rec = Recorder(ctrl, rows, dt, step.rng is not None, info.ext_feedback, step.statuses is not None)
+    rec = Recorder(ctrl, rows, dt, step.measured, info.ext_feedback, step.statuses is not None, st.elastic is not None)
     bar = Progress(f"{sc.name} {controller}", sys.stderr.isatty() if progress is None else progress)
     q, dq = st.q_init.astype(float).copy(), st.dq_init.astype(float).copy()
     stop = None
@@ -122,11 +123,13 @@ class ControlStep:
         self.storage = ctrl.functions["storage"].bind({"K": st.K})
         self.scaling = ctrl.functions[f"scaling_{info.scaling}"].bind(
             {} if Omd_ref is None else {"Omega_d_ref": Omd_ref})
-        self.chain = actuation_chain(rigid, sc, st)
+        self.chain = actuation_chain(rigid, sc, st, dt, sub)
         if estimator is None and info.ext_feedback and st.observer_gain is not None:
             estimator = HeldObserver(ctrl.observer(K_O=st.observer_gain, dt=dt))
         self.estimator = estimator
         self.rng = np.random.default_rng(sc.noise.seed) if st.noise_q is not None else None
+        self.sensors = SensorPath(st.sensors, dt) if st.sensors is not None else None
+        self.measured = self.rng is not None or self.sensors is not None   # the controller's state is not q, dq
         self.wrap = _angle_coordinates(ctrl) if sc.wrap_angles else None
         self.tau_applied = np.zeros(ctrl.n)   # at the previous sample, for the estimator
         self.ext = {}                         # the F_ext feedback of the last sample, held over the period
@@ -140,6 +143,8 @@ class ControlStep:
         if self.rng is not None:
             qm = q + st.noise_q * self.rng.standard_normal(n)
             dqm = dq + st.noise_dq * self.rng.standard_normal(n)
+        if self.sensors is not None:
+            qm, dqm = self.sensors.measure(qm, dqm)
         tau_ext = self.chain.external(t, q)
         x, J, _ = self.tasks(q, dq)
         if self.wrap is not None:
@@ -149,7 +154,7 @@ class ControlStep:
             w = self.wrap
             x_d[w] += 2 * np.pi * np.round((x[w] - x_d[w]) / (2 * np.pi))
         s = Sample(t=t, q=q, dq=dq, x=x, x_d=x_d, dx_d=dx_d, tau_ext=tau_ext)
-        if self.rng is not None:
+        if self.measured:
             s.q_meas, s.dq_meas = qm, dqm
         self.ext = self._fed(k, s, qm, dqm, J) if self.info.ext_feedback else {}
         s.tau = self.law(qm, dqm, x_d, dx_d, ddx_d, **self.ext)
@@ -158,7 +163,10 @@ class ControlStep:
             del self.statuses[:]           # only the latest is needed (continuous hold calls it per stage)
         if not self.lean:
             s.V, S = self.storage(q, dq, x_d, dx_d), self.scaling(q)
-        s.tau_applied = self.tau_applied = self.chain.command(s.tau)
+        s.tau_applied = self.chain.command(s.tau, q, dq)
+        self.tau_applied = self.chain.sensed
+        if self.st.elastic is not None:
+            s.theta, s.dtheta = self.chain.z[:n], self.chain.z[n:]
         s.e, s.de = x - x_d, J @ dq - dx_d
         if not self.lean:
             s.S_max, s.dissipation = np.max(np.abs(S)), s.de @ st.D @ s.de

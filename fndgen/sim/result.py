@@ -15,7 +15,7 @@ from fndgen import controllers
 
 _ARRAYS = ("t", "q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "V", "S_max", "dissipation")
 _OPTIONAL = ("tau_applied", "tau_ext", "q_meas", "dq_meas", "tau_ext_fed", "F_ext_fed", "tau_min", "tau_max",
-             "qp_status")
+             "qp_status", "theta", "dtheta")
 
 
 @dataclass
@@ -45,9 +45,9 @@ class SimResult:
     control_period: float = 1e-3
     substeps: int = 4
     hold: str = "zoh"
-    tau_applied: np.ndarray | None = None  # applied at t_k (after delay, saturation, torque loop)
+    tau_applied: np.ndarray | None = None  # applied at t_k (after delay, saturation, torque loop; elastic: tau_J)
     tau_ext: np.ndarray | None = None      # true external joint torque at t_k
-    q_meas: np.ndarray | None = None       # what the controller saw (sensor noise only)
+    q_meas: np.ndarray | None = None       # what the controller saw (sensor noise and sensors only)
     dq_meas: np.ndarray | None = None
     tau_ext_fed: np.ndarray | None = None  # tau_ext, F_ext given to an ext_feedback controller
     F_ext_fed: np.ndarray | None = None
@@ -58,6 +58,8 @@ class SimResult:
     tau_max: np.ndarray | None = None
     qp_status: np.ndarray | None = None    # per step: QP status (0 = solved), -1 for fnd_clipped
     solver: str = ""                       # "embedded C", "python OSQP", "clip" or ""
+    theta: np.ndarray | None = None        # elastic joints: motor positions and rates at t_k
+    dtheta: np.ndarray | None = None
 
     @property
     def label(self) -> str:
@@ -176,17 +178,22 @@ class Sample:
     S_max: float | None = None
     dissipation: float | None = None
     status: int | None = None      # solver status of a torque-limited law
+    theta: np.ndarray | None = None  # elastic joints: the motor state
+    dtheta: np.ndarray | None = None
 
 
 class Recorder:
     """The arrays of a run, one row per control step k = 0..rows-1, NaN (status -2) until recorded:
-    the measured state only with sensor noise, the fed external forces only for ext_feedback
-    controllers, the solver status only for torque-limited ones."""
+    the measured state only with sensor noise or a sensor path, the fed external forces only for
+    ext_feedback controllers, the solver status only for torque-limited ones, the motor state only with
+    elastic joints."""
 
-    def __init__(self, ctrl, rows: int, dt: float, noisy: bool, ext_feedback: bool, statuses: bool):
+    def __init__(self, ctrl, rows: int, dt: float, noisy: bool, ext_feedback: bool, statuses: bool,
+                 elastic: bool = False):
         keys = ["q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "tau_applied", "tau_ext"]
         keys += ["q_meas", "dq_meas"] if noisy else []
         keys += ["tau_ext_fed", "F_ext_fed"] if ext_feedback else []
+        keys += ["theta", "dtheta"] if elastic else []
         self.ctrl = ctrl
         self.arrays = {k: np.full((rows, ctrl.n), np.nan) for k in keys}
         self.V = np.full((rows, len(ctrl.task_names)), np.nan)

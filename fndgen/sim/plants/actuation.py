@@ -1,12 +1,15 @@
 """What sits between a commanded torque and the rigid body (`ActuationChain`, built from a scenario's
 sections by `actuation_chain`), in this order:
   commanded tau_c (every control sample)
+    -> low-pass and rate limit                   (`CommandFilter`, discrete; scenario `command`)
     -> delay of k samples                        (`Actuator`, discrete)
     -> saturation at +-scale * URDF effort       (`Actuator`, on the torque loop's reference)
     -> torque loop: applied tau_a                (continuous state, integrated with q, dq in the RK4)
     -> rigid body: M ddq + C dq + g = tau_a + tau_f(dq) + tau_ext(t, q)
 with joint friction tau_f = -(b dq + c tanh(dq / v_s)) and known external disturbances
 tau_ext = sum J_frame(q)^T w(t) + joint torques(t) (wrench w in world axes at the frame origin).
+With elastic joints (`ElasticChain`) the joint torque controller and the joint springs of
+fndgen.sim.plants.elastic take the torque loop's place, and the friction acts on the motors.
 """
 
 from __future__ import annotations
@@ -16,7 +19,10 @@ from collections import deque
 import numpy as np
 
 from fndgen.errors import FndgenError
-from fndgen.sim.plants.base import Plant, rk4
+from fndgen.sim.plants.base import Plant, rk4, rk4_state
+from fndgen.sim.plants.elastic import ElasticPlant, check_substeps
+from fndgen.sim.plants.mujoco import MuJoCoPlant
+from fndgen.sim.plants.sensors import CommandFilter
 from fndgen.sim.scenario import Scenario, Setup
 
 
@@ -41,14 +47,12 @@ class Actuator:
         return out
 
 
-class ActuatedPlant:
-    """Rigid plant + torque loop + friction + known disturbance; state (q, dq, z), z the loop state
-    (first order: tau_a; second order: tau_a, dtau_a; none: empty)."""
+class ExternalTorques:
+    """The known disturbance of a scenario on a rigid plant: tau_ext(t, q) = sum J_frame(q)^T w s(t) + joint
+    torques s(t)."""
 
-    def __init__(self, rigid: Plant, loop=None, viscous=None, coulomb=None, velocity_scale: float = 0.01,
-                 disturbance=None, where: str = ""):
-        self.rigid, self.loop, self.n = rigid, loop, rigid.n
-        self.viscous, self.coulomb, self.inv_v_s = viscous, coulomb, 1.0 / velocity_scale
+    def __init__(self, rigid: Plant, disturbance=None, where: str = ""):
+        self.rigid = rigid
         self.wrenches, self.joint_torques = [], []
         if disturbance is not None:
             for w in disturbance.wrenches:
@@ -59,6 +63,29 @@ class ActuatedPlant:
                                       f"({', '.join(rigid.joint_names)})")
                 self.joint_torques.append((rigid.joint_names.index(jt.joint), jt.torque, jt.profile))
         self.disturbed = bool(self.wrenches or self.joint_torques)
+
+    def __call__(self, t: float, q) -> np.ndarray:
+        """True tau_ext(t, q) of the disturbance."""
+        out = np.zeros(self.rigid.n)
+        for fid, w, prof in self.wrenches:
+            s = prof(t)
+            if s != 0.0:
+                out += self.rigid.frame_jacobian(fid, q).T @ (s * w)
+        for j, torque, prof in self.joint_torques:
+            out[j] += torque * prof(t)
+        return out
+
+
+class ActuatedPlant:
+    """Rigid plant + torque loop + friction + known disturbance; state (q, dq, z), z the loop state
+    (first order: tau_a; second order: tau_a, dtau_a; none: empty)."""
+
+    def __init__(self, rigid: Plant, loop=None, viscous=None, coulomb=None, velocity_scale: float = 0.01,
+                 disturbance=None, where: str = ""):
+        self.rigid, self.loop, self.n = rigid, loop, rigid.n
+        self.viscous, self.coulomb, self.inv_v_s = viscous, coulomb, 1.0 / velocity_scale
+        self.external = ExternalTorques(rigid, disturbance, where)
+        self.disturbed = self.external.disturbed
         self.nz = 0 if loop is None else (self.n if loop.kind == "first_order" else 2 * self.n)
         if loop is not None:                     # z' = A z + B r, the loop's state equation
             w, n, eye = loop.omega, self.n, np.eye(self.n)
@@ -85,17 +112,6 @@ class ActuatedPlant:
             return tau
         return tau - self.viscous * dq - self.coulomb * np.tanh(dq * self.inv_v_s)
 
-    def external(self, t: float, q) -> np.ndarray:
-        """True tau_ext(t, q) of the disturbance."""
-        out = np.zeros(self.n)
-        for fid, w, prof in self.wrenches:
-            s = prof(t)
-            if s != 0.0:
-                out += self.rigid.frame_jacobian(fid, q).T @ (s * w)
-        for j, torque, prof in self.joint_torques:
-            out[j] += torque * prof(t)
-        return out
-
     def _f(self, t, y, tau_ref, loop_input=None):
         """d/dt (q, dq, z) at time t; loop_input = B tau_ref (computed once per held reference)."""
         n = self.n
@@ -113,41 +129,44 @@ class ActuatedPlant:
     def step(self, t, q, dq, z, tau_ref, h, steps):
         """`steps` RK4 steps of length h of (q, dq, z) from time t with the reference held; tau_ref may be a
         callable tau(q, dq) (continuous-time law; no torque loop)."""
-        n, f = self.n, self._f
+        n = self.n
         u = self.B @ tau_ref if self.nz else None
-        y = np.concatenate((q, dq, z))
-        for i in range(steps):
-            t0 = t + i * h
-            k1 = f(t0, y, tau_ref, u)
-            k2 = f(t0 + 0.5 * h, y + 0.5 * h * k1, tau_ref, u)
-            k3 = f(t0 + 0.5 * h, y + 0.5 * h * k2, tau_ref, u)
-            k4 = f(t0 + h, y + h * k3, tau_ref, u)
-            y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        y = rk4_state(lambda i, t0, y: self._f(t0, y, tau_ref, u), t, np.concatenate((q, dq, z)), h, steps)
         return y[:n], y[n:2 * n], y[2 * n:]
 
 
 class ActuationChain:
     """A scenario's plant as the loop drives it, one control period at a time: the command through the
-    `Actuator` (or none) into the `ActuatedPlant` (or the ideal rigid plant, integrated by `rk4`)."""
+    `CommandFilter` and the `Actuator` (or none) into the `ActuatedPlant` (or the ideal rigid plant,
+    integrated by `rk4`). `sensed`: the torque the joint torque sensors read at the last sample."""
 
-    def __init__(self, rigid: Plant, body: ActuatedPlant | None = None, actuator: Actuator | None = None):
-        self.rigid, self.body, self.actuator = rigid, body, actuator
+    def __init__(self, rigid: Plant, body: ActuatedPlant | None = None, actuator: Actuator | None = None,
+                 command_filter: CommandFilter | None = None):
+        self.rigid, self.body, self.actuator, self.command_filter = rigid, body, actuator, command_filter
         self.z = None            # the torque loop's state, at rest at the first reference
         self.tau_ref = None      # the reference held over the current control period
+        self.sensed = None
 
     def external(self, t: float, q) -> np.ndarray:
         """True tau_ext(t, q) of the disturbance (zero without one)."""
         body = self.body
         return body.external(t, q) if body is not None and body.disturbed else np.zeros(len(q))
 
-    def command(self, tau: np.ndarray) -> np.ndarray:
-        """Take this sample's commanded torque; the torque applied at this sample."""
+    def reference(self, tau: np.ndarray) -> np.ndarray:
+        """This sample's command through the command filter and the actuator."""
+        if self.command_filter is not None:
+            tau = self.command_filter(tau)
+        return tau if self.actuator is None else self.actuator.reference(tau)
+
+    def command(self, tau: np.ndarray, q=None, dq=None) -> np.ndarray:
+        """Take this sample's commanded torque (at the true state q, dq); the torque applied at this sample."""
         body = self.body
-        tau_ref = tau if self.actuator is None else self.actuator.reference(tau)
+        tau_ref = self.reference(tau)
         if body is not None and body.nz and self.z is None:
             self.z = body.initial_loop_state(tau_ref)
         self.tau_ref = tau_ref
-        return body.applied(self.z, tau_ref) if body is not None else tau_ref
+        self.sensed = body.applied(self.z, tau_ref) if body is not None else tau_ref
+        return self.sensed
 
     def advance(self, t: float, q, dq, h: float, steps: int, law=None):
         """(q, dq) after `steps` RK4 steps of length h from time t with the reference held, or with the
@@ -159,16 +178,69 @@ class ActuationChain:
         return q, dq
 
 
-def actuation_chain(rigid: Plant, sc: Scenario, st: Setup) -> ActuationChain:
-    """The chain of the scenario's actuation, friction and disturbance sections around `rigid`: no
-    `ActuatedPlant` for the ideal rigid plant, no `Actuator` without delay and saturation."""
+class ElasticChain(ActuationChain):
+    """The chain into an `ElasticPlant`: the reference is the torque controller's τ_d; the torque applied
+    at a sample is τ_J, `sensed` the torque sensor's reading of it; z = (θ, θ̇) starts with the spring
+    carrying the first reference. The sensor's noise of a period is drawn at its sample."""
+
+    def __init__(self, rigid: Plant, body: ElasticPlant, actuator=None, command_filter=None, substeps: int = 1):
+        super().__init__(rigid, None, actuator, command_filter)
+        self.elastic, self.substeps, self.noise = body, substeps, None
+
+    def external(self, t: float, q) -> np.ndarray:
+        ext = self.elastic.external
+        return ext(t, q) if ext is not None else np.zeros(len(q))
+
+    def command(self, tau: np.ndarray, q=None, dq=None) -> np.ndarray:
+        body = self.elastic
+        self.tau_ref = self.reference(tau)
+        if self.z is None:
+            self.z = body.initial_state(q, dq, self.tau_ref)
+        tau_J = body.joint_torque(q, dq, self.z)
+        self.noise = body.noise(self.substeps)
+        self.sensed = tau_J if self.noise is None else tau_J + self.noise[0]
+        return tau_J
+
+    def advance(self, t: float, q, dq, h: float, steps: int, law=None):
+        q, dq, self.z = self.elastic.step(t, q, dq, self.z, self.tau_ref if law is None else law, h, steps,
+                                          self.noise)
+        return q, dq
+
+
+def actuation_chain(rigid: Plant, sc: Scenario, st: Setup, dt: float | None = None,
+                    substeps: int | None = None) -> ActuationChain:
+    """The chain of the scenario's command, actuation, friction, disturbance and elastic sections around
+    `rigid`: no `ActuatedPlant` for the ideal rigid plant, no `Actuator` without delay and saturation;
+    dt, substeps: the loop's (default the scenario's)."""
     act, fric = sc.actuation, sc.friction
-    body = None
-    if act is not None or fric is not None or sc.disturbance is not None:
-        body = ActuatedPlant(rigid, act.torque_loop if act else None, st.friction_viscous, st.friction_coulomb,
-                             fric.velocity_scale if fric else 0.01, sc.disturbance, sc.where)
+    dt, substeps = dt or sc.control_period, substeps or sc.substeps
     actuator = None
     if act is not None and (act.delay or act.saturation is not None):
         lim = None if act.saturation is None else act.saturation * st.effort
         actuator = Actuator(act.delay, None if lim is None else -lim, lim)
-    return ActuationChain(rigid, body, actuator)
+    command = None if st.command is None else CommandFilter(st.command, dt)
+    if st.elastic is not None:
+        return ElasticChain(rigid, elastic_plant(rigid, sc, st, dt, substeps), actuator, command, substeps)
+    body = None
+    if act is not None or fric is not None or sc.disturbance is not None:
+        body = ActuatedPlant(rigid, act.torque_loop if act else None, st.friction_viscous, st.friction_coulomb,
+                             fric.velocity_scale if fric else 0.01, sc.disturbance, sc.where)
+    return ActuationChain(rigid, body, actuator, command)
+
+
+def elastic_plant(rigid: Plant, sc: Scenario, st: Setup, dt: float, substeps: int) -> ElasticPlant:
+    """The scenario's elastic joints around the Pinocchio plant `rigid`, its friction on the motors;
+    FndgenError for the MuJoCo plant and for an RK4 step that does not resolve the springs at q(0)."""
+    if sc.plant != "pinocchio" or isinstance(rigid, MuJoCoPlant):
+        raise FndgenError(f"{sc.where}: the MuJoCo plant is rigid (with armature); elastic joints need the "
+                          f"Pinocchio plant")
+    fric = sc.friction
+    v_s = fric.velocity_scale if fric else 0.01
+    slope = None if fric is None else st.friction_viscous + st.friction_coulomb / v_s
+    check_substeps(st.elastic, rigid.mass_matrix(st.q_init), dt, substeps, sc.where, slope)
+    ext = ExternalTorques(rigid, sc.disturbance, sc.where)
+    sen = st.sensors
+    noise = None if sen is None else sen.torque_noise
+    rng = None if noise is None else np.random.default_rng(sen.seed)
+    return ElasticPlant(rigid, st.elastic, st.friction_viscous, st.friction_coulomb, v_s,
+                        ext if ext.disturbed else None, noise, rng)

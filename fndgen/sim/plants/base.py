@@ -48,3 +48,15 @@ def rk4(accel, q, dq, tau, h, steps):
         q = q + h / 6.0 * (dq + 2 * v2 + 2 * v3 + v4)
         dq = dq + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
     return q, dq
+
+
+def rk4_state(f, t, y, h, steps):
+    """`steps` RK4 steps of length h of ẏ = f(i, t, y) from time t (i: the step's index)."""
+    for i in range(steps):
+        t0 = t + i * h
+        k1 = f(i, t0, y)
+        k2 = f(i, t0 + 0.5 * h, y + 0.5 * h * k1)
+        k3 = f(i, t0 + 0.5 * h, y + 0.5 * h * k2)
+        k4 = f(i, t0 + h, y + h * k3)
+        y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y

@@ -15,15 +15,17 @@ import numpy as np
 
 from fndgen.errors import FndgenError
 from fndgen.model import yaml_lines
+from fndgen.sim.scenario.hardware import Command, Elastic, Sensors
 from fndgen.sim.scenario.parse import fields
 from fndgen.sim.scenario.resolve import Setup, joint_limits, resolve
 from fndgen.sim.scenario.schema import (HOLDS, LOOP_TYPES, MUJOCO_INTEGRATORS, PLANTS, PROFILES, Actuation,
                                         Disturbance, EStop, Friction, JointTorque, ModelError, Noise, ObserverSpec,
                                         Profile, TaskTerm, Term, TorqueLoop, Wrench)
 
-__all__ = ["HOLDS", "LOOP_TYPES", "MUJOCO_INTEGRATORS", "PLANTS", "PROFILES", "Actuation", "Disturbance", "EStop",
-           "Friction", "JointTorque", "ModelError", "Noise", "ObserverSpec", "Profile", "Scenario", "Setup",
-           "TaskTerm", "Term", "TorqueLoop", "Wrench", "find_urdf", "joint_limits", "resolve", "step_variant"]
+__all__ = ["HOLDS", "LOOP_TYPES", "MUJOCO_INTEGRATORS", "PLANTS", "PROFILES", "Actuation", "Command", "Disturbance",
+           "EStop", "Elastic", "Friction", "JointTorque", "ModelError", "Noise", "ObserverSpec", "Profile", "Scenario",
+           "Sensors", "Setup", "TaskTerm", "Term", "TorqueLoop", "Wrench", "find_urdf", "joint_limits", "resolve",
+           "step_variant"]
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,9 @@ class Scenario:
     observer: ObserverSpec | None = None
     plant: str = "pinocchio"                     # "pinocchio" or "mujoco" (fndgen.mujoco_plant)
     plant_integrator: str = "rk4"                # MuJoCo's integrator for plant "mujoco"
+    elastic: Elastic | None = None               # elastic joints under joint torque control (docs/elastic.md)
+    sensors: Sensors | None = None               # encoder, velocity filter, torque sensor noise
+    command: Command | None = None               # low-pass and rate limit of the commanded torque
     description: str = ""
     path: Path | None = None
 

@@ -14,6 +14,8 @@ from fndgen import controllers
 from fndgen.errors import FndgenError
 from fndgen.model.yaml_lines import Where
 from fndgen.model.yaml_values import is_positive, number
+from fndgen.sim.scenario.hardware import KEYS as HARDWARE_KEYS
+from fndgen.sim.scenario.hardware import parse_hardware
 from fndgen.sim.scenario.schema import (HOLDS, LOOP_TYPES, MUJOCO_INTEGRATORS, PLANTS, PROFILES, Actuation,
                                         Disturbance, EStop, Friction, JointTorque, ModelError, Noise, ObserverSpec,
                                         Profile, TaskTerm, TorqueLoop, Wrench)
@@ -23,7 +25,7 @@ class _Parser:
 
     TOP = {"name", "description", "robot", "duration", "control_period", "substeps", "initial", "reference",
            "gains", "controllers", "wrap_angles", "hold", "torque_limits", "actuation", "friction", "noise",
-           "model_error", "disturbance", "emergency_stop", "observer", "plant"}
+           "model_error", "disturbance", "emergency_stop", "observer", "plant", *HARDWARE_KEYS}
 
     def __init__(self, path):
         self.path = Path(path) if path is not None else None
@@ -132,6 +134,7 @@ class _Parser:
         if hold == "continuous" and (sc["noise"] is not None or (act is not None and act != Actuation())):
             self.fail(doc, "hold", "hold: continuous evaluates the law at every RK4 stage and cannot be combined "
                                    "with actuation (torque loop, delay, saturation) or sensor noise")
+        sc.update(parse_hardware(self, doc, sc))
         return sc
 
     def initial(self, doc) -> dict:

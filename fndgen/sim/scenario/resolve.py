@@ -10,6 +10,7 @@ import numpy as np
 from fndgen.codegen.manifest import Manifest
 from fndgen.errors import FndgenError
 from fndgen.model.yaml_values import gain
+from fndgen.sim.scenario.hardware import Command, Elastic, Sensors, resolve_hardware
 from fndgen.sim.scenario.schema import Term
 
 
@@ -36,6 +37,9 @@ class Setup:
     friction_viscous: np.ndarray | None = None
     friction_coulomb: np.ndarray | None = None
     observer_gain: np.ndarray | None = None   # K_O per joint (None: F_ext feedback gets the true forces)
+    elastic: Elastic | None = None            # the scenario's sections of fndgen.sim.scenario.hardware, per joint
+    sensors: Sensors | None = None
+    command: Command | None = None
 
     def reference(self, t: float):
         """x_d, dx_d, ddx_d at time t, analytic."""
@@ -169,4 +173,5 @@ def resolve(ctrl, sc) -> Setup:
     st = Setup(q_init, dq_init, q_d0, x_origin, offset, terms, K, D, tau_min, tau_max,
                effort=joint_limits(ctrl.manifest, "effort"))
     _plant_vectors(b, sc, st)
+    resolve_hardware(b.per_joint, sc, st)
     return st

@@ -1,0 +1,143 @@
+"""The robot as it is built (docs/elastic.md): the `elastic` section (elastic joints under a joint torque
+controller), the `sensors` section (encoder quantisation, differentiated and low-passed velocity, torque
+sensor noise) and the `command` section (libfranka's low-pass filter and torque-rate limit); each off by
+default. Typed here, read from a document by the `parse_*` functions (with the scenario parser's checks),
+resolved to per-joint vectors by `resolve_hardware`."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+#: The top-level keys of these sections.
+KEYS = ("elastic", "sensors", "command")
+
+
+@dataclass(frozen=True)
+class Elastic:
+    """Joint spring K_J, its damping D_J, motor inertia B, shaped inertia B_theta (None: B), torque gain K_T
+    and torque damping D_T (s); arrays of 1 (every joint) or n values."""
+
+    stiffness: np.ndarray
+    motor_inertia: np.ndarray
+    damping: np.ndarray
+    shaped_inertia: np.ndarray | None
+    torque_gain: np.ndarray
+    torque_damping: np.ndarray
+
+    @property
+    def apparent_inertia(self) -> np.ndarray:
+        """B_theta / (1 + K_T): the motor inertia the link sees under the torque controller."""
+        return self.shaped / (1.0 + self.torque_gain)
+
+    @property
+    def shaped(self) -> np.ndarray:
+        return self.motor_inertia if self.shaped_inertia is None else self.shaped_inertia
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """Encoder resolution (rad, 0: exact), the cutoff of the velocity filter (None: the true q̇, else q̇
+    from differentiated encoder positions through a first-order low-pass) and the torque sensor's noise
+    (N m, sigma), seeded."""
+
+    encoder_resolution: np.ndarray | None = None
+    velocity_cutoff_hz: np.ndarray | None = None
+    torque_noise: np.ndarray | None = None
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Command:
+    """libfranka's command path: first-order low-pass at `low_pass_hz` (None: none), then the torque rate
+    limited to `rate_limit` N m/s (None: none), both against the previous command."""
+
+    low_pass_hz: float | None = None
+    rate_limit: np.ndarray | None = None
+
+
+def parse_elastic(p, doc) -> Elastic | None:
+    e = p.mapping(doc, "elastic", {"stiffness", "damping", "motor_inertia", "shaped_inertia", "torque_gain",
+                                   "torque_damping"}, "elastic")
+    if e is None:
+        return None
+    for key in ("stiffness", "motor_inertia"):
+        if key not in e:
+            p.fail(doc, "elastic", f"elastic needs {key} (one number or one per joint)")
+    out = {}
+    for key in ("stiffness", "motor_inertia", "shaped_inertia"):
+        v = p.scalar_or_vec(e, key, f"elastic.{key}")
+        if v is not None and not np.all(v > 0):
+            p.fail(e, key, f"elastic.{key} must be positive")
+        out[key] = v
+    zero = np.zeros(1)
+    return Elastic(**out, damping=p.scalar_or_vec(e, "damping", "elastic.damping", zero),
+                   torque_gain=p.scalar_or_vec(e, "torque_gain", "elastic.torque_gain", zero),
+                   torque_damping=p.scalar_or_vec(e, "torque_damping", "elastic.torque_damping", zero))
+
+
+def parse_sensors(p, doc) -> Sensors | None:
+    s = p.mapping(doc, "sensors", {"encoder_resolution", "velocity", "torque_noise", "seed"}, "sensors")
+    if s is None:
+        return None
+    cutoff = None
+    v = p.mapping(s, "velocity", {"cutoff_hz"}, "sensors.velocity")
+    if v is not None:
+        if "cutoff_hz" not in v:
+            p.fail(s, "velocity", "sensors.velocity needs cutoff_hz (the low-pass of the differentiated encoder)")
+        cutoff = p.scalar_or_vec(v, "cutoff_hz", "sensors.velocity.cutoff_hz")
+        if not np.all(cutoff > 0):
+            p.fail(v, "cutoff_hz", "sensors.velocity.cutoff_hz must be positive")
+    return Sensors(p.scalar_or_vec(s, "encoder_resolution", "sensors.encoder_resolution"), cutoff,
+                   p.scalar_or_vec(s, "torque_noise", "sensors.torque_noise"), p.seed(s))
+
+
+def parse_command(p, doc) -> Command | None:
+    c = p.mapping(doc, "command", {"low_pass_hz", "rate_limit"}, "command")
+    if c is None:
+        return None
+    rate = p.scalar_or_vec(c, "rate_limit", "command.rate_limit")
+    if rate is not None and not np.all(rate > 0):
+        p.fail(c, "rate_limit", "command.rate_limit must be positive (N m/s)")
+    return Command(p.positive(c, "low_pass_hz", "command.low_pass_hz"), rate)
+
+
+def parse_hardware(p, doc, sc: dict) -> dict:
+    """The fields `elastic`, `sensors`, `command` of document `doc`, checked against the other sections of
+    `sc` (the fields read so far)."""
+    out = {"elastic": parse_elastic(p, doc), "sensors": parse_sensors(p, doc), "command": parse_command(p, doc)}
+    el, sen, act = out["elastic"], out["sensors"], sc.get("actuation")
+    if el is not None and act is not None and act.torque_loop is not None:
+        p.fail(doc, "elastic", "elastic has its own joint torque controller (torque_gain, torque_damping); remove "
+                               "actuation.torque_loop")
+    if el is not None and sc.get("plant", "pinocchio") != "pinocchio":
+        p.fail(doc, "elastic", "elastic joints are a Pinocchio-plant feature; the MuJoCo plant is rigid")
+    if sen is not None and sen.torque_noise is not None and el is None:
+        p.fail(doc, "sensors", "sensors.torque_noise is the joint torque sensor of the elastic plant: add elastic")
+    if sen is not None and sen.velocity_cutoff_hz is not None and sc.get("noise") is not None \
+            and np.any(sc["noise"].dq > 0):
+        p.fail(doc, "sensors", "sensors.velocity differentiates the encoder: noise.dq does not apply (set it to 0)")
+    if sc.get("hold") == "continuous" and (sen is not None or out["command"] is not None):
+        p.fail(doc, "hold", "hold: continuous evaluates the law at every RK4 stage and cannot be combined with "
+                            "sensors or command")
+    return out
+
+
+def resolve_hardware(per_joint, sc, st) -> None:
+    """The sections of `sc` with per-joint vectors (`per_joint(value, what)`), into Setup `st`."""
+    if sc.elastic is not None:
+        e = sc.elastic
+        st.elastic = Elastic(*(per_joint(v, f"elastic.{k}") for k, v in (
+            ("stiffness", e.stiffness), ("motor_inertia", e.motor_inertia), ("damping", e.damping),
+            ("shaped_inertia", e.shaped_inertia), ("torque_gain", e.torque_gain),
+            ("torque_damping", e.torque_damping))))
+    if sc.sensors is not None:
+        s = sc.sensors
+        st.sensors = dataclasses.replace(
+            s, encoder_resolution=per_joint(s.encoder_resolution, "sensors.encoder_resolution"),
+            velocity_cutoff_hz=per_joint(s.velocity_cutoff_hz, "sensors.velocity.cutoff_hz"),
+            torque_noise=per_joint(s.torque_noise, "sensors.torque_noise"))
+    if sc.command is not None:
+        st.command = dataclasses.replace(sc.command, rate_limit=per_joint(sc.command.rate_limit, "command.rate_limit"))
