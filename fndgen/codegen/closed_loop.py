@@ -4,8 +4,10 @@ without Python in it, rendered for a build and compiled with the build's generat
 Each run is a Table I law (alpha = 0, ZOH at the scenario's control period) on the build's own
 `forward_dynamics` (Pinocchio's aba, generated) or `forward_dynamics_scaled` (model error: aba with per-body
 factors), RK4 with the scenario's substeps, and the actuation chain of `fndgen.sim.plant` (delay,
-saturation, first or second order torque loop, viscous + Coulomb friction). One run is one parameter row
-and one summary row of doubles (`layout`).
+saturation, first or second order torque loop, viscous + Coulomb friction), or elastic joints under joint
+torque control with their friction on the motors, and the sensor and command path of `fndgen.sim.plants.sensors`
+(encoder quantisation, differentiated and low-passed velocity, command low-pass and rate limit). One run is one
+parameter row and one summary row of doubles (`layout`).
 """
 
 from __future__ import annotations
@@ -29,13 +31,23 @@ LAWS = {"fnd": 0, "id1": 1, "id2": 2, "pdplus": 3, "nullspace": 4}
 LOOPS = {None: 0, "first_order": 1, "second_order": 2}
 
 
+def hardware_params(n: int):
+    """The parameters of elastic joints, sensors and command path (docs/elastic.md): ELASTIC (0/1), the
+    joints' K_J, D_J, B, B B_theta^-1, K_T, D_T; the encoder's RESOLUTION (0: exact), VELOCITY (0/1) and the
+    velocity filter's VEL_GAIN; the command's CMD_GAIN (0: no low-pass) and RATE_STEP (rate limit x dt, inf:
+    none)."""
+    return [("ELASTIC", 1), ("K_J", n), ("D_J", n), ("B_MOTOR", n), ("RATIO", n), ("K_T", n), ("D_T", n),
+            ("RESOLUTION", n), ("VELOCITY", 1), ("VEL_GAIN", n), ("CMD_GAIN", 1), ("RATE_STEP", n)]
+
+
 def layout(n: int, nt: int):
     """Offsets (in doubles) of one run's parameter row (P_*) and summary row (S_*)."""
     params = [("LAW", 1), ("STEPS", 1), ("SUBSTEPS", 1), ("DT", 1), ("LOOP", 1), ("OMEGA", 1), ("ZETA", 1),
               ("DELAY", 1), ("ESTOP", 1), ("WRAP", 1), ("NTERMS", 1), ("INV_VS", 1), ("SCALED", 1),
               ("Q_INIT", n), ("DQ_INIT", n), ("X_ORIGIN", n), ("OFFSET", n), ("SAT_LO", n), ("SAT_HI", n),
               ("VISCOUS", n), ("COULOMB", n), ("DQ_STOP", n), ("TAU_STOP", n), ("NOISE_Q", n), ("NOISE_DQ", n),
-              ("K", n * n), ("D", n * n), ("OMEGA_D_REF", n * n), ("TERMS", 4 * MAX_TERMS), ("FACTORS", 3 * n)]
+              ("K", n * n), ("D", n * n), ("OMEGA_D_REF", n * n), ("TERMS", 4 * MAX_TERMS), ("FACTORS", 3 * n),
+              *hardware_params(n)]
     summary = [("STATE", 1), ("REASON", 1), ("INDEX", 1), ("VALUE", 1), ("BOUND", 1), ("T_END", 1), ("ROWS", 1),
                ("TAU_MAX", n), ("ERR_MAX", nt), ("V_FINAL", nt), ("E_FINAL", n), ("Q_FINAL", n), ("DQ_FINAL", n)]
     out = {}

@@ -4,9 +4,11 @@ law into one parameter row; measurement noise is drawn in Python exactly as `fnd
 
 Model error (`model_error.scale`) is the build's `forward_dynamics_scaled`: aba with each body's mass,
 centre of mass and I_com scaled by the factors `plant.perturbed` draws (`plant.model_error_factors`),
-passed per run. Not in the C path (`encode` refuses such scenarios): a `model_error.plant_urdf`,
-external disturbances, the observer and F_ext feedback, torque-limited controllers and
-`hold: continuous` and `plant: mujoco`.
+passed per run. Elastic joints, the encoder, the differentiated velocity and the command path are in the
+C path (`hardware_row`; the RK4 step is checked against the springs at the build's M(q(0))). Not in the C
+path (`encode` refuses such scenarios): a `model_error.plant_urdf`, external disturbances, the observer
+and F_ext feedback, torque-limited controllers, `hold: continuous`, `plant: mujoco` and the torque
+sensor's noise.
 
 This is also the public `fndgen.closed_loop`: `ClosedLoop(build).run(rows)` returns one `Summary` per run,
 `map_chunks` spreads rows over local worker processes or a Dask cluster.
@@ -24,6 +26,7 @@ from fndgen.errors import FndgenError
 from fndgen.runtime.batch import ClosedLoop, Summary, decode  # noqa: F401  (the public fndgen.closed_loop)
 from fndgen.runtime.parallel import dask_client, map_chunks, progress_bar, run_chunk  # noqa: F401
 from fndgen.sim import plants
+from fndgen.sim.plants import elastic, sensors
 from fndgen.sim.scenario import Scenario, Setup, resolve
 
 
@@ -41,7 +44,8 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
         ("model_error.plant_urdf", sc.model_error is not None and sc.model_error.plant_urdf is not None),
         ("disturbance", sc.disturbance is not None and (sc.disturbance.wrenches or sc.disturbance.joint_torques)),
         ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous"),
-        (f"plant: {sc.plant}", sc.plant != "pinocchio")) if present]
+        (f"plant: {sc.plant}", sc.plant != "pinocchio"),
+        ("sensors.torque_noise", sc.sensors is not None and sc.sensors.torque_noise is not None)) if present]
     if unsupported:
         raise FndgenError(f"{where}: the C closed loop does not model {', '.join(unsupported)} (its plant is the "
                           f"build's own aba); remove it or use fndgen simulate")
@@ -95,6 +99,8 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
     for i, t in enumerate(st.terms):
         terms[4 * i:4 * i + 4] = (t.index, t.a, t.omega, t.phase)
     put("TERMS", terms)
+    for key, value in hardware_row(ctrl, sc, st).items():
+        put(key, value)
     me = sc.model_error
     if me is not None and me.scale > 0:
         if "forward_dynamics_scaled" not in ctrl.functions:
@@ -104,6 +110,30 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
         put("SCALED", 1.0)
         put("FACTORS", plants.model_error_factors(me.scale, seed, n).ravel())
     return p
+
+
+def hardware_row(ctrl, sc: Scenario, st: Setup) -> dict:
+    """The parameters of the elastic joints, sensors and command path of `st` (fndgen.codegen.closed_loop
+    .hardware_params); FndgenError for an RK4 step that does not resolve the springs."""
+    n, dt, out = ctrl.n, sc.control_period, {"RATE_STEP": np.full(ctrl.n, math.inf)}
+    e = st.elastic
+    if e is not None:
+        fric = sc.friction
+        slope = None if fric is None else st.friction_viscous + st.friction_coulomb / fric.velocity_scale
+        elastic.check_substeps(e, ctrl.dynamics(st.q_init, np.zeros(n))[0], dt, sc.substeps, sc.where, slope)
+        out.update(ELASTIC=1.0, K_J=e.stiffness, D_J=e.damping, B_MOTOR=e.motor_inertia,
+                   RATIO=e.motor_inertia / e.shaped, K_T=e.torque_gain, D_T=e.torque_damping)
+    s = st.sensors
+    if s is not None and s.encoder_resolution is not None:
+        out["RESOLUTION"] = s.encoder_resolution
+    if s is not None and s.velocity_cutoff_hz is not None:
+        out.update(VELOCITY=1.0, VEL_GAIN=sensors.filter_gain(dt, s.velocity_cutoff_hz))
+    c = st.command
+    if c is not None and c.low_pass_hz is not None:
+        out["CMD_GAIN"] = sensors.filter_gain(dt, c.low_pass_hz)
+    if c is not None and c.rate_limit is not None:
+        out["RATE_STEP"] = c.rate_limit * dt
+    return out
 
 
 def noise_draws(sc: Scenario, n: int, seed: int | None = None) -> np.ndarray | None:

@@ -1,7 +1,8 @@
 """Elastic joints under joint torque control (fndgen.sim.plants.elastic, docs/elastic.md), each against an
 expectation computed here: the energy of the uncontrolled plant, the rigid plant with the apparent motor
 inertia as armature in the limit of stiff springs, the second-order torque step response of a clamped
-joint and its -3 dB bandwidth, the suppression of motor friction by 1/(1 + K_T); and the scenario keys."""
+joint and its -3 dB bandwidth, the suppression of motor friction by 1/(1 + K_T); the scenario keys; and
+the C batch loop's elastic plant, sensors and command path against the Python loop."""
 
 import math
 import subprocess
@@ -16,6 +17,7 @@ from conftest import ROOT, robot_files
 
 from fndgen import sim
 from fndgen.errors import FndgenError
+from fndgen.sim import batch as cl
 from fndgen.sim import plants, scenario
 from fndgen.sim.plants import elastic
 
@@ -232,3 +234,53 @@ def test_mujoco_plant_refuses_elastic_joints(ctrl, tmp_path):
     with pytest.raises(FndgenError, match="the MuJoCo plant is rigid"):
         sim.simulate(ctrl, sc, "fnd", plant=mj.MuJoCoPlant(URDF, ctrl.manifest), progress=False)
 
+
+ELASTIC = {"stiffness": 2e3, "motor_inertia": 0.05, "torque_gain": 2.0, "torque_damping": 0.002, "damping": 0.5}
+C_CASES = {
+    "elastic": {"elastic": ELASTIC},
+    "everything": {"elastic": {**ELASTIC, "motor_inertia": [0.05, 0.05, 0.04, 0.04, 0.03, 0.03],
+                               "shaped_inertia": 0.03},
+                   "friction": {"viscous": 0.2, "coulomb": 0.3, "velocity_scale": 0.02},
+                   "actuation": {"delay": 1, "saturation": {"scale": 0.3}}, "noise": {"q": 1e-5, "seed": 3},
+                   "model_error": {"scale": 0.1, "seed": 2}, "emergency_stop": True,
+                   "sensors": {"encoder_resolution": 1e-5, "velocity": {"cutoff_hz": 200}},
+                   "command": {"low_pass_hz": 100, "rate_limit": 200}},
+    "rigid, sensors and command": {"sensors": {"encoder_resolution": 2e-5, "velocity": {"cutoff_hz": 150}},
+                                   "command": {"low_pass_hz": 80, "rate_limit": 100},
+                                   "actuation": {"torque_loop": {"type": "second_order", "bandwidth_hz": 40}}},
+}
+
+
+@pytest.fixture(scope="module")
+def loop(ctrl):
+    return cl.ClosedLoop(ctrl)
+
+
+@pytest.mark.parametrize("name", ["fnd", "id1", "pdplus"])
+@pytest.mark.parametrize("case", C_CASES)
+def test_c_batch_loop_agrees_with_simulate(ctrl, loop, tmp_path, case, name):
+    """Sim #2 for 0.3 s at 4 substeps ("everything" e-stops early: the stop is compared too): the C loop's
+    trajectory (q, q̇, τ) and final storage equal sim.simulate's to 1e-12 of their magnitude."""
+    sc = scenario.Scenario.load(write(tmp_path, duration=0.3, substeps=4, **C_CASES[case]))
+    noise = cl.noise_draws(sc, ctrl.n)
+    row = cl.encode(ctrl, sc, name)
+    summary, traj = loop.raw(row, None if noise is None else noise[None], trajectory=True)
+    s = cl.decode(summary[0], row, ctrl.n, len(ctrl.task_names), loop.joint_names)
+    r = sim.simulate(ctrl, sc, name, progress=False)
+    assert s.rows == len(r.t) and s.stopped == r.estop and (s.state == "diverged") == r.diverged
+    worst = []
+    for i, ref in enumerate((r.q, r.dq, r.tau, r.V[-1:])):
+        got = s.V_final[None] if i == 3 else traj[0, :len(r.t), i]
+        worst.append(np.max(np.abs(got - ref)) / max(1.0, np.max(np.abs(ref))))
+    print(case, name, f"{s.rows} rows, {s.state}: max |C - Python| / max(1, max |Python|) of q, dq, tau, V_final:",
+          " ".join(f"{w:.1e}" for w in worst))
+    assert max(worst) < 1e-12
+
+
+def test_c_batch_loop_refuses_torque_noise_and_unresolved_springs(ctrl, tmp_path):
+    sc = scenario.Scenario.load(write(tmp_path, elastic=ELASTIC, sensors={"torque_noise": 0.1}))
+    with pytest.raises(FndgenError, match="does not model sensors.torque_noise"):
+        cl.encode(ctrl, sc, "fnd")
+    sc = scenario.Scenario.load(write(tmp_path, elastic={**ELASTIC, "stiffness": 1e5}, substeps=4))
+    with pytest.raises(FndgenError, match="use substeps >= 12"):
+        cl.encode(ctrl, sc, "fnd")
