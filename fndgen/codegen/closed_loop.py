@@ -34,8 +34,8 @@ LOOPS = {None: 0, "first_order": 1, "second_order": 2}
 def hardware_params(n: int):
     """The parameters of elastic joints, sensors and command path (docs/elastic.md): ELASTIC (0/1), the
     joints' K_J, D_J, B, B B_theta^-1, K_T, D_T; the encoder's RESOLUTION (0: exact), VELOCITY (0/1) and the
-    velocity filter's VEL_GAIN; the command's CMD_GAIN (0: no low-pass) and RATE_STEP (rate limit x dt, inf:
-    none)."""
+    velocity filter's VEL_GAIN; the command's CMD_GAIN (0: no low-pass) and RATE_STEP (rate limit x dt, 0:
+    none). A row of zeros there is the rigid plant with the true state and the command as it is."""
     return [("ELASTIC", 1), ("K_J", n), ("D_J", n), ("B_MOTOR", n), ("RATIO", n), ("K_T", n), ("D_T", n),
             ("RESOLUTION", n), ("VELOCITY", 1), ("VEL_GAIN", n), ("CMD_GAIN", 1), ("RATE_STEP", n)]
 

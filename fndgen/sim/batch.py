@@ -115,7 +115,7 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
 def hardware_row(ctrl, sc: Scenario, st: Setup) -> dict:
     """The parameters of the elastic joints, sensors and command path of `st` (fndgen.codegen.closed_loop
     .hardware_params); FndgenError for an RK4 step that does not resolve the springs."""
-    n, dt, out = ctrl.n, sc.control_period, {"RATE_STEP": np.full(ctrl.n, math.inf)}
+    n, dt, out = ctrl.n, sc.control_period, {}
     e = st.elastic
     if e is not None:
         fric = sc.friction
