@@ -17,6 +17,8 @@ from fndgen.errors import FndgenError
 from fndgen.model.yaml_lines import Where
 from fndgen.model.yaml_values import is_positive, joint_values, number
 from fndgen.runtime.batch import MAX_STEPS, MAX_SUBSTEPS
+from fndgen.sim.scenario.hardware import KEYS as HARDWARE_KEYS
+from fndgen.sim.scenario.hardware import parse_hardware
 from fndgen.sim.scenario.schema import (HOLDS, LOOP_TYPES, MUJOCO_INTEGRATORS, PLANTS, PROFILES, Actuation,
                                         Disturbance, EStop, Friction, JointTorque, ModelError, Noise, ObserverSpec,
                                         Profile, TaskTerm, TorqueLoop, Wrench)
@@ -29,7 +31,7 @@ class _Parser:
 
     TOP = {"name", "description", "robot", "duration", "control_period", "substeps", "initial", "reference",
            "gains", "controllers", "wrap_angles", "hold", "torque_limits", "actuation", "friction", "noise",
-           "model_error", "disturbance", "emergency_stop", "observer", "plant"}
+           "model_error", "disturbance", "emergency_stop", "observer", "plant", *HARDWARE_KEYS}
 
     def __init__(self, path):
         self.path = Path(path) if path is not None else None
@@ -151,6 +153,7 @@ class _Parser:
         if hold == "continuous" and (sc["noise"] is not None or (act is not None and act != Actuation())):
             self.fail(doc, "hold", "hold: continuous evaluates the law at every RK4 stage and cannot be combined "
                                    "with actuation (torque loop, delay, saturation) or sensor noise")
+        sc.update(parse_hardware(self, doc, sc))
         return sc
 
     def initial(self, doc) -> dict:
