@@ -103,11 +103,16 @@ def _check(args) -> int:
     return 0
 
 
-def _scaling(args) -> int:
+def _outputs(args) -> None:
+    """--json and --plot can be written, before any work."""
     if args.json is not None:
         writable_file(args.json)
     if args.plot is not None:
         writable_image(args.plot)
+
+
+def _scaling(args) -> int:
+    _outputs(args)
     analysis.run(args.build_dir, args.samples, args.seed, args.json, args.plot, progress=not args.quiet)
     return 0
 
@@ -146,10 +151,7 @@ def _simulate(args) -> int:
 
 
 def _robustness(args) -> int:
-    if args.json is not None:
-        writable_file(args.json)
-    if args.plot is not None:
-        writable_image(args.plot)
+    _outputs(args)
     bandwidths = robustness.log_range(args.bandwidth, "--bandwidth")
     scales = robustness.log_range(args.gain_scale, "--gain-scale")
     names = robustness.controller_list(args.controllers)

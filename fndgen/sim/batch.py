@@ -30,12 +30,8 @@ from fndgen.sim.plants import elastic, sensors
 from fndgen.sim.scenario import Scenario, Setup, resolve
 
 
-def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = None,
-           model_error_seed: int | None = None) -> np.ndarray:
-    """One parameter row for the C loop: scenario `sc` (resolved as `setup`, default resolve(ctrl, sc))
-    with controller `controller`; FndgenError for what the C path does not model. With
-    model_error.scale the plant's body factors are plant.perturbed's draw for model_error.seed (or
-    `model_error_seed`)."""
+def _check_modelled(sc: Scenario, controller: str) -> None:
+    """FndgenError for a law or a scenario section the C loop does not model."""
     where = sc.where
     if controller not in LAWS:
         info = controllers.get(controller, where)
@@ -50,6 +46,16 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
     if unsupported:
         raise FndgenError(f"{where}: the C closed loop does not model {', '.join(unsupported)} (its plant is the "
                           f"build's own aba); remove it or use fndgen simulate")
+
+
+def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = None,
+           model_error_seed: int | None = None) -> np.ndarray:
+    """One parameter row for the C loop: scenario `sc` (resolved as `setup`, default resolve(ctrl, sc))
+    with controller `controller`; FndgenError for what the C path does not model. With
+    model_error.scale the plant's body factors are plant.perturbed's draw for model_error.seed (or
+    `model_error_seed`)."""
+    _check_modelled(sc, controller)
+    where = sc.where
     st = setup or resolve(ctrl, sc)
     n = ctrl.n
     lay = layout(n, len(ctrl.task_names))
