@@ -26,8 +26,14 @@ COMPILER = ('<mujoco><compiler fusestatic="false" discardvisual="true" balancein
 
 def with_armature(tasks: Path, armature: str, to: Path) -> Path:
     """A copy of tasks file `tasks` with `armature: <armature>` before its tasks."""
-    text = tasks.read_text()
-    assert "\ntasks:" in text and "armature" not in text
+    lines = tasks.read_text().splitlines(keepends=True)
+    keep, skipping = [], False
+    for line in lines:                                  # drop the file's own armature (a line and its continuation)
+        skipping = line.startswith("armature:") or (skipping and line.startswith((" ", "\t")))
+        if not skipping:
+            keep.append(line)
+    text = "".join(keep)
+    assert "\ntasks:" in text and "armature:" not in text
     to.write_text(text.replace("\ntasks:", f"\narmature: {armature}\ntasks:", 1))
     return to
 

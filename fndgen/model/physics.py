@@ -51,23 +51,41 @@ def _body_problem(inertial) -> str | None:
     return None
 
 
-def check_description(path: Path, root) -> None:
-    """Every link's <inertial>, every joint's <axis>, and no <mimic> joint (fndgen models each joint as
-    independently actuated)."""
+def _moving_links(root, locked: set) -> set:
+    """Links that some joint neither fixed nor locked moves (a link behind only fixed or locked joints is part
+    of its parent's body and cannot make M singular or indefinite on its own)."""
+    parent = {j.find("child").get("link"): j for j in root.iter("joint") if j.find("child") is not None}
+    moving = set()
+    for link in root.iter("link"):
+        name, hops = link.get("name"), 0
+        while name in parent and hops < 10_000:
+            joint = parent[name]
+            if joint.get("type") != "fixed" and joint.get("name") not in locked:
+                moving.add(link.get("name"))
+                break
+            name, hops = joint.find("parent").get("link") if joint.find("parent") is not None else None, hops + 1
+    return moving
+
+
+def check_description(path: Path, root, locked=()) -> None:
+    """Every moving link's <inertial>, every joint's <axis>, and no mimic joint that is not locked (fndgen
+    models each joint as independently actuated)."""
     text = path.read_text(errors="replace")
+    locked = set(locked)
+    moving = _moving_links(root, locked)
     for link in root.iter("link"):
         inertial = link.find("inertial")
-        problem = _body_problem(inertial) if inertial is not None else None
+        problem = _body_problem(inertial) if inertial is not None and link.get("name") in moving else None
         if problem:
             name = link.get("name")
             raise FndgenError(f"{path}:{_line(text, 'link', name)}: link '{name}': {problem}")
     for joint in root.iter("joint"):
         name = joint.get("name")
-        if joint.find("mimic") is not None:
+        if joint.find("mimic") is not None and name not in locked:
             raise FndgenError(f"{path}:{_line(text, 'joint', name)}: joint '{name}' is a mimic joint; fndgen models "
                               f"every joint as actuated: lock it (locked_joints) or make it a joint of its own")
         axis = joint.find("axis")
-        if axis is None or joint.get("type") in ("fixed", "floating", "planar"):
+        if axis is None or joint.get("type") in ("fixed", "floating", "planar") or name in locked:
             continue
         xyz = [_float(x) for x in (axis.get("xyz") or "1 0 0").split()]
         norm = math.sqrt(sum(x * x for x in xyz)) if len(xyz) == 3 else math.nan

@@ -89,22 +89,24 @@ class RobotSpec:
         }
 
 
-def _read_model(path: Path):
-    """The Pinocchio model of the robot file (URDF, or MJCF for a .xml file) and the robot's name in it."""
+def _read_model(path: Path, doc, tasks_path: Path):
+    """The Pinocchio model of the robot file (URDF, or MJCF for a .xml file) and the tasks file's header (name,
+    gravity, locked joints); a URDF's bodies, axes and mimic joints are checked before Pinocchio reads it."""
     if mjcf.is_mjcf(path):
         model, name = mjcf.read(path)
-        return model, name or path.stem
-    model, root = urdf.read(path)
-    return model, root.get("name", path.stem)
+        return model, tasks_file.header(tasks_path, doc, name or path.stem)
+    root = urdf.parse(path)
+    header = tasks_file.header(tasks_path, doc, root.get("name", path.stem))
+    physics.check_description(path, root, header[2] or {})
+    return urdf.build(path), header
 
 
 def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
     """Parse and validate both inputs (the robot a URDF or an MJCF file); the result is consistent (dimensions
     add up to n)."""
     urdf_path, tasks_path = Path(urdf_path), Path(tasks_path)
-    full, default_name = _read_model(urdf_path)
     doc = tasks_file.read(tasks_path)
-    name, gravity, locked = tasks_file.header(tasks_path, doc, default_name)
+    full, (name, gravity, locked) = _read_model(urdf_path, doc, tasks_path)
     locked_joints = tasks_file.locked_joints(tasks_path, locked, full)
     model = urdf.reduce(full, locked_joints)
     joints = urdf.joints(model, urdf_path)

@@ -35,10 +35,8 @@ class Joints:
         return len(self.names)
 
 
-def read(path: Path):
-    """The Pinocchio model of URDF `path` and its XML root."""
-    import pinocchio as pin
-
+def parse(path: Path):
+    """The XML root of URDF `path`."""
     if not path.is_file():
         raise FndgenError(f"{path}: URDF file not found")
     try:
@@ -47,11 +45,23 @@ def read(path: Path):
         raise FndgenError(f"{path}:{e.position[0]}: malformed URDF XML: {e.msg if hasattr(e, 'msg') else e}") from None
     if root.tag != "robot":
         raise FndgenError(f"{path}: not a URDF: the root element is <{root.tag}>, expected <robot>")
-    physics.check_description(path, root)
+    return root
+
+
+def build(path: Path):
+    """The Pinocchio model of URDF `path` (parsed and checked before)."""
+    import pinocchio as pin
+
     try:
-        return pin.buildModelFromUrdf(str(path)), root
+        return pin.buildModelFromUrdf(str(path))
     except Exception as e:  # pinocchio raises plain RuntimeError/ValueError with its own text
         raise FndgenError(f"{path}: Pinocchio cannot load this URDF: {str(e).strip().splitlines()[0]}") from None
+
+
+def read(path: Path):
+    """The Pinocchio model of URDF `path` and its XML root."""
+    root = parse(path)
+    return build(path), root
 
 
 def joint_type(jm) -> str | None:

@@ -148,11 +148,7 @@ def test_cmake_toolchain_file_builds_lwr7_for_aarch64(tmp_path):
     run(["cmake", "--build", b, "-j2", "--target", "lwr7_closed_loop"])
     exe = b / "lwr7_closed_loop"
     assert exe.read_bytes()[18:20] == (183).to_bytes(2, "little")   # ELF e_machine: EM_AARCH64
-    # tasks.yaml's wrist gains make the sampled 1 kHz loop diverge on this model (robots/lwr7/scenarios)
-    K, D = np.diag([1000.0] * 3 + [2.0] * 3 + [5.0]), np.diag([60.0] * 3 + [0.2] * 3 + [0.5])
-    numbers = {k: " ".join(repr(float(v)) for v in G.ravel(order="F")) for k, G in (("K", K), ("D", D))}
-    (tmp_path / "s.txt").write_text(f"duration 1.0\nx_err0 -0.05 0.05 -0.05 0 0 0 0\n"
-                                    f"K {numbers['K']}\nD {numbers['D']}\n")
+    (tmp_path / "s.txt").write_text("duration 2.0\nx_err0 -0.05 0.05 -0.05 0 0 0 0\n")   # default gains
     out = run([*QEMU, exe, tmp_path / "s.txt"]).stdout
     assert "worst status 0" in out, out
     errors = [float(v) for v in out.split("final task errors:")[1].split("\n")[0].split()]

@@ -96,8 +96,9 @@ def test_build_with_armature_matches_pinocchio_with_model_armature(name, build_r
 @pytest.mark.parametrize("name", ["planar6", "lwr7"])
 def test_armature_is_on_the_diagonal_of_m(name, build_root, controller):
     """M of the build with armature a is M of the build without it plus diag(a), C and g unchanged."""
-    with_a, without = armature_build(name, build_root), controller(name)
-    a = with_a.manifest.armature()
+    with_a, shipped = armature_build(name, build_root), controller(name)
+    without = shipped
+    a = with_a.manifest.armature() - shipped.manifest.armature()     # the shipped robot may carry armature too
     rng = np.random.default_rng(5)
     for _ in range(20):
         q, dq = rng.uniform(-1, 1, with_a.n), rng.uniform(-2, 2, with_a.n)

@@ -41,7 +41,7 @@
     <inertial>
       <origin xyz="0.01 0 0.1" rpy="0 0 0"/>
       <mass value="1.0"/>
-      <inertia ixx="0.01" ixy="0.0005" ixz="0" iyy="0.012" iyz="0" izz="0.002"/>
+      <inertia ixx="0.01" ixy="0.0005" ixz="0" iyy="0.012" iyz="0" izz="0.004"/>
     </inertial>
   </link>
   <joint name="j4" type="continuous">
