@@ -108,7 +108,9 @@ def base_scenario(sc: Scenario, duration: float | None, model_error: float | Non
     if sc.hold != "zoh":
         raise FndgenError(f"{sc.where}: the stability map samples the law (hold: zoh), not hold: {sc.hold}")
     if duration is not None:
-        if not (math.isfinite(duration) and duration >= sc.control_period):
+        if not (math.isfinite(duration) and duration > 0):
+            raise FndgenError(f"--duration must be positive and finite, got {duration}")
+        if duration < sc.control_period:
             raise FndgenError(f"--duration must be at least one control period ({sc.control_period:g} s), got {duration}")
         if duration / sc.control_period > MAX_STEPS:
             raise FndgenError(f"--duration {duration:g} s is {duration / sc.control_period:.3g} control periods; a run "

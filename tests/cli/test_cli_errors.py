@@ -225,7 +225,7 @@ def test_bad_build_folders(command, case, capsys, broken_builds, tmp_path):
     (["robustness", "B", "--scenario", "S", "--plot", "x.xyz"], ["x.xyz", "unknown image format '.xyz'"]),
     (["robustness", "B", "--scenario", "S", "--duration", "0.0001"], ["--duration", "one control period"]),
     (["robustness", "B", "--scenario", "S", "--duration", "1e9"], ["--duration", "at most 1e+07"]),
-    (["robustness", "B", "--scenario", "S", "--duration", "nan"], ["--duration", "one control period"]),
+    (["robustness", "B", "--scenario", "S", "--duration", "nan"], ["--duration must be positive"]),
     (["robustness", "B", "--scenario", "S", "--bandwidth", "5:500:1000", "--gain-scale", "0.25:4:1000"],
      ["the map's", "closed loops", "GiB"]),
 ])
