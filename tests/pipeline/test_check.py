@@ -54,8 +54,8 @@ def test_report_matches_the_reference_at_q0(robot, reference):
         A = np.block([[np.zeros_like(K), np.eye(len(K))], [-np.linalg.solve(Om, K), -np.linalg.solve(Om, D)]])
         too_fast = np.abs(np.linalg.eigvals(A)).max() * 1e-3 > 0.5
         assert too_fast == any(f"task '{b['task']}': fastest closed-loop pole" in w for w in rep["warnings"])
-    if robot == "lwr7":  # its wrist's tool-axis roll has a tiny inertia: the scalar orientation D is too much
-        assert any("task 'T2': fastest closed-loop pole" in w for w in rep["warnings"])
+    # every shipped robot's default gains pass without a warning (lwr7's wrist roll needed its rotor inertia)
+    assert not rep["warnings"], rep["warnings"]
     for e, x in zip(rep["euler"], ref.pitches(Q["x"])):
         assert e["pitch"] == pytest.approx(x, abs=1e-12)
 
