@@ -13,11 +13,12 @@ reuses builds under --build-root, in <root>/<robot>-double and <robot>-float), a
     the float kernel's τ (the law without the wrapper's guard) against the double kernel's, binned by the
     guard's estimate 1/||J⁻¹||_F of the double J, with the statuses of both builds' entry points (their
     guards at <ROBOT>_SIGMA_MIN);
-  * planar6's Sim #2 (robots/planar6/scenarios/sim2_regulation.yaml) in the Python closed loop
-    (fndgen.sim.simulate: the numeric Pinocchio plant in double, the controller of the build) for fnd,
-    id1 and pdplus: e-stop / divergence, the final error ||x~|| (with the double build's x) and the
-    largest joint difference of the two runs; and examples/closed_loop.c of both builds (its plant in the
-    build's real type too) on the same step;
+  * planar6's Sim #2 (robots/planar6/scenarios/sim2_regulation.yaml; fnd, id1, pdplus) and lwr7's step
+    (robots/lwr7/scenarios/qp_step.yaml; fnd, the unconstrained law) in the Python closed loop
+    (fndgen.sim.simulate: the numeric Pinocchio plant in double, the controller of the build): e-stop /
+    divergence, the final error ||x~|| (with the double build's x) and the largest joint difference of the
+    two runs; and examples/closed_loop.c of both planar6 builds (its plant in the build's real type too) on
+    Sim #2's step;
   * the momentum observer on a smooth joint trajectory (no external force: τ = M q̈ + C q̇ + g of the double
     build) for --observer-seconds at 1 kHz: max |τ̂_ext,f − τ̂_ext,d| over the first and the last second,
     and the observer's time t of the float build against k·dt;
@@ -45,6 +46,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
 
 import fndgen  # noqa: E402
+from fndgen.codegen import controller as codegen  # noqa: E402
 from fndgen.sim import loop as sim  # noqa: E402
 from fndgen.sim.scenario import Scenario  # noqa: E402
 from latency import compile_harness, cpu_model, pin_to_one_core, random_states, robot_files  # noqa: E402
@@ -53,8 +55,11 @@ from reference import Reference  # noqa: E402
 ROBOTS = ("planar6", "lwr7", "upper17")
 REALS = ("double", "float")
 HARNESS = Path(__file__).resolve().parent / "real_harness.c"
-SIM2 = ROOT / "robots" / "planar6" / "scenarios" / "sim2_regulation.yaml"
+#: The Python closed loops per robot: planar6's Sim #2, and lwr7's step (its light wrist makes κ large).
+LOOPS = {"planar6": ("sim2_regulation", ("fnd", "id1", "pdplus")), "lwr7": ("qp_step", ("fnd",))}
 LAWS = ("fnd", "fnd α=1", "id1", "id2", "pdplus", "nullspace")
+#: Entry points of q alone compared the same way (norm-wise, ‖·‖_F): Ω of `inertia`, Table I's M J⁻¹ Ω_d⁻¹.
+PARTS = ("Omega", "scaling_fnd")
 #: The step of Sim #2 for examples/closed_loop.c (as benchmarks/fp_identity.py).
 X_ERR0 = [-0.17, -0.24, np.deg2rad(34), np.deg2rad(-12), -0.28, np.deg2rad(-25)]
 K2, D2 = np.diag([150.0, 150, 40, 80, 100, 25]), np.diag([30.0, 30, 4, 8, 10, 2.5])
@@ -98,13 +103,17 @@ def kappa(d, q) -> float:
 
 
 def random_state_errors(ctrl: dict, states: np.ndarray, seed: int) -> dict:
-    """{law: relative errors} over `states`, and "κ": κ per state."""
+    """{law or part: relative errors} over `states`, and "κ": κ per state."""
     rng = np.random.default_rng(seed)
-    errs = {k: [] for k in (*LAWS, "κ")}
+    errs = {k: [] for k in (*LAWS, *PARTS, "κ")}
     for s in states:
         F, te = rng.normal(size=(2, states.shape[2]))
         f, d = law_calls(ctrl["float"], s, F, te), law_calls(ctrl["double"], s, F, te)
         for k in LAWS:
+            errs[k].append(rel(f[k], d[k]))
+        for c, out in ((ctrl["float"], f), (ctrl["double"], d)):
+            out["Omega"], out["scaling_fnd"] = c.inertia(s[0])[0], c.scaling("fnd", s[0])
+        for k in PARTS:
             errs[k].append(rel(f[k], d[k]))
         errs["κ"].append(kappa(ctrl["double"], s[0]))
     return {k: np.array(v) for k, v in errs.items()}
@@ -149,8 +158,9 @@ def raw_kernel(c, name: str):
 
 def singular_sweep(ctrl: dict, ref: Reference, lines: int, seed: int) -> np.ndarray:
     """Rows (1/||J⁻¹||_F of the double J, relative error of the float kernel's τ, float status, double status,
-    max_j |τ_d,j| / effort_j) of fnd on `lines` rays from singular configurations; the statuses are the entry
-    points' (with the guard). The error is inf where the float τ is not finite, NaN where the double τ is not."""
+    max_j |τ_d,j| / effort_j, whether the float build would return OK with the double default SIGMA_MIN) of
+    fnd on `lines` rays from singular configurations; the statuses are the entry points' (with the guard).
+    The error is inf where the float τ is not finite, NaN where the double τ is not."""
     rng = np.random.default_rng(seed)
     d, n = ctrl["double"], ref.n
     kernels = {real: raw_kernel(c, "fnd") for real, c in ctrl.items()}
@@ -171,21 +181,24 @@ def singular_sweep(ctrl: dict, ref: Reference, lines: int, seed: int) -> np.ndar
             dx_d, ddx_d = rng.normal(scale=0.2, size=n), rng.normal(scale=0.5, size=n)
             args = (q, dq, x_d, dx_d, ddx_d, np.zeros(n), np.zeros(n), 0, d.K0, d.D0)
             status = {real: c.functions["fnd"].call_with_status(*args)[1] for real, c in ctrl.items()}
-            tau = {real: k(*args)[0] for real, k in kernels.items()}
+            (tau_f, guard_f), tau_d = kernels["float"](*args), kernels["double"](*args)[0]
+            tau = {"float": tau_f, "double": tau_d}
+            ok_at_default = bool(np.all(np.isfinite(tau_f)) and guard_f >= codegen.SIGMA_MIN_DEFAULT)
             with np.errstate(all="ignore"):
                 est = 1 / np.linalg.norm(np.linalg.inv(J))
                 err = rel(tau["float"], tau["double"]) if np.all(np.isfinite(tau["float"])) else np.inf
             err = err if np.all(np.isfinite(tau["double"])) else np.nan
-            rows.append((est, err, status["float"], status["double"], np.max(np.abs(tau["double"]) / effort)))
+            rows.append((est, err, status["float"], status["double"], np.max(np.abs(tau_d) / effort), ok_at_default))
     return np.array(rows)
 
 
-def closed_loops(ctrl: dict) -> list:
-    """Sim #2 per law: (law, {real: (e-stop, diverged, final ||x~||)}, max |q_f − q_d|)."""
-    sc = Scenario.load(SIM2)
+def closed_loops(robot: str, ctrl: dict) -> list:
+    """The robot's LOOPS scenario per law: (label, {real: (e-stop, diverged, final ||x~||)}, max |q_f − q_d|)."""
+    name, laws = LOOPS[robot]
+    sc = Scenario.load(ROOT / "robots" / robot / "scenarios" / f"{name}.yaml")
     d = ctrl["double"]
     rows = []
-    for law in ("fnd", "id1", "pdplus"):
+    for law in laws:
         runs = {real: sim.simulate(c, sc, law, progress=False) for real, c in ctrl.items()}
         final = {}
         for real, r in runs.items():
@@ -193,7 +206,7 @@ def closed_loops(ctrl: dict) -> list:
             final[real] = (r.estop, r.diverged, float(np.linalg.norm(x - r.x_d[-1])))
         rows_q = min(len(r.q) for r in runs.values())
         dq = float(np.max(np.abs(runs["float"].q[:rows_q] - runs["double"].q[:rows_q])))
-        rows.append((law, final, dq))
+        rows.append((f"{robot} {name} {law} ({sc.duration:g} s)", final, dq))
     return rows
 
 
@@ -283,20 +296,21 @@ def print_random(errors: dict) -> None:
     print("| robot | law | median | p99 | max |")
     print("|---|---|---:|---:|---:|")
     for robot, per_law in errors.items():
-        for law in LAWS:
+        for law in (*LAWS, *PARTS):
             print(f"| {robot} | {law} | {stats(per_law[law])} |")
     print()
     print("| robot | κ median | κ max | fnd error / (κ ε) median | p99 |")
     print("|---|---:|---:|---:|---:|")
     for robot, per_law in errors.items():
         k, ratio = per_law["κ"], per_law["fnd"] / (per_law["κ"] * 2.0 ** -24)
-        print(f"| {robot} | {np.median(k):.2g} | {np.max(k):.2g} | {np.median(ratio):.2g} | {np.percentile(ratio, 99):.2g} |")
+        print(f"| {robot} | {np.median(k):.2g} | {np.max(k):.2g} | {np.median(ratio):.2g} "
+              f"| {np.percentile(ratio, 99):.2g} |")
 
 
 def print_sweep(sweeps: dict) -> None:
     print("| robot | 1/‖J⁻¹‖_F | states | median | max | max where float status 0 | float status 0 / 2 / 3 "
-          "| double status 0 / 2 / 3 | median ‖τ_d / effort‖∞ |")
-    print("|---|---|---:|---:|---:|---:|---|---|---:|")
+          "| double status 0 / 2 / 3 | median ‖τ_d / effort‖∞ | float OK at SIGMA_MIN 1e-6: states, max |")
+    print("|---|---|---:|---:|---:|---:|---|---|---:|---:|")
     for robot, rows in sweeps.items():
         for lo in range(-8, 0):
             m = (rows[:, 0] >= 10.0 ** lo) & (rows[:, 0] < 10.0 ** (lo + 1))
@@ -304,17 +318,20 @@ def print_sweep(sweeps: dict) -> None:
                 r = rows[m]
                 count = lambda col: " / ".join(str(int(np.sum(r[:, col] == s))) for s in (0, 2, 3))  # noqa: E731
                 err, ok = r[~np.isnan(r[:, 1]), 1], r[(r[:, 2] == 0) & ~np.isnan(r[:, 1]), 1]
+                ok6 = r[(r[:, 5] == 1) & ~np.isnan(r[:, 1]), 1]
                 show = lambda v, f: f"{f(v):.1e}" if v.size else "-"  # noqa: E731
-                print(f"| {robot} | [1e{lo}, 1e{lo + 1}) | {int(m.sum())} | {show(err, np.median)} | {show(err, np.max)} "
-                      f"| {show(ok, np.max)} | {count(2)} | {count(3)} | {np.median(r[:, 4]):.2g} |")
+                print(f"| {robot} | [1e{lo}, 1e{lo + 1}) | {int(m.sum())} | {show(err, np.median)} "
+                      f"| {show(err, np.max)} | {show(ok, np.max)} | {count(2)} | {count(3)} | {np.median(r[:, 4]):.2g} "
+                      f"| {ok6.size}, {show(ok6, np.max)} |")
 
 
 def print_loops(loops: list, examples: dict) -> None:
-    print("| planar6 Sim #2 | e-stop / diverged, double | float | final ‖x̃‖ double | float | max ‖q_f − q_d‖∞ [rad, m] |")
+    print("| Python closed loop | e-stop / diverged, double | float | final ‖x̃‖ double | float "
+          "| max ‖q_f − q_d‖∞ [rad, m] |")
     print("|---|---|---|---:|---:|---:|")
-    for law, final, dq in loops:
+    for label, final, dq in loops:
         flags = {real: f"{'yes' if f[0] else 'no'} / {'yes' if f[1] else 'no'}" for real, f in final.items()}
-        print(f"| {law} (Python loop, 4 s) | {flags['double']} | {flags['float']} | {final['double'][2]:.2e} "
+        print(f"| {label} | {flags['double']} | {flags['float']} | {final['double'][2]:.2e} "
               f"| {final['float'][2]:.2e} | {dq:.1e} |")
     print()
     for real, (code, first, err) in examples.items():
@@ -326,9 +343,11 @@ def print_observer(obs: dict, times: list) -> None:
           "| t_f − k dt at the end [s] |")
     print("|---|---:|---:|---:|---:|---:|")
     for robot, (seconds, o) in obs.items():
-        print(f"| {robot} | {seconds:g} | {o['first']:.1e} | {o['last']:.1e} | {o['tau_max']:.3g} | {o['t_error']:.2e} |")
+        print(f"| {robot} | {seconds:g} | {o['first']:.1e} | {o['last']:.1e} | {o['tau_max']:.3g} "
+              f"| {o['t_error']:.2e} |")
     print()
     print("Observer time t of a float build (a float sum of dt = 1 ms): " + "; ".join(
+        f"after {m / 60:g} min {t:.6g} s ({(t - m) / m:+.2%})" if m < 3600 else
         f"after {m / 3600:g} h {t:.6g} s ({(t - m) / m:+.2%})" for m, t in times) + ".")
 
 
@@ -351,7 +370,7 @@ def main(argv=None) -> int:
     ap.add_argument("--build-root", type=Path, help="folder holding (or receiving) <robot>-double, <robot>-float")
     args = ap.parse_args(argv)
     errors, sweeps, obs, exes, lat = {}, {}, {}, {}, {}
-    loops = examples = None
+    loops, examples = [], {}
     with tempfile.TemporaryDirectory(prefix="fndgen-float-") as scratch:
         scratch = Path(scratch)
         root = args.build_root or scratch
@@ -366,9 +385,12 @@ def main(argv=None) -> int:
             sweeps[robot] = singular_sweep(ctrl, ref, args.lines, args.seed)
             say(f"{robot}: observer, {args.observer_seconds:g} s")
             obs[robot] = (args.observer_seconds, observer_run(ctrl, args.observer_seconds))
+            if robot in LOOPS:
+                say(f"{robot}: the Python closed loop of {LOOPS[robot][0]}")
+                loops += closed_loops(robot, ctrl)
             if robot == "planar6":
-                say("planar6: Sim #2 closed loops and examples/closed_loop.c")
-                loops, examples = closed_loops(ctrl), example_runs(folders, scratch)
+                say("planar6: examples/closed_loop.c")
+                examples = example_runs(folders, scratch)
             exes[robot] = harnesses(folders, scratch, states)
         pinned = pin_to_one_core()
         for robot, (exe, path) in exes.items():
@@ -378,7 +400,7 @@ def main(argv=None) -> int:
           f"seed {args.seed} -->")
     for title, show in (("τ float vs double, ||τ_f − τ_d|| / ||τ_d|| on random states", lambda: print_random(errors)),
                         ("fnd towards singularities", lambda: print_sweep(sweeps)),
-                        ("Closed loop", lambda: print_loops(loops, examples) if loops else print("(no planar6)")),
+                        ("Closed loop", lambda: print_loops(loops, examples)),
                         ("Momentum observer", lambda: print_observer(obs, float_time())),
                         ("Latency of <robot>_fnd", lambda: print_latency(lat))):
         print(f"\n### {title}\n")

@@ -285,13 +285,13 @@ def omega_conditioning(spec, ts: TaskSpaceDynamics) -> list[tuple[str, float]]:
 def float_warnings(spec, ts: TaskSpaceDynamics) -> list[str]:
     """The lines a float build prints on stderr: where float is not good enough (docs/float.md)."""
     lines = [f"fndgen: warning: --real float: {spec.name.upper()}_SIGMA_MIN is {codegen.SIGMA_MIN_FLOAT:.0e}, not "
-             f"{codegen.SIGMA_MIN_DEFAULT:.0e} (nearer a singularity float's τ is not finite or off by 100 % and more); "
-             "the observer's t is a float sum of dt (1.9 % short after 1 h at 1 kHz, frozen after 9.1 h); "
+             f"{codegen.SIGMA_MIN_DEFAULT:.0e} (nearer a singularity float's τ is not finite or off by 100 % and "
+             "more); the observer's t is a float sum of dt (1.9 % short after 1 h at 1 kHz, frozen after 9.1 h); "
              "see docs/float.md"]
     task, kappa = max(omega_conditioning(spec, ts), key=lambda tk: tk[1])
     if 0.05 * kappa * FLOAT_EPS > FLOAT_ERROR_WARNING:
         lines.append(f"fndgen: warning: --real float: task {task!r} has κ = ‖(J⁻¹)_i‖²‖M‖/λ_min(Ω_ii) = {kappa:.2g} "
-                     f"at q0: fnd's τ in float is off by about 0.05 κ ε = {0.05 * kappa * FLOAT_EPS:.1g} of ‖τ‖ "
+                     f"at q0: fnd's τ in float is off by up to about 0.05 κ ε = {0.05 * kappa * FLOAT_EPS:.1g} of ‖τ‖ "
                      "there, more towards singularities; see docs/float.md")
     return lines
 
@@ -332,8 +332,9 @@ def build(urdf, tasks_file, out, compile: bool = True, quiet: bool = False, qp: 
     `optimisation` (e.g. "-O0") overrides the library's per-file optimisation level; `qp_solver` names the
     embedded QP solver of a `qp` build ("osqp", the default, or "daqp"; docs/qp.md), `qp_instances` the
     number of OSQP instances (workspaces bound at once); `real` the C type of every value, "double" or
-    "float" (docs/float.md; a float build warns on stderr, also when `quiet`: `float_warnings`). A symlinked `out` builds into
-    the link's target; a rebuild replaces what the earlier build wrote and keeps everything else (`_swap_in`)."""
+    "float" (docs/float.md; a float build warns on stderr, also when `quiet`: `float_warnings`). A symlinked
+    `out` builds into the link's target; a rebuild replaces what the earlier build wrote and keeps everything
+    else (`_swap_in`)."""
     out = Path(out)
     target = Path(os.path.realpath(out))
     start = time.monotonic()

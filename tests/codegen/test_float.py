@@ -16,7 +16,7 @@ from fndgen.errors import ControllerStatusError, FndgenError
 
 URDF, TASKS = robot_files("planar6")
 #: ||τ_f − τ_d|| / ||τ_d|| allowed on random states with σ_min(J) ≥ 0.05: benchmarks/float_accuracy.py measures
-#: at most 1.0e-5 over 1000 such states of planar6 (p99 4e-6) for fnd, id1 and pdplus; 10x that.
+#: at most 2.0e-5 over 1000 such states of planar6 (p99 5e-6) for fnd, id1 and pdplus (docs/float.md); 5x that.
 TAU_BOUND = 1e-4
 #: Cortex-M4F: single-precision FPU only; a double operation would call an __aeabi_d* routine.
 M4F = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
