@@ -36,4 +36,10 @@ static long read_states(const char* path, double** out) {
   return n;
 }
 
+/* Sort the `calls` per-call times (ns) and print median, p99 and max in µs, then `sink` (keeps the calls alive). */
+static void print_quantiles(double* t, int calls, double sink) {
+  qsort(t, (size_t)calls, sizeof(double), cmp);
+  printf("%.3f %.3f %.3f %g\n", t[calls / 2] / 1e3, t[(int)(0.99 * (calls - 1))] / 1e3, t[calls - 1] / 1e3, sink);
+}
+
 #endif

@@ -43,8 +43,7 @@ int main(int argc, char** argv) {
     sink += tau[0];
     if (k >= warm) t[k - warm] = t1 - t0;
   }
-  qsort(t, (size_t)calls, sizeof(double), cmp);
-  printf("%.3f %.3f %.3f %g\n", t[calls / 2] / 1e3, t[(int)(0.99 * (calls - 1))] / 1e3, t[calls - 1] / 1e3, sink);
+  print_quantiles(t, calls, sink);
   free(t);
   free(x);
   free(states);
