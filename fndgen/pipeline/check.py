@@ -143,8 +143,8 @@ def _joints(spec, q0: np.ndarray, warnings: list[str]) -> list[dict]:
                        "effort": float(spec.effort[i]), "velocity": float(spec.velocity[i]),
                        "armature": float(spec.armature[i]), "q0": float(q0[i])})
         if bounded:
-            margin = LIMIT_MARGIN * (spec.upper[i] - spec.lower[i])
-            if min(q0[i] - spec.lower[i], spec.upper[i] - q0[i]) < margin:
+            lo, hi, at = float(spec.lower[i]), float(spec.upper[i]), float(q0[i])
+            if min(at / 2 - lo / 2, hi / 2 - at / 2) < LIMIT_MARGIN * (hi / 2 - lo / 2):
                 warnings.append(f"q0[{i}] = {q0[i]:.6g} of joint '{name}' is within {LIMIT_MARGIN:.0%} of its range "
                                 f"from a limit [{spec.lower[i]:.6g}, {spec.upper[i]:.6g}]; move it inwards")
     return joints

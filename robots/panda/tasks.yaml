@@ -16,10 +16,10 @@ tasks:
     type: orientation
     frame: panda_hand_tcp
     coordinates: euler_xyz
-    # shaped by the wrist's inertia Omega_ii(q0), as `fndgen check` suggests: a scalar D that damps the
-    # slow modes puts the tool-axis roll (tiny inertia) at a pole far too fast for a 1 kHz loop
-    K: [[74.6498, -28.4831, -29.6547], [-28.4831, 64.8149, -23.7008], [-29.6547, -23.7008, 36.2329]]
-    D: [[6.54882, -2.49874, -2.60152], [-2.49874, 5.68603, -2.0792], [-2.60152, -2.0792, 3.17861]]
+    # with the rotor inertia the wrist's Omega_ii(q0) has no tiny mode left: a scalar stiffness and D damped by
+    # ratio at q0 (fndgen check shows the modes)
+    K: 60.0
+    damping_ratio: 0.7
   - name: elbow
     description: joint 3 (upper-arm rotation, moves the elbow on its self-motion circle)
     type: joint

@@ -1,7 +1,6 @@
 """`fndgen check` against the numeric reference: σ_min(J(q0)), Ω_ii(q0), closed-loop modes, warnings, exit codes."""
 
 import json
-import re
 
 import numpy as np
 import pytest
@@ -168,16 +167,20 @@ def test_euler_pitch_singularity_at_q0_is_reported_and_a_nearby_q0_suggested(tmp
 
 
 def test_tasks_not_finite_at_q0_are_reported(tmp_path):
-    """A massless robot's centre of mass is 0/0: x(q0) is NaN; check says so instead of failing."""
-    text = (CONT6 / "cont6.urdf").read_text()
-    massless = re.sub(r'<inertia [^>]*/>', '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
-                      re.sub(r'<mass value="[^"]*"/>', '<mass value="0"/>', text))
-    assert massless != text
-    urdf, tasks = tmp_path / "massless.urdf", tmp_path / "t.yaml"
-    urdf.write_text(massless)
-    tasks.write_text("q0: [0.0, 0.3, 0.8, 0.5, 0.9, 0.0]\ntasks:\n  - {name: com, type: com, K: 10.0, D: 2.0}\n"
-                     "  - {name: wrist, type: joint, joints: [j4, j5, j6], K: 10.0, D: 2.0}\n")
-    line = expect_error(run_cli("check", urdf, tasks), "x(q0) or J(q0) is not finite")
+    """Two prismatic joints along one axis at q0 = 1e308 each: x(q0) overflows to inf; check says so in one line
+    (no numpy warning on the way) instead of failing."""
+    link = ('<link name="{}"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" '
+            'iyz="0"/></inertial></link>')
+    joint = ('<joint name="{}" type="prismatic"><parent link="{}"/><child link="{}"/><axis xyz="1 0 0"/>'
+             '<limit lower="-1e308" upper="1e308" effort="10" velocity="1"/></joint>')
+    urdf, tasks = tmp_path / "far.urdf", tmp_path / "t.yaml"
+    urdf.write_text('<robot name="far"><link name="base"/>' + link.format("a") + link.format("b")
+                    + joint.format("j1", "base", "a") + joint.format("j2", "a", "b") + "</robot>")
+    tasks.write_text("q0: [1.0e308, 1.0e308]\ntasks:\n  - {name: tip, type: position, frame: b, axes: [x], K: 10.0, "
+                     "D: 2.0}\n  - {name: slide, type: joint, joints: [j2], K: 10.0, D: 2.0}\n")
+    result = run_cli("check", urdf, tasks)
+    assert "Warning" not in result.stderr
+    line = expect_error(result, "x(q0) or J(q0) is not finite")
     result, rep = check_json(urdf, tasks)
     assert result.returncode == 2 and rep["errors"] == [line.removeprefix("fndgen: error: ")]
     assert rep["sigma_min"] is None and any("is not finite; no configuration" in w for w in rep["warnings"])

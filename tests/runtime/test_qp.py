@@ -504,7 +504,7 @@ def test_all_instances_in_use_is_a_clear_error(qp_build):
 
 def test_qp_instances_are_checked_before_anything_is_written(tmp_path):
     out = tmp_path / "build"
-    for solver, n, msg in (("osqp", 0, "whole number >= 1"), ("daqp", 2, "for the OSQP backend")):
+    for solver, n, msg in (("osqp", 0, r"whole number in \[1, "), ("daqp", 2, "for the OSQP backend")):
         with pytest.raises(FndgenError, match=msg):
             pipeline.build(*robot_files("planar6"), out, qp=True, qp_solver=solver, qp_instances=n)
         assert not out.exists()
