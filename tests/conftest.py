@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ("planar6", "lwr7", "upper17")
@@ -120,3 +121,14 @@ def expect_error(result, *fragments):
     for f in fragments:
         assert f in lines[0], lines[0]
     return lines[0]
+
+
+def sim2_file(tmp_path, duration, **sections):
+    """planar6's Sim #2 scenario with the URDF path made absolute, `duration` and `sections` replaced,
+    written to tmp_path / s.yaml; its path."""
+    doc = yaml.safe_load((ROOT / "robots" / "planar6" / "scenarios" / "sim2_regulation.yaml").read_text())
+    doc.update(robot={"urdf": str(robot_files("planar6")[0])}, duration=duration)
+    doc.update(sections)
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path

@@ -11,9 +11,8 @@ import sys
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
-from conftest import ROOT, robot_files
+from conftest import ROOT, robot_files, sim2_file
 
 from fndgen import sim
 from fndgen.errors import FndgenError
@@ -22,7 +21,6 @@ from fndgen.sim import plants, scenario
 from fndgen.sim.plants import elastic
 
 URDF, _ = robot_files("planar6")
-SIM2 = ROOT / "robots" / "planar6" / "scenarios" / "sim2_regulation.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -32,6 +30,7 @@ def ctrl(controller):
 
 @pytest.fixture(scope="module")
 def rigid(ctrl):
+    """planar6's Pinocchio plant."""
     return plants.PinocchioPlant(URDF, ctrl.manifest)
 
 
@@ -41,12 +40,7 @@ def joints(n=1, K=1e4, B=0.5, D=0.0, B_theta=None, K_T=0.0, D_T=0.0) -> scenario
 
 
 def write(tmp_path, duration=0.5, **sections):
-    doc = yaml.safe_load(SIM2.read_text())
-    doc.update(robot={"urdf": str(URDF)}, duration=duration)
-    doc.update(sections)
-    path = tmp_path / "s.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
+    return sim2_file(tmp_path, duration, **sections)
 
 
 class Link:

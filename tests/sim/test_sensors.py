@@ -6,17 +6,14 @@ import math
 
 import numpy as np
 import pytest
-import yaml
 
-from conftest import ROOT, robot_files
+from conftest import sim2_file
 
 from fndgen import sim
 from fndgen.errors import FndgenError
 from fndgen.sim import scenario
 from fndgen.sim.plants import actuation_chain, scenario_plant
 
-URDF, _ = robot_files("planar6")
-SIM2 = ROOT / "robots" / "planar6" / "scenarios" / "sim2_regulation.yaml"
 ELASTIC = {"stiffness": 2e3, "motor_inertia": 0.05, "torque_gain": 2.0, "torque_damping": 0.002}
 
 
@@ -26,12 +23,7 @@ def ctrl(controller):
 
 
 def make(tmp_path, duration=0.3, **sections):
-    doc = yaml.safe_load(SIM2.read_text())
-    doc.update(robot={"urdf": str(URDF)}, duration=duration)
-    doc.update(sections)
-    path = tmp_path / "s.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return scenario.Scenario.load(path)
+    return scenario.Scenario.load(sim2_file(tmp_path, duration, **sections))
 
 
 def run(ctrl, sc, name="fnd"):
