@@ -5,7 +5,8 @@ The controller (compiled C through `fndgen.runtime.Controller`) is sampled every
 Pinocchio, integrated by fixed-step RK4 with `substeps` steps per control period (default 4); nothing of
 it goes through casadi or the generated code. By default the plant is ideal (the torque source and
 model of Sec. V); a scenario may add a torque loop, delay, saturation, friction, sensor noise, model
-error, external disturbances and an emergency stop (docs/scenarios.md).
+error, external disturbances and an emergency stop (docs/scenarios.md), elastic joints under joint torque
+control and the sensor and command path of a real loop (docs/elastic.md).
 
 Per control step k (t_k = k * control_period, k = 0..N) the run records the true state, the torque
 commanded at the (measured) state, the torque applied at t_k, the true external torque, task
