@@ -122,6 +122,7 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
             **({"coordinates": t.coordinates} if t.coordinates else {}),
             **({"joints": list(t.joints)} if t.joints else {}),
             **({"damping_ratio": t.damping_ratio, "damping": DAMPING_BY_RATIO} if t.damping_ratio else {}),
+            **({"posture": None if spec.posture is None else spec.posture.tolist()} if t is spec.null_space else {}),
         })
     return Manifest(
         name=spec.name,

@@ -75,8 +75,9 @@ REQUIRED = ("name", "dof", "library", "sources", "entry_points", "default_gains"
 @dataclass(frozen=True, kw_only=True)
 class Manifest:
     """joints and tasks are the JSON records of the file (one dict per joint / task); a joint's `armature`
-    is the rotor inertia the build put on M's diagonal (absent in manifests of earlier versions: 0); `real` is
-    written only when it is not double."""
+    is the rotor inertia the build put on M's diagonal (absent in manifests of earlier versions: 0); a task of
+    type null_space (the last) completes the declared ones (its `joints` span it, `posture` is K_p per joint or
+    null); `real` is written only when it is not double."""
     generator: str = GENERATOR
     name: str
     dof: int

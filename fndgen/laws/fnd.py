@@ -33,9 +33,11 @@ def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
 
 
 def storage(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
-    """Per-task summands of V (30): ½ ẋ̃_iᵀ Ω_ii ẋ̃_i + ½ x̃_iᵀ K_ii x̃_i, i = 1..r."""
+    """Per-task summands of V (30): ½ ẋ̃_iᵀ Ω_ii ẋ̃_i + ½ x̃_iᵀ K_ii x̃_i, i = 1..r; a null space adds
+    ½ v_NᵀΛ_N v_N + ½ (q − q0)ᵀ K_p (q − q0) (its kinetic energy and the posture spring)."""
     x_err, xdot_err = ts.errors(u)
-    return ca.vertcat(*[
-        0.5 * ca.bilin(ts.Omega[s, s], xdot_err[s], xdot_err[s]) + 0.5 * ca.bilin(u.K[s, s], x_err[s], x_err[s])
-        for s in ts.slices
-    ])
+    V = [0.5 * ca.bilin(ts.Omega[s, s], xdot_err[s], xdot_err[s]) + 0.5 * ca.bilin(u.K[s, s], x_err[s], x_err[s])
+         for s in ts.slices]
+    if ts.spec.null_space is not None:
+        V[-1] = V[-1] + ts.posture_energy()
+    return ca.vertcat(*V)

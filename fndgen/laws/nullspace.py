@@ -49,13 +49,13 @@ def hierarchical_dynamics(ts: TaskSpaceDynamics) -> TaskSpaceDynamics:
 
 def torque(ts: TaskSpaceDynamics, u: LawInputs, h: TaskSpaceDynamics | None = None) -> ca.SX:
     h = h or hierarchical_dynamics(ts)
-    K, D = ts.block(u.K), ts.damping(u, lambda s: h.Omega[s, s])  # damping by ratio: Λ_i of the level
+    D = ts.damping(u, lambda s: h.Omega[s, s])  # damping by ratio: Λ_i of the level
     x_err, xdot_err = ts.errors(u)
     qdot_d = ca.mtimes(ts.Jinv, u.dx_d)                       # J⁻¹ẋ_d
     v_r = ca.mtimes(h.J, qdot_d)
     vdot_r = (ca.mtimes(h.J, ca.mtimes(ts.Jinv, u.ddx_d - ca.mtimes(ts.Jdot, qdot_d)))
               + ca.mtimes(h.Jdot, qdot_d))                    # d/dt(ĴJ⁻¹)ẋ_d + ĴJ⁻¹ẍ_d
-    F = ca.mtimes(h.Omega_d, vdot_r) + h.mu_d_times(v_r) - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err)
+    F = ca.mtimes(h.Omega_d, vdot_r) + h.mu_d_times(v_r) - ca.mtimes(D, xdot_err) - ts.stiffness_force(u, x_err)
     tau_mu = h.JT_Omega_mu_hat_xdot() - ca.mtimes(h.J.T, h.mu_d_times(h.xdot))  # Ĵᵀ(μ̂ − blockdiag μ̂)v
     return ca.mtimes(h.J.T, F + u.alpha * u.F_ext) + tau_mu + ts.g - u.alpha * u.tau_ext
 

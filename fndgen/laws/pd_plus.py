@@ -15,12 +15,12 @@ from fndgen.laws.task_space import TaskSpaceDynamics
 def torque(ts: TaskSpaceDynamics, u: LawInputs) -> ca.SX:
     """With JᵀΩ = MJ⁻¹ and Jᵀμ = (C − MJ⁻¹J̇)J⁻¹:
     τ = g + MJ⁻¹ẍ_d + (C − MJ⁻¹J̇)J⁻¹ẋ_d − Jᵀ(Dẋ̃ + Kx̃)."""
-    K, D = ts.block(u.K), ts.damping(u, lambda s: ts.Omega[s, s])  # damping by ratio: Ω_ii(q)
+    D = ts.damping(u, lambda s: ts.Omega[s, s])  # damping by ratio: Ω_ii(q)
     x_err, xdot_err = ts.errors(u)
     y = ca.mtimes(ts.Jinv, u.dx_d)
     JT_mu_dx_d = ca.mtimes(ts.C, y) - ca.mtimes(ts.MJinv, ca.mtimes(ts.Jdot, y))
     return (ts.g + ca.mtimes(ts.MJinv, u.ddx_d) + JT_mu_dx_d
-            - ca.mtimes(ts.J.T, ca.mtimes(D, xdot_err) + ca.mtimes(K, x_err)))
+            - ca.mtimes(ts.J.T, ca.mtimes(D, xdot_err) + ts.stiffness_force(u, x_err)))
 
 
 def scaling(ts: TaskSpaceDynamics) -> ca.SX:

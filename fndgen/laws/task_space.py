@@ -2,7 +2,9 @@
 
 J is square (Section II-B), so Ω = (J M⁻¹ Jᵀ)⁻¹ = J⁻ᵀ M J⁻¹ and Jᵀ Ω = M J⁻¹: no M⁻¹ is formed.
 J⁻¹ is formed once, shared by every quantity and law below, by block substitution on the
-block-triangular form of J (joint tasks and kinematic branches make J structurally sparse).
+block-triangular form of J (joint tasks and kinematic branches make J structurally sparse). Tasks that
+span fewer DOF are completed by a null space (fndgen.model.null_space): J = [J_tasks; Z] with its inverse in
+closed form, and the null-space block has velocities v_N only (no coordinates, x̃_N = 0).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 
 from fndgen.model.dynamics import SymbolicDynamics
+from fndgen.model.jacobian_inverse import block_triangular_inverse
 from fndgen.laws import damping
 from fndgen.model.spec import RobotSpec
 from fndgen.model.tasks import SymbolicTasks
@@ -20,28 +23,6 @@ from fndgen.model.tasks import SymbolicTasks
 def block_diagonal(A: ca.SX, slices: list[slice]) -> ca.SX:
     """diag(A_11, ..., A_rr) as in (19), (23), (26), (27)."""
     return ca.diagcat(*[A[s, s] for s in slices])
-
-
-def block_triangular_inverse(J: ca.SX) -> ca.SX:
-    """J⁻¹ from the Dulmage-Mendelsohn block-triangular form P_r J P_c = A (lower block triangular):
-    A⁻¹_kk = solve(A_kk, I), A⁻¹_kl = −A⁻¹_kk Σ_{l≤m<k} A_km A⁻¹_ml. Its diagonal blocks are diagonal
-    blocks of A⁻¹, so none is worse conditioned than J; structural zeros of J⁻¹ stay zero."""
-    n = J.size1()
-    nb, rp, cp, rb, cb, _, _ = J.sparsity().btf()
-    if list(rb) != list(cb):  # structurally singular: no square blocks; the q0 check reports the tasks
-        return ca.solve(J, ca.SX.eye(n))
-    A = J[rp, cp]
-    blocks = [slice(rb[k], rb[k + 1]) for k in range(nb)]
-    size = [b.stop - b.start for b in blocks]
-    X = [[ca.SX(size[k], size[l]) for l in range(nb)] for k in range(nb)]
-    for k, s in enumerate(blocks):
-        X[k][k] = ca.solve(A[s, s], ca.SX.eye(size[k]))
-        for l in range(k):
-            coupling = sum((ca.mtimes(A[s, blocks[m]], X[m][l]) for m in range(l, k)), ca.SX(size[k], size[l]))
-            X[k][l] = -ca.mtimes(X[k][k], coupling)
-    Jinv = ca.SX(n, n)
-    Jinv[cp, rp] = ca.blockcat(X)
-    return Jinv
 
 
 def solve_block_diagonal(A: ca.SX, slices: list[slice], b: ca.SX) -> ca.SX:
@@ -75,7 +56,7 @@ class TaskSpaceDynamics:
         self.q, self.dq, self.M, self.C, self.g = d.q, d.dq, d.M, d.C, d.g
         self.x, self.J, self.Jdot, self.Jdot_dq = t.x, t.J, t.Jdot, t.Jdot_dq
         self.xdot = ca.mtimes(self.J, self.dq)                             # (3)
-        self.Jinv = block_triangular_inverse(self.J)                       # one J⁻¹, shared
+        self.Jinv = t.Jinv if t.Jinv is not None else block_triangular_inverse(self.J)  # one J⁻¹, shared
         self.MJinv = ca.mtimes(self.M, self.Jinv)                          # = Jᵀ Ω
         self.Omega = ca.mtimes(self.Jinv.T, self.MJinv)                    # (15)
         self.Omega_d = block_diagonal(self.Omega, self.slices)             # (19)
@@ -101,22 +82,55 @@ class TaskSpaceDynamics:
             wrapped = [x_err[i] - 2 * ca.pi * ca.floor((x_err[i] + ca.pi) / (2 * ca.pi)) if i in angles else x_err[i]
                        for i in range(x_err.numel())]
             x_err = ca.vertcat(*wrapped)
+        null = self.spec.null_space
+        if null is not None:
+            x_err = ca.vertcat(x_err[:self.slices[-1].start], ca.SX(null.dim, 1))
         return x_err, self.xdot - u.dx_d
+
+    def posture_error(self) -> ca.SX:
+        """q − q0 of the null space's posture term, continuous joints on the circle."""
+        e = self.q - self.spec.q0
+        return ca.vertcat(*[e[i] - 2 * ca.pi * ca.floor((e[i] + ca.pi) / (2 * ca.pi)) if c else e[i]
+                            for i, c in enumerate(self.spec.continuous)])
+
+    def null_stiffness(self) -> ca.SX:
+        """K_N = Ž K_p Žᵀ, the posture stiffness seen in the null-space velocities (for damping by ratio)."""
+        basis = self.tasks.null_basis
+        return ca.mtimes(basis, ca.mtimes(ca.diag(self.spec.posture), basis.T))
+
+    def stiffness_force(self, u, x_err: ca.SX) -> ca.SX:
+        """K x̃ with the block-diagonal K of (26); in the null-space block Ž K_p (q − q0), the posture spring
+        toward q0 projected into the null space (the law applies minus it, as −Kx̃)."""
+        f = ca.mtimes(self.block(u.K), x_err)
+        if self.spec.posture is None:
+            return f
+        s = self.slices[-1]
+        posture = ca.mtimes(self.tasks.null_basis, self.spec.posture * self.posture_error())
+        return ca.vertcat(f[:s.start], f[s] + posture)
+
+    def posture_energy(self) -> ca.SX:
+        """½ (q − q0)ᵀ K_p (q − q0), 0 without a posture term."""
+        if self.spec.posture is None:
+            return ca.SX(1, 1)
+        e = self.posture_error()
+        return 0.5 * ca.dot(e, self.spec.posture * e)
 
     def damping(self, u, inertia) -> ca.SX:
         """Block-diagonal D of (27): the D input's blocks, and for a task with a damping ratio ζ
         D_ii = ζ(Λ_i^{1/2}K_ii^{1/2} + K_ii^{1/2}Λ_i^{1/2}) (damping.py) with the desired inertia
         Λ_i = inertia(slice) of the law's closed loop (None: Λ_i = I); that task's D input block is not read."""
+        null = self.spec.null_space
         return ca.diagcat(*[u.D[s, s] if t.damping_ratio is None
-                            else damping.damping_block(t.damping_ratio, inertia(s), u.K[s, s])
+                            else damping.damping_block(t.damping_ratio, inertia(s),
+                                                       self.null_stiffness() if t is null else u.K[s, s])
                             for t, s in zip(self.spec.tasks, self.slices)])
 
     def pd_feedback(self, u, inertia) -> tuple[ca.SX, ca.SX]:
         """(αF_ext − Dẋ̃ − Kx̃, ẋ̃) with the block-diagonal gains (26), (27) and the errors (5);
         `inertia` as in `damping`."""
-        K, D = self.block(u.K), self.damping(u, inertia)
+        D = self.damping(u, inertia)
         x_err, xdot_err = self.errors(u)
-        return u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - ca.mtimes(K, x_err), xdot_err
+        return u.alpha * u.F_ext - ca.mtimes(D, xdot_err) - self.stiffness_force(u, x_err), xdot_err
 
     def decoupled_torque(self, u, Omega_d_inv, feedback: ca.SX) -> ca.SX:
         """τ = g + Cq̇ − ατ_ext + MJ⁻¹(ẍ_d − J̇q̇ + Ω_d⁻¹ feedback), the form shared by (25) and inverse

@@ -1,7 +1,8 @@
 """Load and validate a robot (URDF or MJCF) and its tasks (YAML) into a `RobotSpec`.
 
 Every problem raises `FndgenError` with a one-line message naming the file (and line).
-Task semantics follow Section II-B of the paper: r tasks, dimensions m_i adding up to n. The robot half is
+Task semantics follow Section II-B of the paper: r tasks, dimensions m_i adding up to n, the last of them
+the null space when the declared tasks span fewer (docs/redundancy.md). The robot half is
 fndgen.model.urdf (fndgen.model.mjcf reads an MJCF file into the same Pinocchio model), the tasks-file half
 fndgen.model.tasks_file.
 """
@@ -43,6 +44,8 @@ class RobotSpec:
     frames: list[str] = field(default_factory=list)
     #: rotor inertia per joint on the diagonal of M (1) (model joint order; None: zeros)
     armature: np.ndarray | None = None
+    #: posture stiffness per joint toward q0, projected into the null space (None: none)
+    posture: np.ndarray | None = None
 
     def __post_init__(self):
         if self.armature is None:
@@ -51,6 +54,11 @@ class RobotSpec:
     @property
     def dof(self) -> int:
         return len(self.joint_names)
+
+    @property
+    def null_space(self) -> Task | None:
+        """The null-space block that completes the declared tasks (the last task), or None."""
+        return self.tasks[-1] if self.tasks and self.tasks[-1].kind == tasks_file.NULL_SPACE else None
 
     @property
     def continuous(self) -> list[bool]:
@@ -111,6 +119,8 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
     model = urdf.reduce(full, locked_joints)
     joints = urdf.joints(model, urdf_path)
     tasks, frames = tasks_file.tasks(tasks_path, doc, model, joints, locked)
+    null, posture = tasks_file.null_space(tasks_path, doc, joints, locked, tasks)
+    tasks = tasks + [null] if null is not None else tasks
     q0 = tasks_file.q0(tasks_path, doc, joints)
     armature = tasks_file.armature(tasks_path, doc, joints, locked, np.asarray(model.armature, float))
     model.armature = armature
@@ -119,4 +129,5 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
         name=name, urdf_path=urdf_path, tasks_path=tasks_path, gravity=gravity, locked_joints=locked_joints,
         joint_names=joints.names, joint_types=joints.types, lower=joints.lower, upper=joints.upper,
         effort=joints.effort, velocity=joints.velocity, q0=q0, tasks=tasks, frames=frames, armature=armature,
+        posture=posture,
     )

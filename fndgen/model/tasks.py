@@ -11,10 +11,12 @@ The centre of mass takes J_com and J̇_com from Pinocchio's centroidal map; join
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
+import numpy as np
 
+from fndgen.model import null_space
 from fndgen.model.dynamics import SymbolicDynamics
 from fndgen.model.spec import AXES, ORIENTATION_TASKS, RobotSpec, Task
 
@@ -25,6 +27,8 @@ class SymbolicTasks:
     J: ca.SX        # (10) augmented Jacobian, n x n
     Jdot: ca.SX     # dJ/dt (q, dq), n x n
     Jdot_dq: ca.SX  # dJ/dt dq of (4)
+    Jinv: ca.SX | None = None        # [J; Z]⁻¹ in closed form when a null space completes the tasks
+    null_basis: ca.SX | None = None  # Ž, rows spanning the null space of the declared tasks' J
 
 
 def euler_xyz(R: ca.SX) -> ca.SX:
@@ -160,6 +164,22 @@ def _euler_rows(task: Task, dyn: SymbolicDynamics) -> tuple[ca.SX, ca.SX, ca.SX]
 
 
 def build(spec: RobotSpec, dyn: SymbolicDynamics) -> SymbolicTasks:
-    x, J, Jdot = (ca.vertcat(*part) for part in zip(*[task_rows(t, spec, dyn) for t in spec.tasks]))
+    """x, J, J̇ of the tasks; with a null space, [J; Z] and x = (f(q), 0) (null_space.py). A null space without
+    `joints` gets the split chosen at q0, recorded in spec.tasks."""
+    declared = [t for t in spec.tasks if t is not spec.null_space]
+    x, J, Jdot = (ca.vertcat(*part) for part in zip(*[task_rows(t, spec, dyn) for t in declared]))
     J, Jdot = ca.sparsify(J), ca.sparsify(Jdot)
-    return SymbolicTasks(x=x, J=J, Jdot=Jdot, Jdot_dq=ca.mtimes(Jdot, dyn.dq))
+    null = spec.null_space
+    if null is None:
+        return SymbolicTasks(x=x, J=J, Jdot=Jdot, Jdot_dq=ca.mtimes(Jdot, dyn.dq))
+    if not null.joints:
+        J0 = np.array(ca.Function("J", [dyn.q], [J])(spec.q0))
+        free = null_space.choose_free_joints(J0)
+        names = tuple(spec.joint_names[j] for j in free)
+        units = tuple("m" if spec.joint_types[j] == "prismatic" else "rad" for j in free)
+        spec.tasks[-1] = null = replace(null, joints=names, joint_units=units)
+    free = [spec.joint_names.index(j) for j in null.joints]
+    ext = null_space.complete(J, Jdot, dyn.M, dyn.C, free)
+    J_e, Jdot_e = ca.vertcat(J, ext["Z"]), ca.vertcat(Jdot, ext["Z_dot"])
+    return SymbolicTasks(x=ca.vertcat(x, ca.SX(null.dim, 1)), J=J_e, Jdot=Jdot_e, Jdot_dq=ca.mtimes(Jdot_e, dyn.dq),
+                         Jinv=ext["Jinv"], null_basis=ext["basis"])

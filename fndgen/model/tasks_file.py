@@ -1,5 +1,6 @@
 """The tasks file (YAML): the robot's name, gravity, locked joints, q0, the joints' rotor inertia (armature)
-and the tasks x_i = f_i(q) with their default gains K_ii, D_ii (Section II-B; (26)-(27)).
+the tasks x_i = f_i(q) with their default gains K_ii, D_ii (Section II-B; (26)-(27)), and for tasks that
+span fewer than n DOF the null space that completes them (`null_space:`, docs/redundancy.md).
 
 Every problem raises `FndgenError` with a one-line message naming the file and line.
 """
@@ -25,7 +26,9 @@ TASK_TYPES = ("position", "orientation", "relative_position", "relative_orientat
 FRAME_TASKS = ("position", "orientation", "relative_position", "relative_orientation")
 ORIENTATION_TASKS = ("orientation", "relative_orientation")
 EXPRESSED_IN = ("relative_to", "world")
-TOP_KEYS = {"name", "gravity", "locked_joints", "q0", "armature", "tasks", "description"}
+TOP_KEYS = {"name", "gravity", "locked_joints", "q0", "armature", "tasks", "null_space", "description"}
+NULL_SPACE = "null_space"
+_NULL_KEYS = {"D", "damping_ratio", "posture", "joints", "description"}
 _TASK_KEYS = {
     "position": {"frame", "axes"},
     "orientation": {"frame", "coordinates"},
@@ -61,6 +64,8 @@ class Task:
     def units(self) -> list[str]:
         if self.kind in ORIENTATION_TASKS:
             return ["rad"] * self.dim
+        if self.kind == NULL_SPACE:
+            return [f"{u}/s" for u in self.joint_units] or ["1/s"] * self.dim
         if self.kind == "joint":
             return list(self.joint_units)
         return ["m"] * self.dim
@@ -72,7 +77,7 @@ class Task:
             return [True] * self.dim
         if self.kind == "joint":
             return list(self.joint_angular)
-        return [False] * self.dim
+        return [False] * self.dim  # the null space has velocities only
 
     def euler_pitch(self) -> int | None:
         """Index within the task of the Euler pitch (the Euler-rate map is singular at ±π/2)."""
@@ -255,7 +260,7 @@ def _coordinates(at: Where, raw: Map, tname: str, kind: str, joints: urdf.Joints
 
 
 def tasks(path: Path, doc: Map, model, joints: urdf.Joints, locked) -> tuple[list[Task], list[str]]:
-    """The tasks of the file, their dimensions adding up to n, and the frames they name (in order)."""
+    """The tasks of the file, their dimensions adding up to at most n, and the frames they name (in order)."""
     at = Where(path)
     raw_tasks = doc.get("tasks")
     if not isinstance(raw_tasks, list) or not raw_tasks:
@@ -276,7 +281,69 @@ def tasks(path: Path, doc: Map, model, joints: urdf.Joints, locked) -> tuple[lis
         out.append(Task(name=tname, kind=kind, dim=dim, K=K, D=D, description=str(raw.get("description", "")),
                         line=raw.line, damping_ratio=zeta, **fields, **coords))
     total = sum(t.dim for t in out)
-    if total != joints.n:
+    if total > joints.n:
         at.fail(doc, "tasks", f"task dimensions add up to {total} but the robot has {joints.n} DOF "
-                              f"({' + '.join(f'{t.name}:{t.dim}' for t in out)}); they must be equal (Section II-B)")
+                              f"({' + '.join(f'{t.name}:{t.dim}' for t in out)}); they may not exceed it (Section II-B)")
+    if total < joints.n and NULL_SPACE not in doc:
+        at.fail(doc, "tasks", f"task dimensions add up to {total} but the robot has {joints.n} DOF "
+                              f"({' + '.join(f'{t.name}:{t.dim}' for t in out)}): give 'null_space:' with D or "
+                              f"damping_ratio for the other {joints.n - total} (docs/redundancy.md), or more tasks")
     return out, frames
+
+
+# ----------------------------------------------------------------------------- the null space
+def null_space(path: Path, doc: Map, joints: urdf.Joints, locked, declared: list[Task]) -> tuple[Task | None,
+                                                                                                  np.ndarray | None]:
+    """The null-space block that completes `declared` to n DOF (a Task of kind null_space, dimension
+    n − Σm_i, no coordinates) and its posture stiffness per joint (None: no posture term)."""
+    if NULL_SPACE not in doc:
+        return None, None
+    at, raw = Where(path), doc[NULL_SPACE]
+    m = joints.n - sum(t.dim for t in declared)
+    if m == 0:
+        at.fail(doc, NULL_SPACE, f"'null_space' is given but the tasks span all {joints.n} DOF; remove it")
+    if not isinstance(raw, Map):
+        at.fail(doc, NULL_SPACE, "'null_space' must be a mapping with D or damping_ratio (and optionally "
+                                 "posture, joints)")
+    for key in raw:
+        if key not in _NULL_KEYS:
+            at.fail(raw, key, f"null_space: unknown key '{key}' (known: {', '.join(sorted(_NULL_KEYS))})")
+    posture = None
+    if "posture" in raw:
+        def fail(key, message):
+            at.fail(raw["posture"] if key is not None else raw, key if key is not None else "posture", message)
+        posture = per_joint(joint_values(raw["posture"], "null_space posture", fail), joints.names,
+                            np.zeros(joints.n), "null_space posture", fail, locked)
+    free = _free_joints(at, raw, m, joints, locked)
+    named = Map(raw, name=NULL_SPACE)
+    named.line, named.key_lines = raw.line, raw.key_lines
+    zeta = _damping_ratio(at, named, m)
+    if zeta is not None and (posture is None or not np.any(posture > 0)):
+        at.fail(raw, "damping_ratio", "null_space: damping_ratio needs a posture stiffness (posture: K per joint); "
+                                      "without one give D")
+    D = np.zeros((m, m)) if zeta is not None else _gain(at, named, "D", m)
+    kinds = dict(zip(joints.names, joints.types))
+    task = Task(name=NULL_SPACE, kind=NULL_SPACE, dim=m, K=np.zeros((m, m)), D=D, joints=free,
+                joint_units=tuple("m" if kinds[j] == "prismatic" else "rad" for j in free),
+                description=str(raw.get("description", "")), line=raw.line,
+                damping_ratio=zeta)
+    return task, posture
+
+
+def _free_joints(at: Where, raw: Map, m: int, joints: urdf.Joints, locked) -> tuple[str, ...]:
+    """`joints:` of the null space: the m joints whose velocities span it (Ž = [−(J_a⁻¹J_b)ᵀ, I]); () lets
+    the build choose them at q0."""
+    if "joints" not in raw:
+        return ()
+    names = raw["joints"]
+    if isinstance(names, str):
+        names = [names]
+    if (not isinstance(names, list) or len(names) != m or not all(isinstance(j, str) for j in names)
+            or len(set(names)) != m):
+        at.fail(raw, "joints", f"null_space: 'joints' must list {m} distinct joints (the null space has "
+                               f"dimension {m}), got {names!r}")
+    for j in names:
+        if j in locked or j not in joints.names:
+            at.fail(raw, "joints", f"null_space: {'locked' if j in locked else 'unknown'} joint {j!r} "
+                                   f"(joints: {', '.join(joints.names)})")
+    return tuple(sorted(names, key=joints.names.index))

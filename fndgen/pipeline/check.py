@@ -5,7 +5,9 @@ armature), then everything is evaluated numerically at q0: σ_min(J(q0)) (Assump
 Ω_ii(q0) (15), (19) and the modes of each closed-loop block Ω_ii x̃̈ + D_ii x̃̇ + K_ii x̃ = 0 ((28) at rest,
 μ_d = 0), with D_ii = ζ(Ω_ii^½K_ii^½ + K_ii^½Ω_ii^½) for a task damped by ratio (the FND law's D at q0).
 Where J(q0) cannot be used (an Euler pitch at ±π/2, entries not finite) the report says so and
-looks for a nearby configuration instead.
+looks for a nearby configuration instead. A null space (docs/redundancy.md) is one more block, with inertia
+Λ_N(q0), stiffness Ž K_p Žᵀ of its posture term (0 without one: a damped block, poles −eig(Λ_N⁻¹D_N)) and the
+conditioning σ_min(J_a(q0)) of the split its basis is built on.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from fndgen.pipeline import assemble
 from fndgen.model import spec as spec_mod
 from fndgen.errors import FndgenError
 from fndgen.laws.damping import damping_block
+from fndgen.model import null_space
 
 #: σ_min(J(q0)) below this draws a warning and a nearby configuration above it.
 WELL_CONDITIONED = 0.05
@@ -51,6 +54,8 @@ def closed_loop_block(Omega: np.ndarray, K: np.ndarray, D: np.ndarray, zeta: flo
     frequencies ω_k² = eig(K, Ω), modal damping ζ_k = φ_kᵀ D φ_k / (2 ω_k) (ΦᵀΩΦ = I; exact when
     ΦᵀDΦ is diagonal), and the D = 2ζ Ω^½ (Ω^-½ K Ω^-½)^½ Ω^½ that gives every mode the ratio ζ."""
     m = Omega.shape[0]
+    if not np.any(K):
+        return _damped_block(Omega, D)
     A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(Omega, K), -np.linalg.solve(Omega, D)]])
     w2, Phi = scipy.linalg.eigh(K, Omega)
     omega = np.sqrt(w2)
@@ -71,6 +76,14 @@ def closed_loop_block(Omega: np.ndarray, K: np.ndarray, D: np.ndarray, zeta: flo
     }
 
 
+def _damped_block(Omega: np.ndarray, D: np.ndarray) -> dict:
+    """Modes of Ω v̇ + D v = 0 (a null space without posture stiffness): rates eig(Ω⁻¹D), no oscillation."""
+    rates = np.sort(np.real(scipy.linalg.eigvals(D, Omega)))
+    return {"eigenvalues": [[float(-v), 0.0] for v in rates], "omega_n": [0.0] * len(rates),
+            "zeta": [float("inf")] * len(rates), "classical_damping": True, "D_for_zeta": np.asarray(D).tolist(),
+            "inertia_shaped": {"omega_n": 0.0, "K": np.zeros_like(D).tolist(), "D": np.asarray(D).tolist()}}
+
+
 class _Evaluator:
     """Numeric x(q), J(q) (batched) and M(q), Ω(q) from the symbolic model."""
 
@@ -78,6 +91,8 @@ class _Evaluator:
         self.xJ = ca.Function("xJ", [ts.q], [ts.x, ts.J])
         self.MOmega = ca.Function("MOmega", [ts.q], [ts.M, ts.Omega])
         self.n = ts.q.numel()
+        basis = ts.tasks.null_basis
+        self.basis = None if basis is None else ca.Function("basis", [ts.q], [basis])
 
     def xJ_batch(self, Q: np.ndarray):
         f = self.xJ.map(Q.shape[0])
@@ -160,10 +175,11 @@ def _task_record(t, s: slice, D, ratio: bool, problem) -> dict:
             **({"relative_to": t.relative_to} if getattr(t, "relative_to", None) else {})}
 
 
-def _block(t, Om: np.ndarray, D: np.ndarray, ratio: bool, warnings: list[str]) -> dict:
+def _block(t, Om: np.ndarray, K: np.ndarray, D: np.ndarray, ratio: bool, warnings: list[str]) -> dict:
     """The closed-loop modes of task `t` at q0; warnings when lightly damped or too fast for the loop."""
-    block = {"task": t.name, "Omega": Om.tolist(), "Omega_units": [_inertia_unit(u) for u in t.units()],
-             **closed_loop_block(Om, t.K, D)}
+    units = t.joint_units if t.kind == spec_mod.tasks_file.NULL_SPACE else t.units()
+    block = {"task": t.name, "Omega": Om.tolist(), "Omega_units": [_inertia_unit(u) for u in units],
+             **closed_loop_block(Om, K, D)}
     if min(block["zeta"]) < LOW_ZETA:
         D_fix = np.array(block["D_for_zeta"])
         shown = f"{D_fix[0, 0]:.6g}" if t.dim == 1 else _yaml_matrix(D_fix)
@@ -183,16 +199,39 @@ def _block(t, Om: np.ndarray, D: np.ndarray, ratio: bool, warnings: list[str]) -
     return block
 
 
-def _tasks(spec, Omega, problem, warnings: list[str]) -> tuple[list[dict], list[dict]]:
-    """The task records and, without a `problem` (Omega = Ω(q0) exists), their closed-loop blocks."""
+def _tasks(spec, Omega, K_null, problem, warnings: list[str]) -> tuple[list[dict], list[dict]]:
+    """The task records and, without a `problem` (Omega = Ω(q0) exists), their closed-loop blocks; the null
+    space's stiffness is K_null = Ž K_p Žᵀ at q0."""
     tasks, blocks = [], []
     for t, s in zip(spec.tasks, spec.task_slices()):
         ratio = t.damping_ratio is not None
-        D = ratio_damping(t.damping_ratio, Omega[s, s], t.K) if ratio and not problem else t.D
-        tasks.append(_task_record(t, s, D, ratio, problem))
+        K = K_null if t is spec.null_space else t.K
+        D = ratio_damping(t.damping_ratio, Omega[s, s], K) if ratio and not problem else t.D
+        tasks.append(_task_record(t, s, D, ratio, problem) | {"K": np.asarray(K).tolist()})
         if not problem:
-            blocks.append(_block(t, Omega[s, s], D, ratio, warnings))
+            blocks.append(_block(t, Omega[s, s], K, D, ratio, warnings))
     return tasks, blocks
+
+
+def _null_space(spec, ev: _Evaluator, J: np.ndarray, warnings: list[str]) -> tuple[dict | None, np.ndarray | None]:
+    """The null space's record (dimension, spanning joints, σ_min of the declared tasks' J and of the split J_a
+    at q0, posture) and Ž K_p Žᵀ(q0); a warning when the split is ill-conditioned."""
+    null = spec.null_space
+    if null is None:
+        return None, None
+    basis = np.array(ev.basis(spec.q0))
+    posture = np.zeros(spec.dof) if spec.posture is None else spec.posture
+    J_tasks = J[:spec.dof - null.dim]
+    free = [spec.joint_names.index(j) for j in null.joints]
+    usable = np.isfinite(J_tasks).all()
+    split = null_space.split_conditioning(J_tasks, free) if usable else None
+    record = {"dim": null.dim, "joints": list(null.joints), "posture": None if spec.posture is None else
+              spec.posture.tolist(), "split_sigma_min": split,
+              "tasks_sigma_min": float(np.linalg.svd(J_tasks, compute_uv=False)[-1]) if usable else None}
+    if split is not None and split < WELL_CONDITIONED:
+        warnings.append(f"null space: the split on joints {', '.join(null.joints)} is ill-conditioned at q0 "
+                        f"(sigma_min(J_a) = {split:.3g}); name better-placed joints in null_space: joints")
+    return record, basis @ np.diag(posture) @ basis.T
 
 
 def _euler(spec, x: np.ndarray, warnings: list[str]) -> list[dict]:
@@ -245,7 +284,8 @@ def analyse(spec, ts, problem: str | None) -> dict:
     errors = [problem] if problem else []
     warnings = []
     joints = _joints(spec, q0, warnings)
-    tasks, blocks = _tasks(spec, Omega, problem, warnings)
+    null, K_null = _null_space(spec, ev, J, warnings) if usable else (None, None)
+    tasks, blocks = _tasks(spec, Omega, K_null, problem, warnings)
     euler = _euler(spec, x, warnings)
     suggestion = None
     if problem or not usable or sigma < WELL_CONDITIONED:
@@ -259,7 +299,7 @@ def analyse(spec, ts, problem: str | None) -> dict:
         "q0": q0.tolist(), "sigma_min": sigma, "sigma_max": None if svals[0] is None else float(svals[0]),
         "singular_tasks": weak if usable and (problem or sigma < WELL_CONDITIONED) else [],
         "suggested_q0": None if suggestion is None else suggestion.tolist(),
-        "blocks": blocks, "euler": euler, "warnings": warnings, "errors": errors, "ok": not errors,
+        "blocks": blocks, "euler": euler, "null_space": null, "warnings": warnings, "errors": errors, "ok": not errors,
     }
 
 
@@ -310,6 +350,12 @@ def render(report: dict) -> str:
         out += ["", "at q0: J(q0) cannot be used (see the warnings)"]
     else:
         out += ["", f"at q0: sigma_min(J) = {r['sigma_min']:.4g}, sigma_max(J) = {r['sigma_max']:.4g}"]
+    if r.get("null_space"):
+        ns = r["null_space"]
+        posture = "none" if ns["posture"] is None else _matrix_summary(np.diag(ns["posture"]))
+        out.append(f"null space: dimension {ns['dim']}, the velocities of {', '.join(ns['joints'])} with the "
+                   f"others keeping the tasks still; sigma_min(J_tasks) = {ns['tasks_sigma_min']:.4g}, "
+                   f"sigma_min(J_a) of the split = {ns['split_sigma_min']:.4g}; posture stiffness K_p: {posture}")
     if r["blocks"]:
         out.append("closed loop per task at rest (Omega_ii x'' + D_ii x' + K_ii x = 0)")
         if any(t.get("damping_ratio") is not None for t in r["tasks"]):
@@ -323,7 +369,8 @@ def render(report: dict) -> str:
                 om = _matrix_summary(b["Omega"]) + " " + "/".join(dict.fromkeys(b["Omega_units"]))
             rows.append([b["task"], om, ", ".join(f"{w:.4g}" for w in b["omega_n"]),
                          ", ".join(f"{w / (2 * np.pi):.3g}" for w in b["omega_n"]),
-                         ", ".join(f"{z:.3g}" for z in b["zeta"]) + ("" if b["classical_damping"] else " (modal)")])
+                         ", ".join("-" if np.isinf(z) else f"{z:.3g}" for z in b["zeta"])
+                         + ("" if b["classical_damping"] else " (modal)")])
         out += _table(rows)
     for e in r["euler"]:
         if e["pitch"] is None:

@@ -5,7 +5,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fndgen.laws.task_space import block_triangular_inverse, solve_spd_block_diagonal
+from fndgen.laws.task_space import solve_spd_block_diagonal
+from fndgen.model.jacobian_inverse import block_triangular_inverse
 
 
 def _two_arms_and_joint_rows() -> np.ndarray:
