@@ -49,7 +49,9 @@ def skew(v):
 
 
 class Reference:
-    def __init__(self, urdf, tasks_yaml):
+    def __init__(self, urdf, tasks_yaml, null_joints=None):
+        """`null_joints`: the joints spanning a tasks file's null space (a build's choice, its manifest's last
+        task), when the file does not name them."""
         doc = yaml.safe_load(open(tasks_yaml))
         full = pin.buildModelFromUrdf(str(urdf))
         locked = doc.get("locked_joints") or {}
@@ -70,8 +72,16 @@ class Reference:
         first = [j.idx_q for j in joints]
         self.lower = np.where(self.continuous, -np.pi, self.model.lowerPositionLimit[first])
         self.upper = np.where(self.continuous, np.pi, self.model.upperPositionLimit[first])
-        self.tasks = doc["tasks"]
+        self.tasks = list(doc["tasks"])
         self.q0 = np.array(doc.get("q0", np.zeros(self.n)), float)
+        self.posture = None
+        if "null_space" in doc:
+            ns = doc["null_space"]
+            joints = ns.get("joints", null_joints)
+            self.tasks.append({"type": "null_space", "joints": [joints] if isinstance(joints, str) else joints,
+                               **{k: ns[k] for k in ("D", "damping_ratio") if k in ns}})
+            if "posture" in ns:
+                self.posture = self._armature(ns["posture"], self.joint_names, np.zeros(self.n))
         self.slices, start = [], 0
         for t in self.tasks:
             m = self._dim(t)
@@ -99,6 +109,8 @@ class Reference:
 
     @staticmethod
     def _dim(t):
+        if t["type"] == "null_space":
+            return len(t["joints"])
         if t["type"] in ORIENTATION:
             return 3 if t.get("coordinates", "euler_xyz") in EULER else 1
         if t["type"] == "joint":
@@ -191,6 +203,10 @@ class Reference:
         pin.computeJointJacobiansTimeVariation(m, d, qc, dq)
         xs, Js, Jds, adqs = [], [], [], []
         for t in self.tasks:
+            if t["type"] == "null_space":
+                x, Jt, Jdt = self.null_space_rows(np.vstack(Js), np.vstack(Jds), q, dq)
+                xs.append(x); Js.append(Jt); Jds.append(Jdt); adqs.append(Jdt @ dq)
+                continue
             if t["type"] == "com":    # J̇q̇ = the CoM acceleration at q̈ = 0
                 x, Jt, Jdt = self._numeric_task_rate(t, q, dq)
                 pin.centerOfMass(m, self.fd_data, qc, dq, np.zeros(self.n))
@@ -234,6 +250,43 @@ class Reference:
                 adqs.append(acc.angular[a:a + 1])
         return np.concatenate(xs), np.vstack(Js), np.vstack(Jds), np.concatenate(adqs)
 
+    def null_basis(self, J):
+        """Ž = [−(J_a⁻¹J_b)ᵀ, I] of the split on the null space's joints, and (a, b)."""
+        b = [self.joint_names.index(j) for j in self.tasks[-1]["joints"]]
+        a = [j for j in range(self.n) if j not in b]
+        N = np.zeros((len(b), self.n))
+        N[:, a], N[:, b] = -np.linalg.solve(J[:, a], J[:, b]).T, np.eye(len(b))
+        return N, a, b
+
+    def null_space_rows(self, J, Jd, q, dq):
+        """(0, Z, Ż) with Z = (ŽMŽᵀ)⁻¹ŽM and Ż from Ṁ = C + Cᵀ (numeric Pinocchio) and the product rule."""
+        M, C, _ = self.dynamics(q, dq)
+        N, a, b = self.null_basis(J)
+        W = np.linalg.solve(J[:, a], J[:, b])
+        Nd = np.zeros_like(N)
+        Nd[:, a] = -np.linalg.solve(J[:, a], Jd[:, b] - Jd[:, a] @ W).T
+        L = N @ M @ N.T
+        Z = np.linalg.solve(L, N @ M)
+        Md = C + C.T
+        Ld = Nd @ M @ N.T + N @ Md @ N.T + N @ M @ Nd.T
+        Zd = np.linalg.solve(L, Nd @ M + N @ Md - Ld @ Z)
+        return np.zeros(len(b)), Z, Zd
+
+    def posture_force(self, q, J):
+        """The null-space block's −Ž K_p (q − q0) (zeros elsewhere and without posture)."""
+        F = np.zeros(self.n)
+        if self.posture is not None:
+            s = self.slices[-1]
+            e = q - self.q0
+            e[self.continuous] = (e[self.continuous] + np.pi) % (2 * np.pi) - np.pi
+            F[s] = -self.null_basis(J[:s.start])[0] @ (self.posture * e)
+        return F
+
+    def null_stiffness(self, J):
+        """Ž K_p Žᵀ (for the null space's damping by ratio)."""
+        N = self.null_basis(J[:self.slices[-1].start])[0]
+        return N @ np.diag(self.posture) @ N.T
+
     # --------------------------------------------------------------------- (15)-(23)
     def angular(self):
         """Indices of the angle-valued coordinates: orientation tasks and continuous joints."""
@@ -251,18 +304,20 @@ class Reference:
         e = np.asarray(x, float) - x_d
         a = self.angular()
         e[a] = (e[a] + np.pi) % (2 * np.pi) - np.pi
+        if self.tasks[-1]["type"] == "null_space":
+            e[self.slices[-1]] = 0.0                 # velocities only: no coordinate error
         return e
 
-    def ratio_damping(self, K, inertia, D=None):
+    def ratio_damping(self, K, inertia, D=None, K_null=None):
         """D with the blocks of ratio-damped tasks replaced by ζ(L^½K^½ + K^½L^½), L = inertia[s, s]
-        (None: I), square roots by eigendecomposition."""
+        (None: I), square roots by eigendecomposition; a null space's K is K_null = Ž K_p Žᵀ."""
         def sqrtm(A):
             w, V = np.linalg.eigh(0.5 * (A + A.T))
             return V @ np.diag(np.sqrt(w)) @ V.T
         D = (self.D if D is None else D).copy()
         for z, s in zip(self.damping_ratios, self.slices):
             if z is not None:
-                Kh = sqrtm(K[s, s])
+                Kh = sqrtm(K_null if s is self.slices[-1] and K_null is not None else K[s, s])
                 Lh = np.eye(s.stop - s.start) if inertia is None else sqrtm(inertia[s, s])
                 D[s, s] = z * (Lh @ Kh + Kh @ Lh)
         return D
@@ -294,7 +349,7 @@ class Reference:
         xt, xdt = self.task_error(Q["x"], x_d), xdot - dx_d
         return (alpha * (S @ F_ext - tau_ext) + Q["g"]
                 + S @ (muh @ xdot - mud @ xdot)
-                + S @ (Omd @ ddx_d + mud @ dx_d - D @ xdt - K @ xt))
+                + S @ (Omd @ ddx_d + mud @ dx_d - D @ xdt - K @ xt + self.posture_force(q, J)))
 
     def scaling_fnd(self, q):
         Q = self.quantities(q, np.zeros(self.n))
