@@ -84,6 +84,22 @@ CASES = {
     "locked joint outside limits": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
         **{"name: planar6": "name: planar6\nlocked_joints:\n  j6: 0.0\n  j5: 7.0"}))),
                                     ["t.yaml:4", "locked joint 'j5' = 7.0 is outside its limits"]),
+    "null space on a full task set": (lambda d: (URDF, _write(d / "t.yaml", tasks_text() + "null_space: {D: 1.0}\n")),
+                                      ["t.yaml:", "'null_space' is given but the tasks span all 6 DOF"]),
+    "tasks exceed the DOF": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"axes: [x, y]": "axes: [x, y, z]"}))),
+                             ["add up to 7", "6 DOF", "may not exceed"]),
+    "null space ratio without posture": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  damping_ratio: 0.7\n")),
+                                         ["t.yaml:38", "damping_ratio needs a posture stiffness"]),
+    "null space joints of the wrong count": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  D: 1.0\n  joints: [j2, j3]\n")),
+                                             ["t.yaml:39", "must list 1 distinct joints"]),
+    "null space D negative": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  D: -1.0\n")),
+                              ["t.yaml:38", "D of task 'null_space'", "not symmetric positive definite"]),
+    "null space unknown key": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  D: 1.0\n  stiffness: 3\n")),
+                               ["t.yaml:39", "null_space: unknown key 'stiffness'"]),
     "singular q0": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
         **{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
            "-0.7853981633974483]": "q0: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"}))),

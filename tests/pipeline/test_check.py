@@ -209,3 +209,36 @@ def test_ratio_damped_tasks_in_the_report(tmp_path, reference):
     assert "task 'T1'" not in w and "task 'T2': damping ratio 0.1" in w and "damping_ratio: 0.7 gives" in w
     out = run_cli("check", urdf, tasks).stdout
     assert "zeta 0.7" in out and "zeta 0.1" in out
+
+
+def test_null_space_in_the_report():
+    """The Panda with a 6-D TCP task: check shows the null space's dimension, its spanning joint and its block,
+    whose stiffness is Ž K_p Žᵀ(q0) of the numeric reference and whose ratio damping gives 0.7."""
+    from fndgen.model import robot_data
+    from reference import Reference
+
+    urdf, tasks = robot_data.suite_files("panda")[0], ROOT / "robots" / "panda" / "tasks_tcp.yaml"
+    result, rep = check_json(urdf, tasks)
+    assert result.returncode == 0 and rep["warnings"] == [], result.stderr
+    ns = rep["null_space"]
+    assert ns["dim"] == 1 and len(ns["joints"]) == 1 and ns["split_sigma_min"] > 0.05
+    ref = Reference(urdf, tasks, null_joints=ns["joints"])
+    J = ref.tasks_full(ref.q0, np.zeros(ref.n))[1]
+    assert np.allclose(rep["tasks"][-1]["K"], ref.null_stiffness(J), rtol=1e-9)
+    assert rep["blocks"][-1]["zeta"] == pytest.approx([0.7], rel=1e-9)
+    text = run_cli("check", urdf, tasks).stdout
+    assert f"null space: dimension 1, the velocities of {ns['joints'][0]}" in text
+
+
+@pytest.mark.parametrize("robot, tasks", [("panda", "panda/tasks_tcp"), ("xarm7", "xarm7/tasks_tcp"),
+                                          ("baxter", "baxter/tasks_hands"), ("lwr7", "lwr7/tasks_tcp"),
+                                          ("upper17", "upper17/tasks_null")])
+def test_shipped_null_space_task_sets_pass_check(robot, tasks):
+    """The shipped task sets with fewer task dimensions than joints: no warning, a well-conditioned split."""
+    from fndgen.model import robot_data
+
+    urdf = robot_files(robot)[0] if robot in ("lwr7", "upper17") else robot_data.suite_files(robot)[0]
+    result, rep = check_json(urdf, ROOT / "robots" / f"{tasks}.yaml")
+    assert result.returncode == 0 and rep["warnings"] == [], (result.stderr, rep["warnings"])
+    assert rep["null_space"]["dim"] == rep["dof"] - sum(t["dim"] for t in rep["tasks"][:-1])
+    assert rep["null_space"]["split_sigma_min"] >= 0.05
