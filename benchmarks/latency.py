@@ -16,6 +16,9 @@ Prints a Markdown table on stdout; progress goes to stderr.
 
     python benchmarks/latency.py [--robots planar6 lwr7 upper17 panda ...] [--calls 100000]
                                  [--ctypes-calls 20000] [--ref-calls 2000] [--build-root DIR]
+
+A robot may name another of its tasks files as ROBOT:FILE (robots/ROBOT/FILE.yaml), e.g. `lwr7 lwr7:tasks_tcp`
+times the 7-D task set next to the 6-D TCP task completed by a null space (docs/redundancy.md).
 """
 
 from __future__ import annotations
@@ -58,11 +61,14 @@ def say(msg: str) -> None:
 
 
 def robot_files(robot: str) -> tuple[Path, Path]:
-    """A shipped robot's URDF and tasks, or a suite robot's (robots/suite.yaml, URDF from example-robot-data)."""
+    """A shipped robot's URDF and tasks, or a suite robot's (robots/suite.yaml, URDF from example-robot-data);
+    ROBOT:FILE names robots/ROBOT/FILE.yaml as the tasks."""
+    robot, _, variant = robot.partition(":")
     if robot in robot_data.suite():
-        return robot_data.suite_files(robot)
-    d = ROOT / "robots" / robot
-    return d / f"{robot}.urdf", d / "tasks.yaml"
+        urdf, tasks = robot_data.suite_files(robot)
+    else:
+        urdf, tasks = ROOT / "robots" / robot / f"{robot}.urdf", ROOT / "robots" / robot / "tasks.yaml"
+    return urdf, (tasks.with_name(f"{variant}.yaml") if variant else tasks)
 
 
 def _current_build(folder: Path, robot: str, urdf: Path, tasks: Path) -> bool:
@@ -71,9 +77,10 @@ def _current_build(folder: Path, robot: str, urdf: Path, tasks: Path) -> bool:
         m = json.loads((folder / codegen.MANIFEST).read_text())
     except (OSError, ValueError):
         return False
-    if m.get("generator") != codegen.GENERATOR or m.get("name") != robot:
+    spec = spec_mod.load(urdf, tasks)
+    if m.get("generator") != codegen.GENERATOR or m.get("name") != spec.name:
         return False
-    return m.get("inputs") == spec_mod.load(urdf, tasks).input_hashes()
+    return m.get("inputs") == spec.input_hashes()
 
 
 def build_dir(robot: str, build_root: Path | None, scratch: Path, qp: bool = False) -> Path:
@@ -81,14 +88,14 @@ def build_dir(robot: str, build_root: Path | None, scratch: Path, qp: bool = Fal
     urdf, tasks = robot_files(robot)
     kind = "--qp build" if qp else "build"
     if build_root is not None:
-        for cand in (build_root / robot, build_root):
+        for cand in (build_root / robot.replace(":", "-"), build_root):
             if _current_build(cand, robot, urdf, tasks) and (
                     not qp or "qp" in json.loads((cand / codegen.MANIFEST).read_text())):
                 say(f"{robot}: reusing the {kind} in {cand}")
                 return cand
-        out = build_root / robot
+        out = build_root / robot.replace(":", "-")
     else:
-        out = scratch / robot
+        out = scratch / robot.replace(":", "-")
     say(f"{robot}: building ({kind}) into {out} ...")
     t0 = time.monotonic()
     fndgen.build(urdf, tasks, out, quiet=True, qp=qp)
@@ -196,13 +203,14 @@ def main(argv=None) -> int:
         ctrls, exes, refs, states = {}, {}, {}, {}
         for r in args.robots:
             ctrls[r] = fndgen.load(folders[r])
-            exes[r] = scratch / f"harness_{r}"
+            exes[r] = scratch / f"harness_{r.replace(':', '-')}"
             say(f"{r}: compiling the harness ({' '.join(CFLAGS)})")
             compile_harness(folders[r], exes[r])
-            refs[r] = Reference(*robot_files(r))
+            null = ctrls[r].manifest.tasks[-1]
+            refs[r] = Reference(*robot_files(r), null_joints=null["joints"] if null["type"] == "null_space" else None)
             say(f"{r}: drawing {args.states} random states")
             states[r] = random_states(refs[r], args.states, args.seed)
-            states[r].tofile(scratch / f"states_{r}.bin")
+            states[r].tofile(scratch / f"states_{r.replace(':', '-')}.bin")
         pinned = pin_to_one_core()
         say(pinned)
         for r in args.robots:
@@ -212,14 +220,16 @@ def main(argv=None) -> int:
 
             def ref_fnd(q, dq, x_d, dx_d, ddx_d):
                 """The reference FND with the tasks file's D, ratio-damped blocks at Ω_ii(q) (docs/damping.md)."""
-                D = ref.ratio_damping(ref.K, ref.quantities(q, dq)["Omega"]) if any(ref.damping_ratios) else ref.D
+                Q = ref.quantities(q, dq)
+                K_null = ref.null_stiffness(Q["J"]) if ref.posture is not None else None
+                D = ref.ratio_damping(ref.K, Q["Omega"], K_null=K_null) if any(ref.damping_ratios) else ref.D
                 return ref.fnd(q, dq, x_d, dx_d, ddx_d, zeros, zeros, 0, ref.K, D)
 
             # Same controller? compare the compiled C with the reference on the first states.
             err = max(float(np.max(np.abs(ctrl.fnd(*s) - ref_fnd(*s))) / max(1.0, float(np.max(np.abs(ref_fnd(*s))))))
                       for s in st[:50])
             say(f"{r}: running the C harness, {args.calls} calls")
-            out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{r}.bin")],
+            out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{r.replace(':', '-')}.bin")],
                                  check=True, capture_output=True, text=True).stdout.split()
             c_med, c_p99, c_max = map(float, out[:3])
             say(f"{r}: ctypes, {args.ctypes_calls} calls")
