@@ -58,7 +58,10 @@ def files(name: str, entries: list[EntryPoint], kernels: list[ca.Function], obse
             Template("controller/closed_loop.c.in", EXAMPLE)]
 
 
-def sigma_min_default(real: str) -> float:
+def sigma_min_default(real: str, spec: RobotSpec | None = None) -> float:
+    """The laws' SINGULAR threshold on σ_est; 0 in a singularity-robust build, whose laws are defined at every J."""
+    if spec is not None and spec.singularity is not None:
+        return 0.0
     return SIGMA_MIN_FLOAT if real == "float" else SIGMA_MIN_DEFAULT
 
 
@@ -95,7 +98,7 @@ def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Functio
                    "start": s.start, "stop": s.stop}
                   for t, s in zip(spec.tasks, spec.task_slices())],
         "status_codes": [{"code": c, "value": v, "meaning": m} for c, (v, m) in status.CONTROLLER.items()],
-        "sigma_min": sigma_min_default(real), **real_context(spec.name, real),
+        "sigma_min": sigma_min_default(real, spec), **real_context(spec.name, real),
         "entries": [{"name": e.name, "doc": e.doc, "kernel": e.kernel_name(spec), "batch": e.batch,
                      "inputs": [_port(p) for p in e.inputs], "outputs": [_port(p) for p in e.outputs],
                      "guard": e.guard.name if e.guard is not None else None, "work": work(f)}
@@ -142,7 +145,8 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
         real=real,
         status_codes={code: {"value": v, "meaning": m.replace("<ROBOT>_", "")}
                       for code, (v, m) in status.CONTROLLER.items()},
-        sigma_min_default=sigma_min_default(real),
+        sigma_min_default=sigma_min_default(real, spec),
+        singularity=None if spec.singularity is None else dataclasses.asdict(spec.singularity),
         entry_points=[
             EntryPointInfo(name=e.name, c_name=f"{spec.name}_{e.name}", doc=e.doc,
                            inputs=[Port(p.name, _shape(p.expr), p.doc) for p in e.inputs],

@@ -100,6 +100,7 @@ class Manifest:
     inputs: dict[str, str] = field(default_factory=dict)
     build_id: str = ""
     qp: QPSolver | None = None
+    singularity: dict | None = None  # {sigma_min, method} of a singularity-robust build (docs/singularities.md)
 
     # ------------------------------------------------------------------------------------ file
     def to_json(self) -> dict:
@@ -108,6 +109,8 @@ class Manifest:
             del d["qp"]
         if self.observer is None:
             del d["observer"]
+        if self.singularity is None:
+            del d["singularity"]
         if self.real == "double":
             del d["real"]
         return d

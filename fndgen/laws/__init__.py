@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from fndgen.laws import fnd, inverse_dynamics, nullspace, pd_plus, qp
+from fndgen.laws import fnd, inverse_dynamics, nullspace, pd_plus, qp, singularity
 from fndgen.laws.entry import EntryPoint, Port
 from fndgen.laws.inputs import LawInputs
 from fndgen.laws.task_space import TaskSpaceDynamics
@@ -30,7 +30,15 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
     law_inputs = [q, dq, *refs, *ext, *gains]
     factors = Port("factors", ca.SX.sym("factors", 3 * n),
                    "per body (joint order): mass, centre-of-mass and I_com factors (3 n)")
-    guard = Port("sigma_est", 1 / ca.norm_fro(ts.Jinv), "1/||J^-1||_F, a lower bound of sigma_min(J)")
+    robust = ts.spec.singularity is not None
+    guard = (Port("sigma_est", singularity.sigma_estimate(ts), "1/||J^-1||_F (0 where not finite): the robust laws "
+                  "are defined at every J") if robust else
+             Port("sigma_est", 1 / ca.norm_fro(ts.Jinv), "1/||J^-1||_F, a lower bound of sigma_min(J)"))
+
+    def law(tau: ca.SX, external: bool = True) -> ca.SX:
+        """The law's τ, faded into the Jacobian-transpose impedance near singular J in a robust build."""
+        return singularity.robust(ts, u, tau, external) if robust else tau
+
     free_inputs = [q, dq, *refs, *gains]
     h = nullspace.hierarchical_dynamics(ts)
     entries = [
@@ -51,18 +59,18 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
                                          Port("mu_d", ts.mu_d, "block diagonal of mu (23)"),
                                          Port("mu_hat", ts.mu_hat(), "Omega_d (J M^-1 C - Jdot) J^-1 (21)")],
                    "Task-space Coriolis/centrifugal matrices (17), (21), (23)."),
-        EntryPoint("fnd", law_inputs, [Port("tau", fnd.torque(ts, u), "joint torques (25)")],
+        EntryPoint("fnd", law_inputs, [Port("tau", law(fnd.torque(ts, u)), "joint torques (25)")],
                    "Full natural decoupling control law (25).", guard=guard),
         EntryPoint("scaling_fnd", [q], [Port("S", fnd.scaling(ts), "J^T Omega Omega_d^-1")],
                    "FND feedback scaling matrix (Table I, third column).", batch=True),
-        EntryPoint("id1", law_inputs, [Port("tau", inverse_dynamics.torque_id1(ts, u), "joint torques")],
+        EntryPoint("id1", law_inputs, [Port("tau", law(inverse_dynamics.torque_id1(ts, u)), "joint torques")],
                    "Inverse dynamics #1, Omega_d = I (Table I, row 2).", guard=guard),
         EntryPoint("id2", law_inputs + [Omega_d_ref],
-                   [Port("tau", inverse_dynamics.torque_id2(ts, u, Omega_d_ref.expr), "joint torques")],
+                   [Port("tau", law(inverse_dynamics.torque_id2(ts, u, Omega_d_ref.expr)), "joint torques")],
                    "Inverse dynamics #2, Omega_d = Omega_d(q_ref) frozen (Table I, row 3).", guard=guard),
-        EntryPoint("pdplus", free_inputs, [Port("tau", pd_plus.torque(ts, u), "joint torques")],
+        EntryPoint("pdplus", free_inputs, [Port("tau", law(pd_plus.torque(ts, u), external=False), "joint torques")],
                    "Task-space PD+ control (Table I, row 4).", guard=guard),
-        EntryPoint("nullspace", law_inputs, [Port("tau", nullspace.torque(ts, u, h), "joint torques")],
+        EntryPoint("nullspace", law_inputs, [Port("tau", law(nullspace.torque(ts, u, h)), "joint torques")],
                    "Hierarchical nullspace control after [18], T1 highest priority (Table I, row 5).", guard=guard),
         EntryPoint("scaling_id1", [q], [Port("S", inverse_dynamics.scaling_id1(ts), "J^T Omega")],
                    "Inverse dynamics #1 feedback scaling matrix (Table I).", batch=True),

@@ -46,6 +46,8 @@ class RobotSpec:
     armature: np.ndarray | None = None
     #: posture stiffness per joint toward q0, projected into the null space (None: none)
     posture: np.ndarray | None = None
+    #: the singularity-robust option (None: the plain laws)
+    singularity: tasks_file.Singularity | None = None
 
     def __post_init__(self):
         if self.armature is None:
@@ -129,5 +131,5 @@ def load(urdf_path: str | Path, tasks_path: str | Path) -> RobotSpec:
         name=name, urdf_path=urdf_path, tasks_path=tasks_path, gravity=gravity, locked_joints=locked_joints,
         joint_names=joints.names, joint_types=joints.types, lower=joints.lower, upper=joints.upper,
         effort=joints.effort, velocity=joints.velocity, q0=q0, tasks=tasks, frames=frames, armature=armature,
-        posture=posture,
+        posture=posture, singularity=tasks_file.singularity(tasks_path, doc),
     )

@@ -26,7 +26,9 @@ TASK_TYPES = ("position", "orientation", "relative_position", "relative_orientat
 FRAME_TASKS = ("position", "orientation", "relative_position", "relative_orientation")
 ORIENTATION_TASKS = ("orientation", "relative_orientation")
 EXPRESSED_IN = ("relative_to", "world")
-TOP_KEYS = {"name", "gravity", "locked_joints", "q0", "armature", "tasks", "null_space", "description"}
+TOP_KEYS = {"name", "gravity", "locked_joints", "q0", "armature", "tasks", "null_space", "singularity", "description"}
+#: How a singularity-robust build fades the laws near a singular J (docs/singularities.md).
+SINGULARITY_METHODS = ("jacobian_transpose",)
 NULL_SPACE = "null_space"
 _NULL_KEYS = {"D", "damping_ratio", "posture", "joints", "description"}
 _TASK_KEYS = {
@@ -347,3 +349,33 @@ def _free_joints(at: Where, raw: Map, m: int, joints: urdf.Joints, locked) -> tu
             at.fail(raw, "joints", f"null_space: {'locked' if j in locked else 'unknown'} joint {j!r} "
                                    f"(joints: {', '.join(joints.names)})")
     return tuple(sorted(names, key=joints.names.index))
+
+
+# ----------------------------------------------------------------------------- near singularities
+@dataclass(frozen=True)
+class Singularity:
+    """`singularity:` of the tasks file: below σ_est = sigma_min the laws are the Jacobian-transpose impedance,
+    above 2 sigma_min the plain laws, in between a smooth blend (docs/singularities.md)."""
+
+    sigma_min: float
+    method: str = SINGULARITY_METHODS[0]
+
+
+def singularity(path: Path, doc: Map) -> Singularity | None:
+    if "singularity" not in doc:
+        return None
+    at, raw = Where(path), doc["singularity"]
+    if not isinstance(raw, Map):
+        at.fail(doc, "singularity", "'singularity' must be a mapping with sigma_min (and optionally method)")
+    for key in raw:
+        if key not in ("sigma_min", "method"):
+            at.fail(raw, key, f"singularity: unknown key '{key}' (known: method, sigma_min)")
+    if "sigma_min" not in raw:
+        at.fail(raw, None, "singularity: give sigma_min, the sigma_min(J) estimate below which the laws fade out")
+    sigma = number(raw["sigma_min"])
+    if sigma is None or not is_positive(sigma):
+        at.fail(raw, "sigma_min", f"singularity: sigma_min must be a positive number, got {raw['sigma_min']!r}")
+    method = raw.get("method", SINGULARITY_METHODS[0])
+    if method not in SINGULARITY_METHODS:
+        at.fail(raw, "method", f"singularity: unknown method {method!r} (known: {', '.join(SINGULARITY_METHODS)})")
+    return Singularity(sigma_min=float(sigma), method=method)

@@ -100,6 +100,12 @@ CASES = {
     "null space unknown key": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
         **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  D: 1.0\n  stiffness: 3\n")),
                                ["t.yaml:39", "null_space: unknown key 'stiffness'"]),
+    "singularity sigma_min not positive": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"tasks:\n": "singularity: {sigma_min: 0.0}\ntasks:\n"}))),
+                                            ["t.yaml:4", "singularity: sigma_min must be a positive number"]),
+    "singularity unknown method": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
+        **{"tasks:\n": "singularity: {sigma_min: 0.01, method: svd}\ntasks:\n"}))),
+                                   ["t.yaml:4", "unknown method 'svd'"]),
     "singular q0": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
         **{"q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
            "-0.7853981633974483]": "q0: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"}))),
