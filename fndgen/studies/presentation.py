@@ -23,10 +23,10 @@ def ordered(results: dict) -> list:
 
 
 def stacked(results: dict, png, series, ylabels: list[str], title: str, row_height: float,
-            mark_stops: bool = False) -> None:
+            mark_stops: bool = False, label=None) -> None:
     """One subplot per row (task, coordinate or joint), one line per controller, legend once;
     series(r, i) -> y. mark_stops: a cross at the last sample of a run that ended early (e-stop or
-    divergence)."""
+    divergence). label(r): the legend entry (default the controller's label)."""
     plt = pyplot()
     rs = ordered(results)
     fig, axes = plt.subplots(len(ylabels), 1, figsize=(7, row_height * len(ylabels) + 0.8), sharex=True)
@@ -34,7 +34,7 @@ def stacked(results: dict, png, series, ylabels: list[str], title: str, row_heig
     for i, (ax, ylabel) in enumerate(zip(axes, ylabels)):
         for r in rs:
             y = series(r, i)
-            (line,) = ax.plot(r.t, y, label=r.label)
+            (line,) = ax.plot(r.t, y, label=r.label if label is None else label(r))
             if mark_stops and r.ended_early and len(r.t):
                 ax.plot(r.t[-1], y[-1], "x", color=line.get_color(), ms=7, mew=2)
         ax.set_ylabel(ylabel)

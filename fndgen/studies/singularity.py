@@ -1,0 +1,132 @@
+"""Through a singular configuration and back (docs/singularities.md): the plain laws against a build with
+`singularity:` on planar6's reach beyond its workspace (robots/planar6/scenarios/singular_reach.yaml).
+
+Per run: how it ended, the largest |τ_j| against the URDF effort, the errors of the tasks that are held still
+(the decoupling) before σ_est first drops below 2 sigma_min, inside that band (where the robust law pays for
+being bounded) and after it, and σ_min(J(q(t))).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from fndgen.errors import FndgenError
+from fndgen.runtime.controller import Controller
+from fndgen.sim import loop as sim
+from fndgen.sim import scenario
+from fndgen.studies.presentation import cell, short, stacked
+
+SCENARIO = "singular_reach"
+TASKS = {"plain": "tasks.yaml", "robust": "tasks_robust.yaml"}
+CONTROLLERS = ("fnd", "id1", "pdplus")
+#: The figure clips the diverging plain runs at these values, so the bounded runs stay readable.
+CLIP_ERROR, CLIP_TAU = 0.5, 1.5
+
+
+def jacobian_sigmas(ctrl: Controller, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(σ_min(J), σ_est = 1/‖J⁻¹‖_F) at every recorded q (0 where J is singular)."""
+    _, J, _ = ctrl.functions["tasks"].batch(q, np.zeros(ctrl.n))
+    s = np.linalg.svd(J, compute_uv=False)
+    with np.errstate(divide="ignore"):
+        est = np.where(s[:, -1] > 0, 1 / np.sqrt(np.sum(1 / np.maximum(s, 1e-300) ** 2, axis=1)), 0.0)
+    return s[:, -1], est
+
+
+def run(ctrls: dict[str, Controller], sc: scenario.Scenario, controllers=CONTROLLERS) -> dict:
+    """{(build, controller): SimResult} for every build of `ctrls` ("plain", "robust")."""
+    return {(b, c): r for b, ctrl in ctrls.items()
+            for c, r in sim.run_all(ctrl, sc, list(controllers), record="lean").items()}
+
+
+def summary(ctrl: Controller, r, band: float, moving: str = "T1") -> dict:
+    """The table row of run r: ended, max |τ_j|/effort, the held tasks' (all but `moving`) largest error
+    before σ_est first drops below `band`, while below it, and after it, the final error and min σ_min(J)."""
+    sigma, est = jacobian_sigmas(ctrl, r.q)
+    held = np.ones(ctrl.n, dtype=bool)
+    for t in ctrl.manifest.tasks:
+        if t["name"] == moving:
+            held[t["start"]:t["stop"]] = False
+    err = np.abs(r.e[:, held]).max(axis=1)
+    inside = est < band
+    first = int(np.argmax(inside)) if inside.any() else len(inside)
+    last = len(inside) - int(np.argmax(inside[::-1])) if inside.any() else len(inside)
+    effort = np.array([j["effort"] for j in ctrl.manifest.joints])
+
+    def peak(mask):
+        return float(err[mask].max()) if mask.any() else None
+
+    k = np.arange(len(inside))
+    return {"ended": r.stop_note or "completed", "tau_ratio": float(np.max(np.abs(r.tau) / effort)),
+            "before": peak(k < first), "inside": peak(inside), "after": peak(k >= last),
+            "final": float(np.linalg.norm(r.e[-1])), "sigma_min": float(sigma.min()),
+            "time_inside": float(inside.sum() * r.control_period)}
+
+
+def table(rows: dict) -> str:
+    out = ["| build | law | ended | max \\|τ_j\\| / effort | held tasks' max \\|x̃\\|: before the band | in it "
+           "| after it | final ‖x̃‖ | min σ_min(J) | time in the band [s] |",
+           "|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for (build, law), s in rows.items():
+        out.append(f"| {build} | {law} | {cell(s['ended'])} | {short(s['tau_ratio'])} | {short(s['before'])} | "
+                   f"{short(s['inside'])} | {short(s['after'])} | {short(s['final'])} | {short(s['sigma_min'])} | "
+                   f"{s['time_inside']:.3f} |")
+    return "\n".join(out)
+
+
+def plot(ctrls: dict[str, Controller], results: dict, png: Path) -> None:
+    """σ_min(J), ‖x̃‖ and max_j |τ_j|/effort over time, one line per run (clipped: CLIP_ERROR, CLIP_TAU)."""
+    runs = {f"{b} {c}": r for (b, c), r in results.items()}
+    names = {id(r): f"{r.label} ({b})" for (b, _), r in results.items()}
+    curves = {}
+    for (b, _), r in results.items():
+        effort = np.array([j["effort"] for j in ctrls[b].manifest.joints])
+        curves[id(r)] = (jacobian_sigmas(ctrls[b], r.q)[0], np.minimum(np.linalg.norm(r.e, axis=1), CLIP_ERROR),
+                         np.minimum(np.max(np.abs(r.tau) / effort, axis=1), CLIP_TAU))
+    stacked(runs, png, lambda r, i: curves[id(r)][i],
+            ["σ_min(J)", f"‖x̃‖ (≤ {CLIP_ERROR:g} shown)", f"max |τ_j| / effort (≤ {CLIP_TAU:g} shown)"],
+            "planar6 reaching beyond its workspace and back: plain and singularity-robust laws", 1.8,
+            mark_stops=True, label=lambda r: names[id(r)])
+
+
+def section(out, robot_dir: Path, build, say=print) -> str:
+    """Build planar6 plain and robust into `out`, run the scenario for CONTROLLERS, write the figure and the
+    runs; the Markdown of the report page."""
+    out = Path(out)
+    files = [robot_dir / "planar6.urdf", robot_dir / "scenarios" / f"{SCENARIO}.yaml"]
+    files += [robot_dir / t for t in TASKS.values()]
+    for p in files:
+        if not p.is_file():
+            raise FndgenError(f"{p}: not found (the singularity study needs planar6 and its scenario)")
+    ctrls = {}
+    for key, tasks in TASKS.items():
+        say(f"singularities: building planar6 with {tasks}")
+        build(robot_dir / "planar6.urdf", robot_dir / tasks, out / f"build_planar6_{key}", quiet=True)
+        ctrls[key] = Controller(out / f"build_planar6_{key}")
+    sc = scenario.Scenario.load(robot_dir / "scenarios" / f"{SCENARIO}.yaml")
+    say(f"singularities: {SCENARIO}, {', '.join(CONTROLLERS)} on both builds")
+    results = run(ctrls, sc)
+    folder = out / SCENARIO
+    for (b, c), r in results.items():
+        r.save(folder / b)
+    plot(ctrls, results, folder / "singular_reach.png")
+    band = 2 * ctrls["robust"].manifest.singularity["sigma_min"]
+    rows = {k: summary(ctrls[k[0]], r, band) for k, r in results.items()}
+    return markdown(sc, ctrls["robust"].manifest.singularity, rows)
+
+
+def markdown(sc, option: dict, rows: dict) -> str:
+    completed = [k for k, s in rows.items() if s["ended"] == "completed"]
+    return "\n".join([
+        "## Through a singular configuration and back",
+        "",
+        f"Scenario `{sc.name}`: {sc.description}. The robust build adds `singularity: {{sigma_min: "
+        f"{option['sigma_min']:g}}}` (docs/singularities.md); the plain build is robots/planar6/tasks.yaml.",
+        "",
+        "![singular reach](singular_reach/singular_reach.png)",
+        "",
+        table(rows),
+        "",
+        f"Completed: {', '.join(f'{c} ({b})' for b, c in completed) or 'none'}. ",
+    ])
