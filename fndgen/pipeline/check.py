@@ -213,6 +213,19 @@ def _tasks(spec, Omega, K_null, problem, warnings: list[str]) -> tuple[list[dict
     return tasks, blocks
 
 
+def _singularity(spec, J: np.ndarray, warnings: list[str]) -> dict | None:
+    """The singularity-robust option with σ_est(q0) = 1/‖J(q0)⁻¹‖_F; a warning when q0 is inside the band
+    σ_est < 2 sigma_min, where the laws are blended with the Jacobian-transpose impedance."""
+    option = spec.singularity
+    if option is None:
+        return None
+    estimate = float(1 / np.linalg.norm(np.linalg.inv(J)))
+    if estimate < 2 * option.sigma_min:
+        warnings.append(f"singularity: sigma_est(q0) = {estimate:.3g} is below 2 sigma_min = {2 * option.sigma_min:.3g}: "
+                        "q0 is inside the band where the laws fade into the Jacobian-transpose impedance")
+    return {"sigma_min": option.sigma_min, "method": option.method, "sigma_est_q0": estimate}
+
+
 def _null_space(spec, ev: _Evaluator, J: np.ndarray, warnings: list[str]) -> tuple[dict | None, np.ndarray | None]:
     """The null space's record (dimension, spanning joints, σ_min of the declared tasks' J and of the split J_a
     at q0, posture) and Ž K_p Žᵀ(q0); a warning when the split is ill-conditioned."""
@@ -285,6 +298,7 @@ def analyse(spec, ts, problem: str | None) -> dict:
     warnings = []
     joints = _joints(spec, q0, warnings)
     null, K_null = _null_space(spec, ev, J, warnings) if usable else (None, None)
+    robust = _singularity(spec, J, warnings) if usable else None
     tasks, blocks = _tasks(spec, Omega, K_null, problem, warnings)
     euler = _euler(spec, x, warnings)
     suggestion = None
@@ -299,7 +313,7 @@ def analyse(spec, ts, problem: str | None) -> dict:
         "q0": q0.tolist(), "sigma_min": sigma, "sigma_max": None if svals[0] is None else float(svals[0]),
         "singular_tasks": weak if usable and (problem or sigma < WELL_CONDITIONED) else [],
         "suggested_q0": None if suggestion is None else suggestion.tolist(),
-        "blocks": blocks, "euler": euler, "null_space": null, "warnings": warnings, "errors": errors, "ok": not errors,
+        "blocks": blocks, "euler": euler, "null_space": null, "singularity": robust, "warnings": warnings, "errors": errors, "ok": not errors,
     }
 
 
@@ -356,6 +370,11 @@ def render(report: dict) -> str:
         out.append(f"null space: dimension {ns['dim']}, the velocities of {', '.join(ns['joints'])} with the "
                    f"others keeping the tasks still; sigma_min(J_tasks) = {ns['tasks_sigma_min']:.4g}, "
                    f"sigma_min(J_a) of the split = {ns['split_sigma_min']:.4g}; posture stiffness K_p: {posture}")
+    if r.get("singularity"):
+        sg = r["singularity"]
+        out.append(f"singularity-robust ({sg['method']}): plain laws for sigma_est >= {2 * sg['sigma_min']:.4g}, "
+                   f"the Jacobian-transpose impedance below {sg['sigma_min']:.4g}; sigma_est(q0) = "
+                   f"{sg['sigma_est_q0']:.4g}")
     if r["blocks"]:
         out.append("closed loop per task at rest (Omega_ii x'' + D_ii x' + K_ii x = 0)")
         if any(t.get("damping_ratio") is not None for t in r["tasks"]):

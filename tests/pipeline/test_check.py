@@ -242,3 +242,22 @@ def test_shipped_null_space_task_sets_pass_check(robot, tasks):
     assert result.returncode == 0 and rep["warnings"] == [], (result.stderr, rep["warnings"])
     assert rep["null_space"]["dim"] == rep["dof"] - sum(t["dim"] for t in rep["tasks"][:-1])
     assert rep["null_space"]["split_sigma_min"] >= 0.05
+
+
+def test_singularity_band_at_q0(tmp_path):
+    """check reports σ_est(q0) = 1/‖J(q0)⁻¹‖_F of a robust build (numpy) and warns when q0 lies in its band."""
+    urdf = robot_files("planar6")[0]
+    robust = ROOT / "robots" / "planar6" / "tasks_robust.yaml"
+    result, rep = check_json(urdf, robust)
+    assert result.returncode == 0 and rep["warnings"] == []
+    J = np.array(check_json(urdf, robot_files("planar6")[1])[1]["sigma_min"])  # the plain file's σ_min(J(q0))
+    from reference import Reference
+
+    ref = Reference(urdf, robust)
+    Jq0 = ref.tasks_full(ref.q0, np.zeros(ref.n))[1]
+    assert rep["singularity"]["sigma_est_q0"] == pytest.approx(1 / np.linalg.norm(np.linalg.inv(Jq0)), rel=1e-9)
+    assert rep["sigma_min"] == pytest.approx(float(J), rel=1e-12)
+    wide = tmp_path / "t.yaml"
+    wide.write_text(robust.read_text().replace("sigma_min: 0.02", "sigma_min: 0.2"))
+    _, rep = check_json(urdf, wide)
+    assert any("inside the band" in w for w in rep["warnings"])
