@@ -6,7 +6,8 @@ class FndgenError(Exception):
 
 
 class ControllerStatusError(FndgenError):
-    """A generated control law returned a non-zero status; `output` holds its safe output."""
+    """A generated entry point returned a non-zero status; `output` holds its output (a control law's safe
+    output, NaN of the other entry points)."""
 
     def __init__(self, message: str, status: int, output):
         super().__init__(message)

@@ -3,10 +3,12 @@ contexts) and by Python (the runtime's errors, the batch loop's summaries, the s
 
 from __future__ import annotations
 
-#: Guarded control-law entry points, `<ROBOT>_<CODE>` in the header: code -> (value, meaning).
+#: The controller's entry points, `<ROBOT>_<CODE>` in the header: code -> (value, meaning). The control laws
+#: return any of them; every other entry point OK or NONFINITE_INPUT.
 CONTROLLER = {
     "OK": (0, "torque computed"),
-    "NONFINITE_INPUT": (1, "an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero"),
+    "NONFINITE_INPUT": (1, "an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero "
+                           "(the other entry points: every output NaN)"),
     "SINGULAR": (2, "augmented Jacobian numerically singular (1/||J^-1||_F < <ROBOT>_SIGMA_MIN); output: g(q)"),
     "NUMERICAL": (3, "the law produced NaN/Inf; output: g(q)"),
 }

@@ -80,7 +80,7 @@ def _shape(expr: ca.SX) -> list[int]:
 
 
 def _port(p) -> dict:
-    return {"name": p.name, "size": int(p.expr.numel()), "doc": p.doc}
+    return {"name": p.name, "size": int(p.expr.numel()), "doc": p.doc, "bound": p.bound}
 
 
 def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Function],
@@ -97,6 +97,7 @@ def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Functio
         "status_codes": [{"code": c, "value": v, "meaning": m} for c, (v, m) in status.CONTROLLER.items()],
         "sigma_min": sigma_min_default(real), **real_context(spec.name, real),
         "entries": [{"name": e.name, "doc": e.doc, "kernel": e.kernel_name(spec), "batch": e.batch,
+                     "bounds": any(p.bound for p in e.inputs),
                      "inputs": [_port(p) for p in e.inputs], "outputs": [_port(p) for p in e.outputs],
                      "guard": e.guard.name if e.guard is not None else None, "work": work(f)}
                     for e, f in zip(entries, kernels)],

@@ -12,11 +12,13 @@ class Port:
     name: str
     expr: ca.SX
     doc: str = ""
+    bound: bool = False  # a bound that may be +-Inf: the C wrapper refuses only NaN in it
 
 
 @dataclass
 class EntryPoint:
-    """One generated C function `<robot>_<name>(inputs..., outputs...)`."""
+    """One generated C function `<robot>_<name>(inputs..., outputs...)`; a NaN/Inf input gives status
+    NONFINITE_INPUT (fndgen.status)."""
 
     name: str
     inputs: list[Port]

@@ -104,8 +104,8 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs, law_inputs: list) -> list:
     n = ts.spec.dof
     tau_min, tau_max = ca.SX.sym("tau_min", n), ca.SX.sym("tau_max", n)
     base = [*law_inputs,
-            Port("tau_min", tau_min, "lower torque bounds (-inf allowed)"),
-            Port("tau_max", tau_max, "upper torque bounds (+inf allowed)")]
+            Port("tau_min", tau_min, "lower torque bounds (-inf allowed)", bound=True),
+            Port("tau_max", tau_max, "upper torque bounds (+inf allowed)", bound=True)]
     out = []
     for metric, what in (("fnd", "W = Omega_d, FND target acceleration of (28)/(29)"),
                          ("identity", "W = I, inverse-dynamics-#1 target acceleration")):

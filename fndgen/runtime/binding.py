@@ -194,7 +194,8 @@ class EntryPoint:
         return outs
 
     def call_with_status(self, *args):
-        """(outputs, status) without raising; guarded laws give a finite safe output on error."""
+        """(outputs, status) without raising; on a non-zero status the laws give a finite safe output, the other
+        entry points NaN (fndgen.status.CONTROLLER)."""
         if len(args) != len(self.inputs):
             raise TypeError(f"{self.name} takes {len(self.inputs)} inputs "
                             f"({', '.join(n for n, _ in self.inputs)}), got {len(args)}")
@@ -240,7 +241,8 @@ class EntryPoint:
 
     def batch(self, first, *shared):
         """Evaluate for every row of `first` (items x size of the first input) in one C loop; the
-        other inputs are shared. Outputs get a leading item axis."""
+        other inputs are shared. Outputs get a leading item axis. The first item with a non-zero status
+        stops the loop: ControllerStatusError, its output NaN from that item on."""
         if self._batch is None:
             raise ValueError(f"{self.name} has no batch entry point")
         if len(shared) != len(self.inputs) - 1:
@@ -258,11 +260,11 @@ class EntryPoint:
             ptr, arr = self._prepare(pname, shape, value)
             c_args.append(ptr)
             keep.append(arr)
-        outs = [np.empty((count, c, r), self.real.dtype) for _, (r, c) in self.outputs]
+        outs = [np.full((count, c, r), np.nan, self.real.dtype) for _, (r, c) in self.outputs]
         status = self._batch(count, *c_args, *[o.ctypes.data_as(self.real.pointer) for o in outs])
-        if status != 0:
-            raise FndgenError(f"{self.c_name}_batch returned status {status}")
         outs = self.real.outputs([o[:, 0, :] if o.shape[1] == 1 else o.transpose(0, 2, 1) for o in outs])
-        return outs[0] if len(outs) == 1 else tuple(outs)
+        res = outs[0] if len(outs) == 1 else tuple(outs)
+        raise_for_status(status, f"{self.c_name}_batch", self.status_names, res)
+        return res
 
 

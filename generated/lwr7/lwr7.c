@@ -1,4 +1,5 @@
 /* Fixed-size entry points of lwr7 on top of the CasADi kernels. */
+#include <math.h>
 #include "lwr7.h"
 #include "lwr7_dynamics.h"
 #include "lwr7_gravity.h"
@@ -28,6 +29,19 @@ static int all_finite(const double* v, int count) {
   return ok;
 }
 
+/* Bounds may be +-Inf, never NaN. */
+static int no_nan(const double* v, int count) {
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= v[i] == v[i];
+  return ok;
+}
+
+/* The outputs of an entry point other than a control law when an input is NaN or Inf. */
+static void fill_nan(double* v, int count) {
+  int i;
+  for (i = 0; i < count; ++i) v[i] = NAN;
+}
+
 /* Gravity compensation g(q) when q is finite, zero torque otherwise. */
 static void safe_output(const double q[7], double tau[7]) {
   int i;
@@ -46,6 +60,13 @@ int lwr7_dynamics(const double q[7], const double dq[7], double M[49], double C[
   res[0] = M;
   res[1] = C;
   res[2] = g;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7))) {
+    fill_nan(M, 49);
+    fill_nan(C, 49);
+    fill_nan(g, 7);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_dynamics_kernel(arg, res, iw, w, 0);
 }
 
@@ -56,6 +77,10 @@ int lwr7_gravity(const double q[7], double g[7]) {
   casadi_real w[42];
   arg[0] = q;
   res[0] = g;
+  if (!(all_finite(q, 7))) {
+    fill_nan(g, 7);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_gravity_kernel(arg, res, iw, w, 0);
 }
 
@@ -69,6 +94,13 @@ int lwr7_tasks(const double q[7], const double dq[7], double x[7], double J[49],
   res[0] = x;
   res[1] = J;
   res[2] = Jdot_dq;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7))) {
+    fill_nan(x, 7);
+    fill_nan(J, 49);
+    fill_nan(Jdot_dq, 7);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_tasks_kernel(arg, res, iw, w, 0);
 }
 
@@ -89,6 +121,11 @@ int lwr7_inertia(const double q[7], double Omega[49], double Omega_d[49]) {
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
+  if (!(all_finite(q, 7))) {
+    fill_nan(Omega, 49);
+    fill_nan(Omega_d, 49);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_inertia_kernel(arg, res, iw, w, 0);
 }
 
@@ -102,6 +139,13 @@ int lwr7_coriolis(const double q[7], const double dq[7], double mu[49], double m
   res[0] = mu;
   res[1] = mu_d;
   res[2] = mu_hat;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7))) {
+    fill_nan(mu, 49);
+    fill_nan(mu_d, 49);
+    fill_nan(mu_hat, 49);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_coriolis_kernel(arg, res, iw, w, 0);
 }
 
@@ -154,6 +198,10 @@ int lwr7_scaling_fnd(const double q[7], double S[49]) {
   casadi_real w[219];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 7))) {
+    fill_nan(S, 49);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_scaling_fnd_kernel(arg, res, iw, w, 0);
 }
 
@@ -337,6 +385,10 @@ int lwr7_scaling_id1(const double q[7], double S[49]) {
   casadi_real w[218];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 7))) {
+    fill_nan(S, 49);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_scaling_id1_kernel(arg, res, iw, w, 0);
 }
 
@@ -357,6 +409,11 @@ int lwr7_scaling_id2(const double q[7], const double Omega_d_ref[49], double S[4
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
+  if (!(all_finite(q, 7) &&
+      all_finite(Omega_d_ref, 49))) {
+    fill_nan(S, 49);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_scaling_id2_kernel(arg, res, iw, w, 0);
 }
 
@@ -376,6 +433,10 @@ int lwr7_scaling_pdplus(const double q[7], double S[49]) {
   casadi_real w[42];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 7))) {
+    fill_nan(S, 49);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_scaling_pdplus_kernel(arg, res, iw, w, 0);
 }
 
@@ -395,6 +456,10 @@ int lwr7_scaling_nullspace(const double q[7], double S[49]) {
   casadi_real w[194];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 7))) {
+    fill_nan(S, 49);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_scaling_nullspace_kernel(arg, res, iw, w, 0);
 }
 
@@ -418,6 +483,14 @@ int lwr7_storage(const double q[7], const double dq[7], const double x_d[7], con
   arg[3] = dx_d;
   arg[4] = K;
   res[0] = V;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(x_d, 7) &&
+      all_finite(dx_d, 7) &&
+      all_finite(K, 49))) {
+    fill_nan(V, 3);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_storage_kernel(arg, res, iw, w, 0);
 }
 
@@ -430,6 +503,12 @@ int lwr7_forward_dynamics(const double q[7], const double dq[7], const double ta
   arg[1] = dq;
   arg[2] = tau;
   res[0] = ddq;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(tau, 7))) {
+    fill_nan(ddq, 7);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
@@ -443,6 +522,13 @@ int lwr7_forward_dynamics_scaled(const double q[7], const double dq[7], const do
   arg[2] = tau;
   arg[3] = factors;
   res[0] = ddq;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(tau, 7) &&
+      all_finite(factors, 21))) {
+    fill_nan(ddq, 7);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_forward_dynamics_scaled_kernel(arg, res, iw, w, 0);
 }
 
@@ -469,6 +555,26 @@ int lwr7_qp_fnd_data(const double q[7], const double dq[7], const double x_d[7],
   res[3] = l;
   res[4] = u;
   res[5] = h;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(x_d, 7) &&
+      all_finite(dx_d, 7) &&
+      all_finite(ddx_d, 7) &&
+      all_finite(F_ext, 7) &&
+      all_finite(tau_ext, 7) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 49) &&
+      all_finite(D, 49) &&
+      no_nan(tau_min, 7) &&
+      no_nan(tau_max, 7))) {
+    fill_nan(P_x, 28);
+    fill_nan(q_lin, 7);
+    fill_nan(A_x, 56);
+    fill_nan(l, 14);
+    fill_nan(u, 14);
+    fill_nan(h, 7);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_qp_fnd_data_kernel(arg, res, iw, w, 0);
 }
 
@@ -495,6 +601,26 @@ int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_
   res[3] = l;
   res[4] = u;
   res[5] = h;
+  if (!(all_finite(q, 7) &&
+      all_finite(dq, 7) &&
+      all_finite(x_d, 7) &&
+      all_finite(dx_d, 7) &&
+      all_finite(ddx_d, 7) &&
+      all_finite(F_ext, 7) &&
+      all_finite(tau_ext, 7) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 49) &&
+      all_finite(D, 49) &&
+      no_nan(tau_min, 7) &&
+      no_nan(tau_max, 7))) {
+    fill_nan(P_x, 28);
+    fill_nan(q_lin, 7);
+    fill_nan(A_x, 56);
+    fill_nan(l, 14);
+    fill_nan(u, 14);
+    fill_nan(h, 7);
+    return LWR7_NONFINITE_INPUT;
+  }
   return lwr7_qp_identity_data_kernel(arg, res, iw, w, 0);
 }
 

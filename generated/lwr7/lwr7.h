@@ -15,9 +15,11 @@ extern "C" {
 /* task 1 'T2' (orientation): x[3..5] */
 /* task 2 'T3' (joint): x[6..6] */
 
-/* Status codes of the control laws (fnd, id1, ...); the output is always finite. */
+/* Status codes: the control laws (fnd, id1, ...) return any of them, their output always finite; every */
+/* other entry point returns OK, or NONFINITE_INPUT with every output NaN (a bound tau_min/tau_max may be */
+/* +-Inf, not NaN). */
 #define LWR7_OK 0 /* torque computed */
-#define LWR7_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero */
+#define LWR7_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero (the other entry points: every output NaN) */
 #define LWR7_SINGULAR 2 /* augmented Jacobian numerically singular (1/||J^-1||_F < LWR7_SIGMA_MIN); output: g(q) */
 #define LWR7_NUMERICAL 3 /* the law produced NaN/Inf; output: g(q) */
 #ifndef LWR7_SIGMA_MIN

@@ -1,4 +1,5 @@
 /* Fixed-size entry points of planar6 on top of the CasADi kernels. */
+#include <math.h>
 #include "planar6.h"
 #include "planar6_dynamics.h"
 #include "planar6_gravity.h"
@@ -28,6 +29,19 @@ static int all_finite(const double* v, int count) {
   return ok;
 }
 
+/* Bounds may be +-Inf, never NaN. */
+static int no_nan(const double* v, int count) {
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= v[i] == v[i];
+  return ok;
+}
+
+/* The outputs of an entry point other than a control law when an input is NaN or Inf. */
+static void fill_nan(double* v, int count) {
+  int i;
+  for (i = 0; i < count; ++i) v[i] = NAN;
+}
+
 /* Gravity compensation g(q) when q is finite, zero torque otherwise. */
 static void safe_output(const double q[6], double tau[6]) {
   int i;
@@ -46,6 +60,13 @@ int planar6_dynamics(const double q[6], const double dq[6], double M[36], double
   res[0] = M;
   res[1] = C;
   res[2] = g;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6))) {
+    fill_nan(M, 36);
+    fill_nan(C, 36);
+    fill_nan(g, 6);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_dynamics_kernel(arg, res, iw, w, 0);
 }
 
@@ -56,6 +77,10 @@ int planar6_gravity(const double q[6], double g[6]) {
   casadi_real w[23];
   arg[0] = q;
   res[0] = g;
+  if (!(all_finite(q, 6))) {
+    fill_nan(g, 6);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_gravity_kernel(arg, res, iw, w, 0);
 }
 
@@ -69,6 +94,13 @@ int planar6_tasks(const double q[6], const double dq[6], double x[6], double J[3
   res[0] = x;
   res[1] = J;
   res[2] = Jdot_dq;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6))) {
+    fill_nan(x, 6);
+    fill_nan(J, 36);
+    fill_nan(Jdot_dq, 6);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_tasks_kernel(arg, res, iw, w, 0);
 }
 
@@ -89,6 +121,11 @@ int planar6_inertia(const double q[6], double Omega[36], double Omega_d[36]) {
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
+  if (!(all_finite(q, 6))) {
+    fill_nan(Omega, 36);
+    fill_nan(Omega_d, 36);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_inertia_kernel(arg, res, iw, w, 0);
 }
 
@@ -102,6 +139,13 @@ int planar6_coriolis(const double q[6], const double dq[6], double mu[36], doubl
   res[0] = mu;
   res[1] = mu_d;
   res[2] = mu_hat;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6))) {
+    fill_nan(mu, 36);
+    fill_nan(mu_d, 36);
+    fill_nan(mu_hat, 36);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_coriolis_kernel(arg, res, iw, w, 0);
 }
 
@@ -154,6 +198,10 @@ int planar6_scaling_fnd(const double q[6], double S[36]) {
   casadi_real w[72];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 6))) {
+    fill_nan(S, 36);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_scaling_fnd_kernel(arg, res, iw, w, 0);
 }
 
@@ -337,6 +385,10 @@ int planar6_scaling_id1(const double q[6], double S[36]) {
   casadi_real w[62];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 6))) {
+    fill_nan(S, 36);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_scaling_id1_kernel(arg, res, iw, w, 0);
 }
 
@@ -357,6 +409,11 @@ int planar6_scaling_id2(const double q[6], const double Omega_d_ref[36], double 
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
+  if (!(all_finite(q, 6) &&
+      all_finite(Omega_d_ref, 36))) {
+    fill_nan(S, 36);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_scaling_id2_kernel(arg, res, iw, w, 0);
 }
 
@@ -376,6 +433,10 @@ int planar6_scaling_pdplus(const double q[6], double S[36]) {
   casadi_real w[22];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 6))) {
+    fill_nan(S, 36);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_scaling_pdplus_kernel(arg, res, iw, w, 0);
 }
 
@@ -395,6 +456,10 @@ int planar6_scaling_nullspace(const double q[6], double S[36]) {
   casadi_real w[92];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 6))) {
+    fill_nan(S, 36);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_scaling_nullspace_kernel(arg, res, iw, w, 0);
 }
 
@@ -418,6 +483,14 @@ int planar6_storage(const double q[6], const double dq[6], const double x_d[6], 
   arg[3] = dx_d;
   arg[4] = K;
   res[0] = V;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(x_d, 6) &&
+      all_finite(dx_d, 6) &&
+      all_finite(K, 36))) {
+    fill_nan(V, 5);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_storage_kernel(arg, res, iw, w, 0);
 }
 
@@ -430,6 +503,12 @@ int planar6_forward_dynamics(const double q[6], const double dq[6], const double
   arg[1] = dq;
   arg[2] = tau;
   res[0] = ddq;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(tau, 6))) {
+    fill_nan(ddq, 6);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
@@ -443,6 +522,13 @@ int planar6_forward_dynamics_scaled(const double q[6], const double dq[6], const
   arg[2] = tau;
   arg[3] = factors;
   res[0] = ddq;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(tau, 6) &&
+      all_finite(factors, 18))) {
+    fill_nan(ddq, 6);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_forward_dynamics_scaled_kernel(arg, res, iw, w, 0);
 }
 
@@ -469,6 +555,26 @@ int planar6_qp_fnd_data(const double q[6], const double dq[6], const double x_d[
   res[3] = l;
   res[4] = u;
   res[5] = h;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(x_d, 6) &&
+      all_finite(dx_d, 6) &&
+      all_finite(ddx_d, 6) &&
+      all_finite(F_ext, 6) &&
+      all_finite(tau_ext, 6) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 36) &&
+      all_finite(D, 36) &&
+      no_nan(tau_min, 6) &&
+      no_nan(tau_max, 6))) {
+    fill_nan(P_x, 21);
+    fill_nan(q_lin, 6);
+    fill_nan(A_x, 42);
+    fill_nan(l, 12);
+    fill_nan(u, 12);
+    fill_nan(h, 6);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_qp_fnd_data_kernel(arg, res, iw, w, 0);
 }
 
@@ -495,6 +601,26 @@ int planar6_qp_identity_data(const double q[6], const double dq[6], const double
   res[3] = l;
   res[4] = u;
   res[5] = h;
+  if (!(all_finite(q, 6) &&
+      all_finite(dq, 6) &&
+      all_finite(x_d, 6) &&
+      all_finite(dx_d, 6) &&
+      all_finite(ddx_d, 6) &&
+      all_finite(F_ext, 6) &&
+      all_finite(tau_ext, 6) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 36) &&
+      all_finite(D, 36) &&
+      no_nan(tau_min, 6) &&
+      no_nan(tau_max, 6))) {
+    fill_nan(P_x, 21);
+    fill_nan(q_lin, 6);
+    fill_nan(A_x, 42);
+    fill_nan(l, 12);
+    fill_nan(u, 12);
+    fill_nan(h, 6);
+    return PLANAR6_NONFINITE_INPUT;
+  }
   return planar6_qp_identity_data_kernel(arg, res, iw, w, 0);
 }
 

@@ -17,9 +17,11 @@ extern "C" {
 /* task 3 'T4' (joint): x[4..4] */
 /* task 4 'T5' (joint): x[5..5] */
 
-/* Status codes of the control laws (fnd, id1, ...); the output is always finite. */
+/* Status codes: the control laws (fnd, id1, ...) return any of them, their output always finite; every */
+/* other entry point returns OK, or NONFINITE_INPUT with every output NaN (a bound tau_min/tau_max may be */
+/* +-Inf, not NaN). */
 #define PLANAR6_OK 0 /* torque computed */
-#define PLANAR6_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero */
+#define PLANAR6_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero (the other entry points: every output NaN) */
 #define PLANAR6_SINGULAR 2 /* augmented Jacobian numerically singular (1/||J^-1||_F < PLANAR6_SIGMA_MIN); output: g(q) */
 #define PLANAR6_NUMERICAL 3 /* the law produced NaN/Inf; output: g(q) */
 #ifndef PLANAR6_SIGMA_MIN

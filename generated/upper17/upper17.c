@@ -1,4 +1,5 @@
 /* Fixed-size entry points of upper17 on top of the CasADi kernels. */
+#include <math.h>
 #include "upper17.h"
 #include "upper17_dynamics.h"
 #include "upper17_gravity.h"
@@ -28,6 +29,19 @@ static int all_finite(const double* v, int count) {
   return ok;
 }
 
+/* Bounds may be +-Inf, never NaN. */
+static int no_nan(const double* v, int count) {
+  int i, ok = 1;
+  for (i = 0; i < count; ++i) ok &= v[i] == v[i];
+  return ok;
+}
+
+/* The outputs of an entry point other than a control law when an input is NaN or Inf. */
+static void fill_nan(double* v, int count) {
+  int i;
+  for (i = 0; i < count; ++i) v[i] = NAN;
+}
+
 /* Gravity compensation g(q) when q is finite, zero torque otherwise. */
 static void safe_output(const double q[17], double tau[17]) {
   int i;
@@ -46,6 +60,13 @@ int upper17_dynamics(const double q[17], const double dq[17], double M[289], dou
   res[0] = M;
   res[1] = C;
   res[2] = g;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17))) {
+    fill_nan(M, 289);
+    fill_nan(C, 289);
+    fill_nan(g, 17);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_dynamics_kernel(arg, res, iw, w, 0);
 }
 
@@ -56,6 +77,10 @@ int upper17_gravity(const double q[17], double g[17]) {
   casadi_real w[90];
   arg[0] = q;
   res[0] = g;
+  if (!(all_finite(q, 17))) {
+    fill_nan(g, 17);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_gravity_kernel(arg, res, iw, w, 0);
 }
 
@@ -69,6 +94,13 @@ int upper17_tasks(const double q[17], const double dq[17], double x[17], double 
   res[0] = x;
   res[1] = J;
   res[2] = Jdot_dq;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17))) {
+    fill_nan(x, 17);
+    fill_nan(J, 289);
+    fill_nan(Jdot_dq, 17);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_tasks_kernel(arg, res, iw, w, 0);
 }
 
@@ -89,6 +121,11 @@ int upper17_inertia(const double q[17], double Omega[289], double Omega_d[289]) 
   arg[0] = q;
   res[0] = Omega;
   res[1] = Omega_d;
+  if (!(all_finite(q, 17))) {
+    fill_nan(Omega, 289);
+    fill_nan(Omega_d, 289);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_inertia_kernel(arg, res, iw, w, 0);
 }
 
@@ -102,6 +139,13 @@ int upper17_coriolis(const double q[17], const double dq[17], double mu[289], do
   res[0] = mu;
   res[1] = mu_d;
   res[2] = mu_hat;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17))) {
+    fill_nan(mu, 289);
+    fill_nan(mu_d, 289);
+    fill_nan(mu_hat, 289);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_coriolis_kernel(arg, res, iw, w, 0);
 }
 
@@ -154,6 +198,10 @@ int upper17_scaling_fnd(const double q[17], double S[289]) {
   casadi_real w[390];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 17))) {
+    fill_nan(S, 289);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_scaling_fnd_kernel(arg, res, iw, w, 0);
 }
 
@@ -337,6 +385,10 @@ int upper17_scaling_id1(const double q[17], double S[289]) {
   casadi_real w[390];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 17))) {
+    fill_nan(S, 289);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_scaling_id1_kernel(arg, res, iw, w, 0);
 }
 
@@ -357,6 +409,11 @@ int upper17_scaling_id2(const double q[17], const double Omega_d_ref[289], doubl
   arg[0] = q;
   arg[1] = Omega_d_ref;
   res[0] = S;
+  if (!(all_finite(q, 17) &&
+      all_finite(Omega_d_ref, 289))) {
+    fill_nan(S, 289);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_scaling_id2_kernel(arg, res, iw, w, 0);
 }
 
@@ -376,6 +433,10 @@ int upper17_scaling_pdplus(const double q[17], double S[289]) {
   casadi_real w[79];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 17))) {
+    fill_nan(S, 289);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_scaling_pdplus_kernel(arg, res, iw, w, 0);
 }
 
@@ -395,6 +456,10 @@ int upper17_scaling_nullspace(const double q[17], double S[289]) {
   casadi_real w[867];
   arg[0] = q;
   res[0] = S;
+  if (!(all_finite(q, 17))) {
+    fill_nan(S, 289);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_scaling_nullspace_kernel(arg, res, iw, w, 0);
 }
 
@@ -418,6 +483,14 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
   arg[3] = dx_d;
   arg[4] = K;
   res[0] = V;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(x_d, 17) &&
+      all_finite(dx_d, 17) &&
+      all_finite(K, 289))) {
+    fill_nan(V, 7);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_storage_kernel(arg, res, iw, w, 0);
 }
 
@@ -430,6 +503,12 @@ int upper17_forward_dynamics(const double q[17], const double dq[17], const doub
   arg[1] = dq;
   arg[2] = tau;
   res[0] = ddq;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(tau, 17))) {
+    fill_nan(ddq, 17);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
@@ -443,6 +522,13 @@ int upper17_forward_dynamics_scaled(const double q[17], const double dq[17], con
   arg[2] = tau;
   arg[3] = factors;
   res[0] = ddq;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(tau, 17) &&
+      all_finite(factors, 51))) {
+    fill_nan(ddq, 17);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_forward_dynamics_scaled_kernel(arg, res, iw, w, 0);
 }
 
@@ -469,6 +555,26 @@ int upper17_qp_fnd_data(const double q[17], const double dq[17], const double x_
   res[3] = l;
   res[4] = u;
   res[5] = h;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(x_d, 17) &&
+      all_finite(dx_d, 17) &&
+      all_finite(ddx_d, 17) &&
+      all_finite(F_ext, 17) &&
+      all_finite(tau_ext, 17) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 289) &&
+      all_finite(D, 289) &&
+      no_nan(tau_min, 17) &&
+      no_nan(tau_max, 17))) {
+    fill_nan(P_x, 153);
+    fill_nan(q_lin, 17);
+    fill_nan(A_x, 306);
+    fill_nan(l, 34);
+    fill_nan(u, 34);
+    fill_nan(h, 17);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_qp_fnd_data_kernel(arg, res, iw, w, 0);
 }
 
@@ -495,6 +601,26 @@ int upper17_qp_identity_data(const double q[17], const double dq[17], const doub
   res[3] = l;
   res[4] = u;
   res[5] = h;
+  if (!(all_finite(q, 17) &&
+      all_finite(dq, 17) &&
+      all_finite(x_d, 17) &&
+      all_finite(dx_d, 17) &&
+      all_finite(ddx_d, 17) &&
+      all_finite(F_ext, 17) &&
+      all_finite(tau_ext, 17) &&
+      all_finite(&alpha, 1) &&
+      all_finite(K, 289) &&
+      all_finite(D, 289) &&
+      no_nan(tau_min, 17) &&
+      no_nan(tau_max, 17))) {
+    fill_nan(P_x, 153);
+    fill_nan(q_lin, 17);
+    fill_nan(A_x, 306);
+    fill_nan(l, 34);
+    fill_nan(u, 34);
+    fill_nan(h, 17);
+    return UPPER17_NONFINITE_INPUT;
+  }
   return upper17_qp_identity_data_kernel(arg, res, iw, w, 0);
 }
 

@@ -19,9 +19,11 @@ extern "C" {
 /* task 5 'T6' (joint): x[15..15] */
 /* task 6 'T7' (joint): x[16..16] */
 
-/* Status codes of the control laws (fnd, id1, ...); the output is always finite. */
+/* Status codes: the control laws (fnd, id1, ...) return any of them, their output always finite; every */
+/* other entry point returns OK, or NONFINITE_INPUT with every output NaN (a bound tau_min/tau_max may be */
+/* +-Inf, not NaN). */
 #define UPPER17_OK 0 /* torque computed */
-#define UPPER17_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero */
+#define UPPER17_NONFINITE_INPUT 1 /* an input is NaN or Inf; output: gravity compensation g(q) if q is finite, else zero (the other entry points: every output NaN) */
 #define UPPER17_SINGULAR 2 /* augmented Jacobian numerically singular (1/||J^-1||_F < UPPER17_SIGMA_MIN); output: g(q) */
 #define UPPER17_NUMERICAL 3 /* the law produced NaN/Inf; output: g(q) */
 #ifndef UPPER17_SIGMA_MIN

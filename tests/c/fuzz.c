@@ -1,6 +1,7 @@
 /* Random, hostile and singular inputs into every control law of one robot: each call must return a
  * documented status with a finite torque; the momentum observer, stepped with the same inputs, must
- * return a documented status with finite estimates. Built with -DROBOT_HEADER, -DROBOT=<name>,
+ * return a documented status with finite estimates; the task kinematics status 1 and NaN outputs exactly
+ * for a non-finite dq. Built with -DROBOT_HEADER, -DROBOT=<name>,
  * -DROBOT_UPPER=<NAME>, -DNDOF. */
 #include <math.h>
 #include <stdio.h>
@@ -57,7 +58,12 @@ int main(int argc, char** argv) {
       }
       counts[status]++;
     }
-    (void)FN(_tasks)(q, dq, x, J, jdq);
+    status = FN(_tasks)(q, dq, x, J, jdq);
+    for (i = 0, c = 1; i < NDOF; ++i) c &= isfinite(dq[i]) != 0;
+    if (status != (c ? 0 : 1) || (status && !(isnan(x[0]) && isnan(J[NDOF * NDOF - 1]) && isnan(jdq[NDOF - 1])))) {
+      printf("tasks: status %d for %s dq\n", status, c ? "finite" : "non-finite");
+      return 16;
+    }
     status = FN(_observer_step)(&obs, q, dq, tau, k % 11 == 0 ? 0.0 : 1e-3, K_O, tau_hat, F_hat);
     if (status < 0 || status > 4) { printf("bad observer status %d\n", status); return 14; }
     for (i = 0; i < NDOF; ++i) {

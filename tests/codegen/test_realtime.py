@@ -171,3 +171,45 @@ def test_nonfinite_and_singular_inputs_give_status_and_safe_torque(controller):
             call(singular, z, x, z, z)
         assert e.value.status == codes["SINGULAR"]
         assert np.array_equal(e.value.output, ctrl.functions["gravity"](singular))
+
+
+def _valid_inputs(ctrl, entry):
+    """Inputs of `entry` at which it returns status 0: q0, zero vectors, the default gains, Omega_d_ref = I,
+    unit body factors, torque bounds of +-1e3."""
+    q0, (K, D) = np.array(ctrl.manifest.q0), ctrl.manifest.gains()
+    special = {"q": q0, "K": K, "D": D, "Omega_d_ref": np.eye(ctrl.n), "tau_min": np.full(ctrl.n, -1e3),
+               "tau_max": np.full(ctrl.n, 1e3)}
+    return [special.get(p.name, np.ones(p.shape[0]) if p.name == "factors" else
+                        (0.0 if p.shape == [1, 1] else np.zeros(p.shape))) for p in entry.inputs]
+
+
+def test_nonfinite_inputs_of_the_other_entry_points_give_status_and_nan_outputs(controller):
+    ctrl = controller("planar6")
+    nonfinite = ctrl.manifest.status_codes["NONFINITE_INPUT"]["value"]
+    others = [e for e in ctrl.manifest.entry_points if not e.guarded]
+    assert {"dynamics", "gravity", "tasks", "inertia", "coriolis", "storage", "forward_dynamics",
+            "forward_dynamics_scaled", "scaling_fnd", "qp_fnd_data"} <= {e.name for e in others}
+    for e in others:
+        fn, args = ctrl.functions[e.name], _valid_inputs(ctrl, e)
+        assert fn.call_with_status(*args)[1] == 0, e.name
+        for i, p in enumerate(e.inputs):
+            for bad in (np.nan, np.inf):
+                if p.name in ("tau_min", "tau_max") and bad == np.inf:
+                    continue
+                broken = list(args)
+                broken[i] = np.asarray(args[i], float) * 0 + bad if p.shape != [1, 1] else bad
+                outs, status = fn.call_with_status(*broken)
+                assert status == nonfinite, (e.name, p.name, bad)
+                assert all(np.all(np.isnan(o)) for o in (outs if isinstance(outs, tuple) else (outs,))), e.name
+                with pytest.raises(ControllerStatusError, match="NONFINITE_INPUT"):
+                    fn(*broken)
+    qs = np.tile(ctrl.manifest.q0, (3, 1))
+    qs[1, 2] = np.nan
+    with pytest.raises(ControllerStatusError, match="tasks_batch returned status 1 .NONFINITE_INPUT") as e:
+        ctrl.functions["tasks"].batch(qs, np.zeros(ctrl.n))
+    x = e.value.output[0]
+    assert np.all(np.isfinite(x[0])) and np.all(np.isnan(x[1:]))
+    bounds = ctrl.functions["qp_fnd_data"]
+    args = _valid_inputs(ctrl, ctrl.manifest.entry("qp_fnd_data"))
+    args[-2], args[-1] = np.full(ctrl.n, -np.inf), np.full(ctrl.n, np.inf)
+    assert bounds.call_with_status(*args)[1] == 0
