@@ -14,10 +14,14 @@ from fndgen.errors import FndgenError
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
-def _line(text: str, tag: str, name: str) -> int:
-    """Line of `<tag name="name"` in the file's text (1 when it cannot be found)."""
+def element_line(text: str, tag: str, name: str) -> int | None:
+    """Line of `<tag name="name"` in a URDF's or MJCF file's text (None when it cannot be found)."""
     m = re.search(rf"<{tag}\b[^>]*\bname\s*=\s*[\"']{re.escape(name)}[\"']", text)
-    return text.count("\n", 0, m.start()) + 1 if m else 1
+    return text.count("\n", 0, m.start()) + 1 if m else None
+
+
+def _line(text: str, tag: str, name: str) -> int:
+    return element_line(text, tag, name) or 1
 
 
 def _float(value) -> float:

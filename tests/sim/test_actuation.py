@@ -240,6 +240,34 @@ def test_plant_urdf_must_match_the_build(ctrl, tmp_path):
         run(ctrl, sc)
 
 
+@pytest.mark.parametrize("edits, message", [
+    ((('name="j1" type="prismatic"', 'name="j1" type="revolute"'),), r"types\.urdf:16: joint 'j1' is revolute, the build's is prismatic"),
+    ((('name="j2" type="revolute"', 'name="j2" type="continuous"'),), r"types\.urdf:41: joint 'j2' is continuous, the build's is revolute"),
+    ((('name="j6" type="revolute"', 'name="j6" type="fixed"'),), r"types\.urdf: joints .* do not match the build's .*: no joint 'j6'$"),
+    ((('name="j3"', 'name="elbow"'), ('joint="j3"', 'joint="elbow"')), r"types\.urdf: joints .* do not match .*: joint 3 is 'elbow' \(line \d+\), the build's 'j3'$"),
+])
+def test_plant_urdf_joint_types_count_and_names_must_be_the_builds(ctrl, tmp_path, edits, message):
+    text = URDF.read_text()
+    for old, new in edits:
+        text = text.replace(old, new)
+    plant = tmp_path / "types.urdf"
+    plant.write_text(text)
+    with pytest.raises(FndgenError, match=r"s\.yaml: model_error\.plant_urdf: .*" + message) as e:
+        run(ctrl, make(tmp_path, model_error={"plant_urdf": str(plant)}))
+    assert "\n" not in str(e.value)
+
+
+def test_cli_plant_urdf_of_another_joint_type_exit_2(built, tmp_path):
+    plant = tmp_path / "types.urdf"
+    plant.write_text(URDF.read_text().replace('name="j1" type="prismatic"', 'name="j1" type="revolute"'))
+    path = write(tmp_path, model_error={"plant_urdf": str(plant)})
+    p = subprocess.run([sys.executable, str(ROOT / "cli.py"), "simulate", str(built("planar6")), "--scenario",
+                        str(path), "-q", "-o", str(tmp_path / "out")], capture_output=True, text=True)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+    assert "types.urdf:16: joint 'j1' is revolute, the build's is prismatic" in p.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_continuous_joint_plant(ctrl, tmp_path):
     """A URDF `continuous` joint (Pinocchio nq = 2, nv = 1) is driven by its angle: the same dynamics as the
     revolute joint at that angle, also beyond +-pi."""

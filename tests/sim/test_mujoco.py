@@ -57,6 +57,23 @@ def test_dynamics_match_the_generated_and_pinocchio(controller, reference, name)
         np.testing.assert_allclose(mj.gravity(q), g, rtol=0, atol=DYN_TOL * max(1.0, np.max(np.abs(g))))
 
 
+def test_joint_types_must_be_the_builds(planar6, tmp_path):
+    """A slide where the build has a revolute joint (or a hinge for a prismatic one) is refused naming the joint;
+    a hinge without limits for a revolute joint too where the types must be exact (a scenario's plant_urdf)."""
+    text = robot_files("planar6")[0].read_text()
+    for old, new, message in (('name="j1" type="prismatic"', 'name="j1" type="revolute"',
+                               r"types\.urdf:16: joint 'j1' is revolute, the build's is prismatic"),
+                              ('name="j2" type="revolute"', 'name="j2" type="prismatic"',
+                               r"types\.urdf:41: joint 'j2' is prismatic, the build's is revolute")):
+        (tmp_path / "types.urdf").write_text(text.replace(old, new))
+        with pytest.raises(FndgenError, match=message):
+            mujoco_plant.MuJoCoPlant(tmp_path / "types.urdf", planar6.manifest)
+    (tmp_path / "types.urdf").write_text(text.replace('name="j2" type="revolute"', 'name="j2" type="continuous"'))
+    mujoco_plant.MuJoCoPlant(tmp_path / "types.urdf", planar6.manifest)   # a hinge either way, no limits
+    with pytest.raises(FndgenError, match=r"types\.urdf:41: joint 'j2' is continuous, the build's is revolute"):
+        mujoco_plant.MuJoCoPlant(tmp_path / "types.urdf", planar6.manifest, exact_types=True)
+
+
 def test_joints_are_mapped_by_name(planar6):
     """A manifest listing the joints in another order gets M in that order (P M P^T)."""
     urdf = robot_files("planar6")[0]

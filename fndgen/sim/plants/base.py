@@ -6,9 +6,12 @@ joint, q, dq in R^n), plus the frames the disturbances act on.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
+
+from fndgen.model.physics import element_line
 
 
 class Plant(Protocol):
@@ -60,3 +63,42 @@ def rk4_state(f, t, y, h, steps):
         k4 = f(i, t0 + h, y + h * k3)
         y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     return y
+
+
+def _motion(joint_type: str) -> str:
+    return "prismatic" if joint_type == "prismatic" else "revolute"
+
+
+def joint_problem(path: Path, joints: list[tuple[str, str | None]], manifest, ordered: bool = True,
+                  exact: bool = True) -> str | None:
+    """How the joints (name, fndgen type) of a plant file `path` differ from the build's: one line naming the
+    first joint that differs (and its line in the file), None when they match. ordered: by name and order,
+    else by name; exact: revolute, continuous and prismatic all differ, else only turning and sliding (a
+    continuous joint has a revolute one's dynamics in angle coordinates)."""
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        text = ""
+
+    def line(name: str) -> str:
+        at = element_line(text, "joint", name)
+        return f" (line {at})" if at else ""
+
+    names, want = [n for n, _ in joints], [j["name"] for j in manifest.joints]
+    listing = f"{path}: joints {names} do not match the build's {want}"
+    for k, (got, expected) in enumerate(zip(names, want) if ordered else ()):
+        if got != expected:
+            return f"{listing}: joint {k + 1} is '{got}'{line(got)}, the build's '{expected}'"
+    extra, missing = [n for n in names if n not in want], [n for n in want if n not in names]
+    if extra:
+        return f"{listing}: joint '{extra[0]}'{line(extra[0])} is not the build's"
+    if missing:
+        return f"{listing}: no joint '{missing[0]}'"
+    types = dict(joints)
+    for j in manifest.joints:
+        got, expected = types[j["name"]], j.get("type")
+        if got is not None and expected is not None and (got != expected if exact else
+                                                          _motion(got) != _motion(expected)):
+            at = element_line(text, "joint", j["name"])
+            return f"{path}{f':{at}' if at else ''}: joint '{j['name']}' is {got}, the build's is {expected}"
+    return None

@@ -24,7 +24,7 @@ import numpy as np
 
 from fndgen.errors import FndgenError
 from fndgen.model import mjcf
-from fndgen.sim.plants.base import rk4
+from fndgen.sim.plants.base import joint_problem, rk4
 from fndgen.sim.scenario import MUJOCO_INTEGRATORS
 from fndgen.sim.scenario import find_urdf
 from fndgen.sim.scenario.resolve import plant_armature
@@ -106,9 +106,10 @@ def _check_file(urdf: Path, mesh_dir) -> None:
         raise FndgenError(f"{urdf}: URDF not found")
 
 
-def load_model(urdf, manifest, mesh_dir=None, armature=None):
+def load_model(urdf, manifest, mesh_dir=None, armature=None, exact_types=False):
     """MuJoCo model of `urdf` (or of an MJCF file, as it is) for the build `manifest`: joints checked against
-    the build's by name, gravity of the build, rotor inertia `armature` (default: the build's); limits,
+    the build's by name and type (`base.joint_problem`; a URDF's hinge with limits is revolute, without
+    continuous), gravity of the build, rotor inertia `armature` (default: the build's); limits,
     contacts, actuators, damping, friction loss, springs, gravity compensation and fluid forces off."""
     mujoco = _mujoco()
     urdf = Path(urdf)
@@ -127,10 +128,13 @@ def load_model(urdf, manifest, mesh_dir=None, armature=None):
     if free:
         raise FndgenError(f"{urdf}: MuJoCo made joint(s) {', '.join(free)} with more than one degree of freedom "
                           f"(fixed base, 1-DOF joints only)")
-    names = {model.joint(i).name for i in range(model.njnt)}
+    slide = int(mujoco.mjtJoint.mjJNT_SLIDE)
+    joints = [(model.joint(i).name, "prismatic" if int(model.jnt_type[i]) == slide else
+               "revolute" if model.jnt_limited[i] else "continuous") for i in range(model.njnt)]
+    problem = joint_problem(urdf, joints, manifest, ordered=False, exact=exact_types and not mjcf.is_mjcf(urdf))
+    if problem:
+        raise FndgenError(problem)
     want = [j["name"] for j in manifest.joints]
-    if names != set(want):
-        raise FndgenError(f"{urdf}: MuJoCo's joints {sorted(names)} do not match the build's {want}")
     model.opt.gravity[:] = manifest.gravity
     dis = mujoco.mjtDisableBit
     model.opt.disableflags, model.opt.enableflags = 0, 0      # an MJCF file's <flag> settings too
@@ -151,12 +155,13 @@ def load_model(urdf, manifest, mesh_dir=None, armature=None):
 class MuJoCoPlant:
     """MuJoCo's rigid body of a URDF in the controller's joint order (plant interface of fndgen.plant)."""
 
-    def __init__(self, urdf, manifest, integrator: str = "rk4", mesh_dir=None, model=None, armature=None):
+    def __init__(self, urdf, manifest, integrator: str = "rk4", mesh_dir=None, model=None, armature=None,
+                 exact_types=False):
         self.mujoco = _mujoco()
         if integrator not in INTEGRATORS:
             raise FndgenError(f"unknown MuJoCo integrator {integrator!r} (known: {', '.join(INTEGRATORS)})")
         self.urdf = Path(urdf)
-        self.model = model if model is not None else load_model(urdf, manifest, mesh_dir, armature)
+        self.model = model if model is not None else load_model(urdf, manifest, mesh_dir, armature, exact_types)
         self.model.opt.integrator = int(getattr(self.mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}"))
         self.integrator = integrator
         self.data = self.mujoco.MjData(self.model)
@@ -234,5 +239,11 @@ def scenario_plant(ctrl, sc, urdf=None, integrator: str | None = None, mesh_dir=
         raise FndgenError(f"{sc.where}: model_error.scale perturbs the Pinocchio plant's bodies; with the MuJoCo "
                           f"plant give model_error.plant_urdf")
     path = me.plant_urdf if me is not None and me.plant_urdf is not None else find_urdf(sc, urdf)
-    return MuJoCoPlant(path, ctrl.manifest, integrator=integrator or sc.plant_integrator, mesh_dir=mesh_dir,
-                       armature=plant_armature(ctrl.manifest, me, sc.where))
+    other = me is not None and me.plant_urdf is not None
+    try:
+        return MuJoCoPlant(path, ctrl.manifest, integrator=integrator or sc.plant_integrator, mesh_dir=mesh_dir,
+                           armature=plant_armature(ctrl.manifest, me, sc.where), exact_types=other)
+    except FndgenError as e:
+        if not other:
+            raise
+        raise FndgenError(f"{sc.where}: model_error.plant_urdf: {e}") from None

@@ -16,7 +16,8 @@ import numpy as np
 from fndgen.codegen.manifest import Manifest
 from fndgen.errors import FndgenError
 from fndgen.model import mjcf
-from fndgen.sim.plants.base import rk4
+from fndgen.model import urdf as urdf_model
+from fndgen.sim.plants.base import joint_problem, rk4
 from fndgen.sim.scenario.resolve import plant_armature
 
 
@@ -34,7 +35,7 @@ def _read(urdf: Path):
         raise FndgenError(f"{urdf}: cannot load URDF ({str(e).splitlines()[0] if str(e) else type(e).__name__})")
 
 
-def _load_model(urdf, manifest: Manifest, armature: np.ndarray):
+def _load_model(urdf, manifest: Manifest, armature: np.ndarray, exact_types: bool):
     import pinocchio as pin
 
     urdf = Path(urdf)
@@ -49,12 +50,11 @@ def _load_model(urdf, manifest: Manifest, armature: np.ndarray):
             q_ref[model.joints[model.getJointId(j)].idx_q] = v
         model = pin.buildReducedModel(model, [model.getJointId(j) for j in locked], q_ref)
     model.gravity.linear = np.array(manifest.gravity, float)
-    names = [model.names[i] for i in range(1, model.njoints)]
-    want = [j["name"] for j in manifest.joints]
-    shapes = [(model.joints[i].nq, model.joints[i].nv) for i in range(1, model.njoints)]
-    odd = [nm for nm, s in zip(names, shapes) if s not in ((1, 1), (2, 1))]
-    if names != want or odd:
-        raise FndgenError(f"{urdf}: joints {names} do not match the build's {want}" if names != want else
+    joints = [(model.names[i], urdf_model.joint_type(model.joints[i])) for i in range(1, model.njoints)]
+    odd = [nm for nm, kind in joints if kind is None]
+    problem = joint_problem(urdf, joints, manifest, exact=exact_types)
+    if problem or odd:
+        raise FndgenError(problem if problem else
                           f"{urdf}: joints {odd} have more than one degree of freedom (only 1-DOF joints)")
     model.armature = np.array(armature, float)
     return model
@@ -64,13 +64,15 @@ class PinocchioPlant:
     """Numeric Pinocchio rigid-body dynamics of a URDF (or MJCF file) in the controller's angle coordinates,
     with rotor inertia `armature` on the joints (default: the build's)."""
 
-    def __init__(self, urdf, manifest: Manifest, model=None, armature=None):
+    def __init__(self, urdf, manifest: Manifest, model=None, armature=None, exact_types=False):
+        """exact_types: the joints' types must be the build's (`base.joint_problem`), else a continuous joint may
+        stand for a revolute one."""
         import pinocchio as pin
 
         self.pin = pin
         self.urdf = Path(urdf)
         if model is None:
-            model = _load_model(urdf, manifest, manifest.armature() if armature is None else armature)
+            model = _load_model(urdf, manifest, manifest.armature() if armature is None else armature, exact_types)
         self.model = model
         self.data = self.model.createData()
         self.n = self.model.nv
@@ -154,7 +156,7 @@ def build(urdf, manifest: Manifest, model_error=None, where: str = "") -> Pinocc
     armature = plant_armature(manifest, model_error, where)
     if model_error is not None and model_error.plant_urdf is not None:
         try:
-            return PinocchioPlant(model_error.plant_urdf, manifest, armature=armature)
+            return PinocchioPlant(model_error.plant_urdf, manifest, armature=armature, exact_types=True)
         except FndgenError as e:
             raise FndgenError(f"{where}: model_error.plant_urdf: {e}") from None
     plant = PinocchioPlant(urdf, manifest, armature=armature)
