@@ -39,6 +39,18 @@ def built(build_root):
 
 
 @pytest.fixture(scope="session")
+def robust_planar6(build_root):
+    """planar6 built from robots/planar6/tasks_robust.yaml (singularity: {sigma_min: 0.02}) once, with the flags
+    of `built` (the robust laws are compared bit for bit with that build's)."""
+    import fndgen
+
+    out = build_root / "planar6-robust"
+    if not out.is_dir():
+        fndgen.build(robot_files("planar6")[0], ROOT / "robots" / "planar6" / "tasks_robust.yaml", out, quiet=True)
+    return fndgen.load(out)
+
+
+@pytest.fixture(scope="session")
 def controller(built):
     import fndgen
 

@@ -6,20 +6,15 @@ ends of the blend."""
 import numpy as np
 import pytest
 
-from conftest import ROOT, robot_files
-
-import fndgen
 from fndgen.errors import ControllerStatusError
 
-ROBUST = ROOT / "robots" / "planar6" / "tasks_robust.yaml"
 LO = 0.02
 LAWS = ("fnd", "id1", "id2", "pdplus", "nullspace")
 
 
 @pytest.fixture(scope="module")
-def builds(controller, build_root):
-    fndgen.build(robot_files("planar6")[0], ROBUST, build_root / "planar6-robust", quiet=True)
-    return controller("planar6"), fndgen.load(build_root / "planar6-robust")
+def builds(controller, robust_planar6):
+    return controller("planar6"), robust_planar6
 
 
 def sigma_est(ctrl, q):

@@ -18,7 +18,8 @@ LWR7 = ROOT / "robots" / "lwr7"
 
 @pytest.fixture(scope="module")
 def posture_step(build_root):
-    fndgen.build(LWR7 / "lwr7.urdf", LWR7 / redundancy.TASKS, build_root / "lwr7-tcp", quiet=True)
+    fndgen.build(LWR7 / "lwr7.urdf", LWR7 / redundancy.TASKS, build_root / "lwr7-tcp", quiet=True,
+                 optimisation="-O0")
     ctrl = fndgen.load(build_root / "lwr7-tcp")
     sc = scenario.Scenario.load(LWR7 / "scenarios" / "null_posture_step.yaml")
     return ctrl, sim.run_all(ctrl, dataclasses.replace(sc, duration=0.3), ["fnd", "pdplus"], record="lean")

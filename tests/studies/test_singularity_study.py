@@ -7,9 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from conftest import ROOT, robot_files
+from conftest import ROOT
 
-import fndgen
 from fndgen.sim import scenario
 from fndgen.studies import singularity
 
@@ -17,9 +16,8 @@ PLANAR6 = ROOT / "robots" / "planar6"
 
 
 @pytest.fixture(scope="module")
-def runs(controller, build_root):
-    fndgen.build(robot_files("planar6")[0], PLANAR6 / "tasks_robust.yaml", build_root / "study-robust", quiet=True)
-    ctrls = {"plain": controller("planar6"), "robust": fndgen.load(build_root / "study-robust")}
+def runs(controller, robust_planar6):
+    ctrls = {"plain": controller("planar6"), "robust": robust_planar6}
     sc = scenario.Scenario.load(PLANAR6 / "scenarios" / f"{singularity.SCENARIO}.yaml")
     return ctrls, singularity.run(ctrls, dataclasses.replace(sc, duration=1.8), controllers=("fnd",))
 
