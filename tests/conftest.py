@@ -3,6 +3,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 
@@ -107,6 +108,28 @@ def worst_errors(ctrl, ref, rng, factor_rng, states, damping=None):
         for key, value in got.items():
             worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
     return worst
+
+
+def continuous_loop(ctrl, ref, q, x_d, duration=1.0, h=1e-3, record=None):
+    """Continuous-time closed loop: the generated fnd at every RK4 stage on numeric Pinocchio aba, from rest at
+    q; `record(q, dq)` after every step (default: the task error). Returns (the records, the final q)."""
+    model, data = ref.model, ref.model.createData()
+    z = np.zeros(ref.n)
+    record = record or (lambda q, dq: ref.task_error(ref.tasks_full(q, dq)[0], x_d))
+
+    def f(q, dq):
+        return dq, pin.aba(model, data, ref.config(q), dq, ctrl.fnd(q, dq, x_d, z, z))
+
+    dq, out = z.copy(), [record(q, z)]
+    for _ in range(int(round(duration / h))):
+        k1 = f(q, dq)
+        k2 = f(q + h / 2 * k1[0], dq + h / 2 * k1[1])
+        k3 = f(q + h / 2 * k2[0], dq + h / 2 * k2[1])
+        k4 = f(q + h * k3[0], dq + h * k3[1])
+        q = q + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        dq = dq + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        out.append(record(q, dq))
+    return np.array(out), q
 
 
 def run_cli(*args, cwd=None):

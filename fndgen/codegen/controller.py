@@ -11,6 +11,7 @@ no heap, no mutable globals, re-entrant.
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import casadi as ca
@@ -110,6 +111,12 @@ def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Functio
     }
 
 
+def _finite(v: float) -> float | None:
+    """A limit as manifest.json writes it: null where the model gives none (an MJCF joint without a range or
+    velocity limit reads as ±inf, which JSON cannot hold)."""
+    return v if math.isfinite(v) else None
+
+
 def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Function],
               sources: list[str], observer: dict, real: str) -> Manifest:
     K, D = spec.default_gains()
@@ -131,8 +138,8 @@ def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Funct
     return Manifest(
         name=spec.name,
         dof=spec.dof,
-        joints=[{"name": j, "type": ty, "unit": u, "lower": None if c else lo, "upper": None if c else hi,
-                 "effort": ef, "velocity": ve, "armature": a}
+        joints=[{"name": j, "type": ty, "unit": u, "lower": None if c else _finite(lo),
+                 "upper": None if c else _finite(hi), "effort": _finite(ef), "velocity": _finite(ve), "armature": a}
                 for j, ty, c, u, lo, hi, ef, ve, a in zip(spec.joint_names, spec.joint_types, spec.continuous,
                                                           joint_units, spec.lower.tolist(), spec.upper.tolist(),
                                                           spec.effort.tolist(), spec.velocity.tolist(),

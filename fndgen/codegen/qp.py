@@ -95,7 +95,7 @@ def _joint_limit_defaults(manifest: Manifest) -> dict:
     js = manifest.joints
     return {"q_min": [j["lower"] if finite(j["lower"]) else -big for j in js],
             "q_max": [j["upper"] if finite(j["upper"]) else big for j in js],
-            "dq_max": [j["velocity"] if np.isfinite(j["velocity"]) and 0 < j["velocity"] < big else big for j in js]}
+            "dq_max": [j["velocity"] if finite(j["velocity"]) and j["velocity"] > 0 else big for j in js]}
 
 
 def check_backend(name: str) -> None:

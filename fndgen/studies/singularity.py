@@ -52,7 +52,7 @@ def summary(ctrl: Controller, r, band: float, moving: str = "T1") -> dict:
     inside = est < band
     first = int(np.argmax(inside)) if inside.any() else len(inside)
     last = len(inside) - int(np.argmax(inside[::-1])) if inside.any() else len(inside)
-    effort = np.array([j["effort"] for j in ctrl.manifest.joints])
+    effort = ctrl.manifest.joint_limits("effort", np.inf)
 
     def peak(mask):
         return float(err[mask].max()) if mask.any() else None
@@ -81,7 +81,7 @@ def plot(ctrls: dict[str, Controller], results: dict, png: Path) -> None:
     names = {id(r): f"{r.label} ({b})" for (b, _), r in results.items()}
     curves = {}
     for (b, _), r in results.items():
-        effort = np.array([j["effort"] for j in ctrls[b].manifest.joints])
+        effort = ctrls[b].manifest.joint_limits("effort", np.inf)
         curves[id(r)] = (jacobian_sigmas(ctrls[b], r.q)[0], np.minimum(np.linalg.norm(r.e, axis=1), CLIP_ERROR),
                          np.minimum(np.max(np.abs(r.tau) / effort, axis=1), CLIP_TAU))
     stacked(runs, png, lambda r, i: curves[id(r)][i],

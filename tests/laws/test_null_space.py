@@ -3,10 +3,9 @@ Pinocchio: Z is a dynamically consistent basis, Ż its rate, the generated quant
 numeric reference, and in continuous time the null space and the TCP task do not disturb each other."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
-from conftest import ROOT, worst_errors
+from conftest import ROOT, continuous_loop, worst_errors
 from reference import Reference
 
 import fndgen
@@ -79,28 +78,14 @@ def test_generated_matches_numeric_reference(panda_tcp):
     assert not bad, bad
 
 
-def _closed_loop(ctrl, ref, q, x_d, duration=1.0, h=1e-3):
-    """Continuous-time closed loop (RK4, the generated fnd at every stage on numeric Pinocchio aba): the declared
-    tasks' errors and the null-space velocity v_N = Z q̇ at every step."""
-    model, data = ref.model, ref.model.createData()
-    z = np.zeros(ref.n)
-
-    def f(q, dq):
-        return dq, pin.aba(model, data, ref.config(q), dq, ctrl.fnd(q, dq, x_d, z, z))
-
-    dq = z.copy()
-    errors, v_null = [], []
-    for _ in range(int(round(duration / h))):
-        k1 = f(q, dq)
-        k2 = f(q + h / 2 * k1[0], dq + h / 2 * k1[1])
-        k3 = f(q + h / 2 * k2[0], dq + h / 2 * k2[1])
-        k4 = f(q + h * k3[0], dq + h * k3[1])
-        q = q + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        dq = dq + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+def _closed_loop(ctrl, ref, q, x_d, duration=1.0):
+    """The continuous-time loop from q: the declared tasks' errors and v_N = Z q̇ at every step, the final q."""
+    def record(q, dq):
         x, J, _ = ctrl.tasks(q, dq)
-        errors.append(ref.task_error(x, x_d)[:6])
-        v_null.append(J[6:] @ dq)
-    return np.array(errors), np.array(v_null), q
+        return np.concatenate([ref.task_error(x, x_d)[:6], J[6:] @ dq])
+
+    out, q_end = continuous_loop(ctrl, ref, q, x_d, duration, record=record)
+    return out[:, :6], out[:, 6:], q_end
 
 
 def test_a_tcp_step_leaves_the_null_space_at_rest(panda_damped):

@@ -3,6 +3,8 @@ bridge) and takes the armature from its joints. The MJCF files are MuJoCo's comp
 with armature added, written by mj_saveLastXML: their build equals the URDF build whose tasks file gives the
 same `armature:`, through the compiled callables."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -54,6 +56,8 @@ def test_mjcf_build_equals_the_urdf_build_with_armature(name, mjcf_build, build_
     assert [j["name"] for j in got.manifest.joints] == [j["name"] for j in want.manifest.joints]
     np.testing.assert_array_equal(got.manifest.armature(), want.manifest.armature())
     assert got.manifest.inputs.keys() == {xml.name, "tasks.yaml"}
+    text = (build_root / f"{name}-mjcf" / "manifest.json").read_text()   # strict JSON: no Infinity / NaN
+    json.loads(text, parse_constant=lambda c: pytest.fail(f"manifest.json holds {c}"))
     rng, worst, states = np.random.default_rng(31), {}, 0
     while states < STATES:
         q, dq = rng.uniform(-1, 1, got.n), rng.uniform(-2, 2, got.n)

@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import worst_errors
+from conftest import continuous_loop, worst_errors
 from reference import Reference
 
 import fndgen
@@ -71,28 +71,6 @@ def test_generated_matches_numeric_reference(name, suite_robot):
     assert not bad, f"{name}: relative errors above {TOL}: {bad}"
 
 
-def _closed_loop(ctrl, ref, x_d, duration=1.0, h=1e-3):
-    """Continuous-time closed loop: the generated fnd at every RK4 stage on numeric Pinocchio aba."""
-    model, data = ref.model, ref.model.createData()
-    z = np.zeros(ref.n)
-
-    def f(q, dq):
-        tau = ctrl.fnd(q, dq, x_d, z, z)
-        return dq, pin.aba(model, data, ref.config(q), dq, tau)
-
-    q, dq = ref.q0.copy(), z.copy()
-    errors = [ref.task_error(ref.tasks_full(q, dq)[0], x_d)]
-    for _ in range(int(round(duration / h))):
-        k1 = f(q, dq)
-        k2 = f(q + h / 2 * k1[0], dq + h / 2 * k1[1])
-        k3 = f(q + h / 2 * k2[0], dq + h / 2 * k2[1])
-        k4 = f(q + h * k3[0], dq + h * k3[1])
-        q = q + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        dq = dq + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        errors.append(ref.task_error(ref.tasks_full(q, dq)[0], x_d))
-    return np.array(errors)
-
-
 @pytest.mark.parametrize("name", SUITE)
 def test_step_in_the_first_task_leaves_the_others_at_rest(name, suite_robot):
     """Sim #2-style decoupling: a 3 cm step of the first (position) task, the other tasks at zero error."""
@@ -101,7 +79,7 @@ def test_step_in_the_first_task_leaves_the_others_at_rest(name, suite_robot):
     x0 = ref.tasks_full(ref.q0, np.zeros(ref.n))[0]
     x_d = x0.copy()
     x_d[first] += 0.03
-    e = _closed_loop(ctrl, ref, x_d)
+    e, _ = continuous_loop(ctrl, ref, ref.q0.copy(), x_d)
     assert np.abs(e[0, first]).max() == pytest.approx(0.03, rel=1e-9)          # the step is there
     assert np.abs(e[-1, first]).max() < 0.03 * 0.5                       # and it is being tracked
     others = np.abs(np.delete(e, np.arange(first.start, first.stop), axis=1)).max()
