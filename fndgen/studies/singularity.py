@@ -1,5 +1,6 @@
 """Through a singular configuration and back (docs/singularities.md): the plain laws against a build with
-`singularity:` on planar6's reach beyond its workspace (robots/planar6/scenarios/singular_reach.yaml).
+`singularity:` on planar6's reach beyond its workspace (robots/planar6/scenarios/singular_reach.yaml) and on
+lwr7's wrist straightening through a6 = 0 (robots/lwr7/scenarios/wrist_singularity.yaml).
 
 Per run: how it ended, the largest |τ_j| against the URDF effort, the errors of the tasks that are held still
 (the decoupling) before σ_est first drops below 2 sigma_min, inside that band (where the robust law pays for
@@ -18,7 +19,9 @@ from fndgen.sim import loop as sim
 from fndgen.sim import scenario
 from fndgen.studies.presentation import cell, short, stacked
 
-SCENARIO = "singular_reach"
+#: robot -> (scenario, the task it moves); each robot has tasks.yaml and tasks_robust.yaml
+CASES = {"planar6": ("singular_reach", "T1"), "lwr7": ("wrist_singularity", "T1")}
+SCENARIO = CASES["planar6"][0]
 TASKS = {"plain": "tasks.yaml", "robust": "tasks_robust.yaml"}
 CONTROLLERS = ("fnd", "id1", "pdplus")
 #: The figure clips the diverging plain runs at these values, so the bounded runs stay readable.
@@ -75,7 +78,7 @@ def table(rows: dict) -> str:
     return "\n".join(out)
 
 
-def plot(ctrls: dict[str, Controller], results: dict, png: Path) -> None:
+def plot(ctrls: dict[str, Controller], results: dict, png: Path, title: str) -> None:
     """σ_min(J), ‖x̃‖ and max_j |τ_j|/effort over time, one line per run (clipped: CLIP_ERROR, CLIP_TAU)."""
     runs = {f"{b} {c}": r for (b, c), r in results.items()}
     names = {id(r): f"{r.label} ({b})" for (b, _), r in results.items()}
@@ -86,47 +89,38 @@ def plot(ctrls: dict[str, Controller], results: dict, png: Path) -> None:
                          np.minimum(np.max(np.abs(r.tau) / effort, axis=1), CLIP_TAU))
     stacked(runs, png, lambda r, i: curves[id(r)][i],
             ["σ_min(J)", f"‖x̃‖ (≤ {CLIP_ERROR:g} shown)", f"max |τ_j| / effort (≤ {CLIP_TAU:g} shown)"],
-            "planar6 reaching beyond its workspace and back: plain and singularity-robust laws", 1.8,
+            title, 1.8,
             mark_stops=True, label=lambda r: names[id(r)])
 
 
-def section(out, robot_dir: Path, build, say=print) -> str:
-    """Build planar6 plain and robust into `out`, run the scenario for CONTROLLERS, write the figure and the
-    runs; the Markdown of the report page."""
+def section(out, robots: Path, build, say=print) -> str:
+    """For each of CASES: build the robot plain and robust into `out`, run its scenario for CONTROLLERS, write
+    the figure and the runs; the Markdown of the report page."""
     out = Path(out)
-    files = [robot_dir / "planar6.urdf", robot_dir / "scenarios" / f"{SCENARIO}.yaml"]
-    files += [robot_dir / t for t in TASKS.values()]
-    for p in files:
-        if not p.is_file():
-            raise FndgenError(f"{p}: not found (the singularity study needs planar6 and its scenario)")
-    ctrls = {}
-    for key, tasks in TASKS.items():
-        say(f"singularities: building planar6 with {tasks}")
-        build(robot_dir / "planar6.urdf", robot_dir / tasks, out / f"build_planar6_{key}", quiet=True)
-        ctrls[key] = Controller(out / f"build_planar6_{key}")
-    sc = scenario.Scenario.load(robot_dir / "scenarios" / f"{SCENARIO}.yaml")
-    say(f"singularities: {SCENARIO}, {', '.join(CONTROLLERS)} on both builds")
-    results = run(ctrls, sc)
-    folder = out / SCENARIO
-    for (b, c), r in results.items():
-        r.save(folder / b)
-    plot(ctrls, results, folder / "singular_reach.png")
-    band = 2 * ctrls["robust"].manifest.singularity["sigma_min"]
-    rows = {k: summary(ctrls[k[0]], r, band) for k, r in results.items()}
-    return markdown(sc, ctrls["robust"].manifest.singularity, rows)
-
-
-def markdown(sc, option: dict, rows: dict) -> str:
-    completed = [k for k, s in rows.items() if s["ended"] == "completed"]
-    return "\n".join([
-        "## Through a singular configuration and back",
-        "",
-        f"Scenario `{sc.name}`: {sc.description}. The robust build adds `singularity: {{sigma_min: "
-        f"{option['sigma_min']:g}}}` (docs/singularities.md); the plain build is robots/planar6/tasks.yaml.",
-        "",
-        "![singular reach](singular_reach/singular_reach.png)",
-        "",
-        table(rows),
-        "",
-        f"Completed: {', '.join(f'{c} ({b})' for b, c in completed) or 'none'}. ",
-    ])
+    parts = ["## Through a singular configuration and back", "",
+             "Each robot runs its scenario with its plain tasks file and with tasks_robust.yaml, the same plus "
+             "`singularity: {sigma_min: …}` (docs/singularities.md); ideal plant, 1 kHz."]
+    for robot, (name, moving) in CASES.items():
+        folder = Path(robots) / robot
+        files = [folder / f"{robot}.urdf", folder / "scenarios" / f"{name}.yaml"] + [folder / t for t in TASKS.values()]
+        for p in files:
+            if not p.is_file():
+                raise FndgenError(f"{p}: not found (the singularity study needs {robot} and its scenario)")
+        ctrls = {}
+        for key, tasks in TASKS.items():
+            say(f"singularities: building {robot} with {tasks}")
+            build(folder / f"{robot}.urdf", folder / tasks, out / f"build_{robot}_{key}", quiet=True)
+            ctrls[key] = Controller(out / f"build_{robot}_{key}")
+        sc = scenario.Scenario.load(folder / "scenarios" / f"{name}.yaml")
+        say(f"singularities: {name}, {', '.join(CONTROLLERS)} on both builds")
+        results = run(ctrls, sc)
+        for (b, c), r in results.items():
+            r.save(out / name / b)
+        plot(ctrls, results, out / name / f"{name}.png", f"{robot}: {sc.description}")
+        option = ctrls["robust"].manifest.singularity
+        rows = {k: summary(ctrls[k[0]], r, 2 * option["sigma_min"], moving) for k, r in results.items()}
+        completed = [f"{c} ({b})" for (b, c), row in rows.items() if row["ended"] == "completed"]
+        parts += ["", f"### {robot}: `{name}`", "", f"{sc.description}; sigma_min {option['sigma_min']:g}, the held "
+                  f"tasks are all but {moving}.", "", f"![{name}]({name}/{name}.png)", "", table(rows), "",
+                  f"Completed: {', '.join(completed) or 'none'}."]
+    return "\n".join(parts)
