@@ -1,10 +1,12 @@
 """Section VI of the paper in simulation: Experiment #1 (tracking, Figs. 12/13) and Experiment #2
 (interaction with an observer-estimated F_ext, Fig. 14) on the upper17 humanoid upper body.
 
-Both run the compiled C of a build through `fndgen.sim` with the scenario's actuation set (torque loop,
-delay, saturation, friction, noise, model error, emergency stop). Exp. #1 is run twice: with Table IV's
-gains as given, and with the TCP rotation tasks damped by ratio (tasks_ratio.yaml, remark after (27)); Exp. #2
-runs on the ratio-damped build with its scenario's Exp. #2 gains.
+Both run the compiled C of a build through `fndgen.sim` with the scenario's actuation set (torque loop or
+elastic joints, delay, saturation, friction, noise, model error, emergency stop), on each plant of PLANTS:
+the rigid plant with the tasks files' rotor inertia, the same without rotor inertia (builds of the tasks
+files with `armature: 0`, fndgen.studies.variants), and elastic joints under a joint torque controller.
+Exp. #1 runs with Table IV's gains as given and with the TCP rotation tasks damped by ratio
+(tasks_ratio.yaml, remark after (27)); Exp. #2 runs on the ratio-damped build with its scenario's gains.
 Exp. #2's metric is the paper's: for a loaded task the deviation of its error from the quasi-static
 x̃_i = K_ii⁻¹F_ext,i of (29), for an unloaded task the error itself (ideally zero).
 """
@@ -12,6 +14,7 @@ x̃_i = K_ii⁻¹F_ext,i of (29), for an unloaded task the error itself (ideally
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +22,8 @@ import numpy as np
 from fndgen.sim import scenario
 from fndgen.sim import loop as sim
 from fndgen.errors import FndgenError
+from fndgen.studies import variants
 from fndgen.studies.presentation import cell, ordered, pyplot, short, stacked
-from fndgen.runtime.controller import Controller
 
 EXP1, EXP2 = "exp1_tracking", "exp2_interaction"
 EXP1_TASKS = {"table_iv": "tasks.yaml", "ratio": "tasks_ratio.yaml"}
@@ -159,64 +162,65 @@ def run_exp2(ctrl, sc: scenario.Scenario, progress=False) -> tuple[dict, dict]:
                      "loaded": errors[longest][1]}
 
 
+@dataclass(frozen=True)
+class Plant:
+    """One plant of the Section VI runs: its title, the rotor-inertia scale of the builds (controllers' model
+    and rigid plant alike), the Exp. #1 and Exp. #2 scenario files, the Exp. #1 tasks files (EXP1_TASKS keys)
+    and the report folder of its results ("" : the report's top level)."""
+
+    title: str
+    armature_scale: float
+    exp1: str
+    exp2: str
+    exp1_tasks: tuple
+    folder: str
+
+
+PLANTS = {
+    "rigid": Plant("rigid plant with rotor inertia", 1.0, EXP1, EXP2, ("table_iv", "ratio"), ""),
+    "no_rotor": Plant("rigid plant without rotor inertia", 0.0, EXP1, EXP2, ("table_iv", "ratio"),
+                      "no_rotor_inertia"),
+    "elastic": Plant("elastic joints under joint torque control", 1.0, "exp1_elastic", "exp2_elastic",
+                     ("table_iv",), "elastic"),
+}
+
+
 def build_folder(out, key: str) -> Path:
-    """The report's upper17 build with EXP1_TASKS[key]."""
-    return Path(out) / f"build_upper17_{key}"
+    """The report's upper17 build with EXP1_TASKS[key] (rotor inertia as in the tasks file)."""
+    return variants.build_folder(out, key)
 
 
-def section(out, robot_dir: Path, build, say=print, progress=False) -> str:
-    """Build upper17 (both tasks files), run Exps. #1 and #2, write figures and NPZ/CSV into `out`;
-    the Markdown section of the report."""
-
-    out = Path(out)
-    scen = robot_dir / "scenarios"
-    files = [robot_dir / "upper17.urdf", scen / f"{EXP1}.yaml", scen / f"{EXP2}.yaml"]
-    files += [robot_dir / t for t in EXP1_TASKS.values()]
-    for p in files:
+def scenario_files(robot_dir: Path, plants=PLANTS) -> dict:
+    """Scenario name -> file of every scenario the plants run; FndgenError for a missing one."""
+    scen = Path(robot_dir) / "scenarios"
+    files = {name: scen / f"{name}.yaml" for p in plants.values() for name in (p.exp1, p.exp2)}
+    for p in [Path(robot_dir) / "upper17.urdf", *files.values()] + [Path(robot_dir) / t for t in EXP1_TASKS.values()]:
         if not p.is_file():
             raise FndgenError(f"{p}: not found (the Section VI experiments need the upper17 robot and scenarios)")
-    ctrls = {}
-    for key, tasks in EXP1_TASKS.items():
-        say(f"Section VI: building upper17 with {tasks}")
-        build(robot_dir / "upper17.urdf", robot_dir / tasks, build_folder(out, key), quiet=True)
-        ctrls[key] = Controller(build_folder(out, key))
-    sc1 = scenario.Scenario.load(scen / f"{EXP1}.yaml")
-    exp1 = {}
-    for key, ctrl in ctrls.items():
-        say(f"Experiment #1 ({EXP1_TITLES[key]}): {', '.join(sc1.controllers)}")
+    return files
+
+
+def run_plant(out, builds, plant: Plant, files: dict, say=print, progress=False) -> dict:
+    """Exps. #1 and #2 of one plant on `builds` (variants.Builds); figures and NPZ/CSV into out/plant.folder;
+    {"exp1": {key: results}, "exp2": (ctrl, results, metrics), "sc1", "sc2", "modes": {key: softest T2 mode}}."""
+    folder = Path(out) / plant.folder
+    sc1, sc2 = scenario.Scenario.load(files[plant.exp1]), scenario.Scenario.load(files[plant.exp2])
+    exp1, modes = {}, {}
+    for key in plant.exp1_tasks:
+        ctrl = builds.get(key, plant.armature_scale)
+        modes[key] = variants.softest_mode(ctrl, "T2", ctrl.manifest.q0)
+        say(f"Experiment #1, {plant.title} ({EXP1_TITLES[key]}): {', '.join(sc1.controllers)}")
         exp1[key] = run_exp1(ctrl, sc1, progress)
-        folder = out / f"{EXP1}_{key}"
+        sub = folder / f"{plant.exp1}_{key}"
         for r in exp1[key].values():
-            r.save(folder)
-        plot_errors(exp1[key], folder / "errors.png", f"Experiment #1 analog, upper17, {EXP1_TITLES[key]}")
-    sc2 = scenario.Scenario.load(scen / f"{EXP2}.yaml")
-    say(f"Experiment #2: {', '.join(sc2.controllers)}")
-    ctrl = ctrls[EXP2_TASKS]
+            r.save(sub)
+        plot_errors(exp1[key], sub / "errors.png", f"Experiment #1 analog, upper17, {plant.title}, {EXP1_TITLES[key]}")
+    ctrl = builds.get(EXP2_TASKS, plant.armature_scale)
+    say(f"Experiment #2, {plant.title}: {', '.join(sc2.controllers)}")
     exp2, metrics = run_exp2(ctrl, sc2, progress)
-    folder = out / EXP2
+    sub = folder / plant.exp2
     for r in exp2.values():
-        r.save(folder)
-    plot_interaction(ctrl, exp2, metrics, folder / "interaction.png",
-                     "Experiment #2 analog, upper17: F_ext from the momentum observer")
-    return _markdown(sc1, sc2, exp1, ctrl, exp2, metrics)
-
-
-def _markdown(sc1, sc2, exp1, ctrl, exp2, metrics) -> str:
-    lines = ["## Section VI in simulation: the humanoid experiments on upper17", "",
-             "Both experiments run the generated C on the Pinocchio plant with the scenarios' actuation set: "
-             "a 40 Hz second-order joint torque loop (ζ = 0.7), one control sample of delay at 1 kHz, "
-             "saturation at the URDF efforts, viscous + Coulomb friction, noise σ_q = 1e-5 rad and "
-             "σ_q̇ = 1e-3 rad/s, ±10 % model error of every link, and an emergency stop at the URDF velocity "
-             "and effort limits (values assumed for a joint-torque-controlled arm, not identified; "
-             "`robots/upper17/scenarios/`).", "",
-             f"### Experiment #1 analog (tracking): `{EXP1}.yaml`", "", sc1.description, ""]
-    for key, res in exp1.items():
-        lines += [f"**{EXP1_TITLES[key]}** (`robots/upper17/{EXP1_TASKS[key]}`)", "",
-                  f"![Exp. #1, {EXP1_TITLES[key]}]({EXP1}_{key}/errors.png)", "", exp1_table(res), ""]
-    lines += [f"### Experiment #2 analog (interaction): `{EXP2}.yaml`", "", sc2.description, "",
-              f"Build: `robots/upper17/{EXP1_TASKS[EXP2_TASKS]}`.", "", f"![Exp. #2]({EXP2}/interaction.png)", "",
-              "RMS (max) over the run of ‖x̃_i − K_ii⁻¹F_ext,i‖ for the loaded tasks and of ‖x̃_i‖ for the others "
-              "(true F_ext = J⁻ᵀτ_ext of the applied disturbance):", "", exp2_table(ctrl, exp2, metrics), "",
-              "Observer estimate (fed to the controllers with F_ext feedback) against the applied forces:", "",
-              observer_table(exp2, metrics["forces"]), ""]
-    return "\n".join(lines)
+        r.save(sub)
+    plot_interaction(ctrl, exp2, metrics, sub / "interaction.png",
+                     f"Experiment #2 analog, upper17, {plant.title}: F_ext from the momentum observer")
+    return {"exp1": exp1, "exp2": (ctrl, exp2, metrics), "sc1": sc1, "sc2": sc2, "modes": modes}

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,13 +19,13 @@ from fndgen.sim import loop as sim
 from fndgen.controllers import LABELS, TABLE_I as ORDER
 from fndgen.errors import FndgenError
 from fndgen.studies.metrics import settling_times
-from fndgen.studies.presentation import cell, ordered, pyplot, short, stacked
+from fndgen.studies.presentation import Phases, cell, ordered, pyplot, short, stacked
 from fndgen.studies.analysis import check_samples, plot_scaling, scaling_sweep
 from fndgen.pipeline.assemble import build
 from fndgen.codegen.templating import Templates
 from fndgen.runtime.controller import Controller
 from fndgen.studies import experiments as exps
-from fndgen.studies import maps
+from fndgen.studies import maps, plant_maps, section6, variants
 from fndgen.studies.analysis import CONTROLLERS
 
 _TEMPLATES = Templates(Path(__file__).parent / "templates")
@@ -247,9 +246,10 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
           robot_dir=None, quiet: bool = False, experiments: bool = True, stability_maps: bool = True,
           grids: dict | None = None) -> str:
     """`fndgen paper`: build planar6, run Sims #1-#3 (and, with `experiments`, the Section VI experiments on
-    upper17: fndgen.experiments; with `stability_maps`, the maps of fndgen.maps on `grids`, default
-    maps.GRIDS: planar6 Sim #2, and upper17 Exp. #1 with the experiments), write README.md with figures
-    and tables."""
+    upper17 on the rigid plant with and without rotor inertia and on elastic joints: fndgen.studies.section6;
+    with `stability_maps`, the maps of fndgen.studies.maps on `grids`, default maps.GRIDS: planar6 Sim #2, and
+    with the experiments upper17 Exp. #1 and the maps of fndgen.studies.plant_maps, grids "armature" and
+    "elastic"), write README.md with figures, tables and the wall time of each part."""
 
     out = Path(out)
     robot_dir = Path(robot_dir) if robot_dir else robot_data.robots_dir() / "planar6"
@@ -266,15 +266,16 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
         if not quiet:
             print(f"fndgen: {msg}", file=sys.stderr, flush=True)
 
-    start = time.monotonic()
+    clock = Phases(say)
     out.mkdir(parents=True, exist_ok=True)
+    clock.phase("planar6 build")
     build(urdf, tasks, out / "build", quiet=quiet)
     ctrl = Controller(out / "build")
     names = ctrl.task_names
     sims = {}
     for key, title in (("sim1_tracking", "Simulation #1 (tracking)"), ("sim2_regulation", "Simulation #2 (regulation)")):
         sc = scenario.Scenario.load(scenarios / f"{key}.yaml")
-        say(f"{title}: {', '.join(ORDER)} ({time.monotonic() - start:.0f} s)")
+        clock.phase(f"{title}: {', '.join(ORDER)}")
         res = sim.run_all(ctrl, sc, ORDER, progress=progress)
         write_simulation(ctrl, res, out / key, title, sc.description)
         sims[key] = (sc, res, title)
@@ -284,34 +285,35 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     sc2 = sims["sim2_regulation"][0]
     st2 = scenario.resolve(ctrl, sc2)
     steps = {n: st2.offset[s] for n, s in zip(names, ctrl.task_slices)}
-    say(f"coupling: one-task steps, zero-order hold ({time.monotonic() - start:.0f} s)")
+    clock.phase("coupling: one-task steps, zero-order hold")
     coupling = coupling_runs(ctrl, sc2, steps, duration=2.0, hold="zoh")
-    say(f"coupling: steps in {names[0]} and {names[-1]}, continuous-time law ({time.monotonic() - start:.0f} s)")
+    clock.phase(f"coupling: steps in {names[0]} and {names[-1]}, continuous-time law")
     coupling_ct = coupling_runs(ctrl, sc2, {names[0]: steps[names[0]], names[-1]: steps[names[-1]]},
                                 duration=2.0, hold="continuous")
 
-    say(f"Simulation #3: {samples} random configurations ({time.monotonic() - start:.0f} s)")
+    clock.phase(f"Simulation #3: {samples} random configurations")
     sweep = scaling_sweep(ctrl, samples=samples, seed=seed, progress=progress)
     plot_scaling(sweep, out / "sim3_scaling.png")
 
     Omega, Omega_d = ctrl.inertia(np.array(ctrl.manifest.q0))
-    section6 = ""
+    builds = variants.Builds(out, robot_dir.parent / "upper17", exps.EXP1_TASKS, build, clock.phase)
+    section6_text = ""
     if experiments:
-
-        section6 = exps.section(out, robot_dir.parent / "upper17", build,
-                                lambda m: say(f"{m} ({time.monotonic() - start:.0f} s)"), progress)
+        section6_text = section6.section(out, builds, clock.phase, progress)
     if stability_maps:
-        section6 += "\n" + _stability_maps(out, ctrl, sc2, robot_dir, experiments, sweep, samples, grids or {},
-                                           lambda m: say(f"{m} ({time.monotonic() - start:.0f} s)"))
+        section6_text += "\n" + _stability_maps(out, ctrl, sc2, robot_dir, experiments, sweep, samples, grids or {},
+                                                clock.phase, builds)
+    clock.phase("")
     text = _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samples, seed,
-                   time.monotonic() - start) + ("\n" + section6 if section6 else "")
+                   clock.total()) + ("\n" + section6_text if section6_text else "") + "\n" + clock.table()
     (out / "README.md").write_text(text)
-    say(f"wrote {out / 'README.md'} ({time.monotonic() - start:.0f} s)")
+    say(f"wrote {out / 'README.md'} ({clock.total():.0f} s)")
     return text
 
 
-def _stability_maps(out, ctrl, sc2, robot_dir, experiments, sim3, samples, grids, say) -> str:
-    """Stability maps of planar6 Sim #2 and (with the experiments' build) upper17 Exp. #1 (fndgen.maps)."""
+def _stability_maps(out, ctrl, sc2, robot_dir, experiments, sim3, samples, grids, say, builds=None) -> str:
+    """Stability maps of planar6 Sim #2 and (with the experiments' builds) upper17 Exp. #1 (fndgen.maps), the
+    rotor-inertia sensitivity and the elastic plant's torque-controller gains (fndgen.studies.plant_maps)."""
 
     folder = out / "stability_maps"
     say("stability map: planar6, Sim #2")
@@ -320,15 +322,29 @@ def _stability_maps(out, ctrl, sc2, robot_dir, experiments, sim3, samples, grids
                                                                  folder, "planar6_sim2"),
                          "stability_maps/planar6_sim2.png", smax,
                          f"(Sim #3, σ_min(J) ≥ {sim3['thresholds'][0]:g})")}
-    if experiments:
-        say("stability map: upper17, Exp. #1")
-        up = Controller(exps.build_folder(out, "table_iv"))
-        sc1 = scenario.Scenario.load(robot_dir.parent / "upper17" / "scenarios" / f"{exps.EXP1}.yaml")
-        q1 = scenario.resolve(up, sc1).q_init
-        found["upper17"] = ("upper17, Exp. #1 (tracking, Table IV gains)",
-                            maps.run(up, sc1, grids.get("upper17", maps.GRIDS["upper17"]), folder, "upper17_exp1"),
-                            "stability_maps/upper17_exp1.png", maps.scaling_at(up, q1), "at Exp. #1's q(0)")
-    return maps.section(found, sim3, samples)
+    if not experiments:
+        return maps.section(found, sim3, samples)
+    say("stability map: upper17, Exp. #1 (rigid plant with rotor inertia)")
+    up = builds.get("table_iv") if builds is not None else Controller(exps.build_folder(out, "table_iv"))
+    scen = robot_dir.parent / "upper17" / "scenarios"
+    sc1 = scenario.Scenario.load(scen / f"{exps.EXP1}.yaml")
+    q1 = scenario.resolve(up, sc1).q_init
+    found["upper17"] = ("upper17, Exp. #1 (tracking, Table IV gains, rigid plant with rotor inertia)",
+                        maps.run(up, sc1, grids.get("upper17", maps.GRIDS["upper17"]), folder, "upper17_exp1"),
+                        "stability_maps/upper17_exp1.png", maps.scaling_at(up, q1), "at Exp. #1's q(0)")
+    text = maps.section(found, sim3, samples)
+    if builds is None:
+        return text
+    say("stability map: upper17, rotor inertia × torque-loop bandwidth")
+    sens = plant_maps.armature_sensitivity(builds, sc1, grids.get("armature", plant_maps.Sensitivity()))
+    plant_maps.plot(sens, folder / "upper17_armature.png", "torque-loop bandwidth [Hz]", "rotor inertia × the model's",
+                    "upper17 / exp1_tracking: Table IV gains, rotor inertia scaled in model and plant")
+    say("stability map: upper17, elastic joints, torque-controller gains")
+    sce = scenario.Scenario.load(scen / f"{exps.PLANTS['elastic'].exp1}.yaml")
+    el = plant_maps.elastic_gains(up, sce, grids.get("elastic", plant_maps.ElasticGains()))
+    plant_maps.plot(el, folder / "upper17_elastic_gains.png", "torque gain K_T", "damping ratio ζ_T",
+                    f"upper17 / {sce.name}: Table IV gains, joint torque controller K_T × ζ_T")
+    return text + "\n" + plant_maps.section(sens, el, sce)
 
 
 def _sweep_table(sweep: dict) -> str:

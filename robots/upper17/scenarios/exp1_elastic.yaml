@@ -12,6 +12,8 @@
 #   damping D_J = 0 (none assumed); friction: exp1's values, here on the motors (suppressed by 1 / (1 + K_T)).
 #   command: libfranka's defaults, a 100 Hz low-pass and a 1000 N m/s rate limit on the commanded torque.
 #   sensors: torque sensor noise 0.05 N m (assumed).
+#   model_error.armature 0: the rotors sit on the motor side (B above), not on the links; the controllers keep the
+#     rigid model of tasks.yaml, whose armature stands for the apparent motor inertia B / (1 + K_T).
 # RK4: the springs' fastest mode at q(0) is about 2.1e3 rad/s; h |lambda| <= 0.5 needs 5 substeps at 1 kHz.
 name: exp1_elastic
 description: "Exp. #1 analog on elastic joints (K_J 1e4 assumed, FR3 reflected inertias, K_T 2), libfranka command path"
@@ -58,5 +60,5 @@ friction:
   coulomb: [0.3, 0.3, 0.3, 0.1, 0.1, 0.06, 0.06, 0.04, 0.02, 0.02, 0.1, 0.1, 0.06, 0.06, 0.04, 0.02, 0.02]
   velocity_scale: 0.01
 noise: {q: 1.0e-5, dq: 1.0e-3, seed: 1}
-model_error: {scale: 0.1, seed: 1}
+model_error: {scale: 0.1, seed: 1, armature: 0}
 emergency_stop: true

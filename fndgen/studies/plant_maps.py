@@ -1,0 +1,241 @@
+"""Two stability maps of upper17's Exp. #1 beside `fndgen robustness`'s bandwidth x gain-scale map:
+
+- rotor-inertia sensitivity: the robot's rotor inertia (tasks file `armature:` times a scale, in the
+  controllers' model and the plant alike: one build per scale, variants.Builds) x torque-loop bandwidth at
+  nominal gains, by robustness.sweep in the C batch loop;
+- the joint torque controller's gains on the elastic plant: torque gain K_T x damping ratio ζ_T of the
+  clamped-link torque loop (docs/elastic.md: ω_n = √(K_J(1 + K_T)/B_θ), D_T = 2ζ_T(1 + K_T)/ω_n), in the
+  Python loop (`sim.simulate`), since the C loop's plant is the build's own `aba` with its rotor inertia
+  on the links, where the elastic plant has it on the motors (`model_error.armature: 0`).
+
+Runs per cell as in fndgen.studies.robustness: run r starts at the scenario's q(0) plus a joint offset drawn
+uniformly in [-spread, spread] from default_rng([seed, r]), then its noise and model-error seeds from the
+same sequence; a run is stable if it finishes without the emergency stop or divergence.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+import math
+import multiprocessing
+import os
+import time
+
+import numpy as np
+
+from fndgen.controllers import LABELS, TABLE_I as ORDER
+from fndgen.runtime.controller import Controller
+from fndgen.sim import loop as sim
+from fndgen.sim import scenario
+from fndgen.sim.plants import elastic as elastic_plant
+from fndgen.studies import robustness
+from fndgen.studies.variants import ARMATURE_SCALES
+from fndgen.studies.presentation import cell, pyplot
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """The rotor-inertia map's grid: bandwidths (lo:hi:count, log-spaced) x rotor-inertia scales."""
+
+    bandwidth: str = "10:640:7"
+    scales: tuple = ARMATURE_SCALES
+    runs: int = 4
+    spread: float = 0.02
+    duration: float = 1.0
+
+
+@dataclass(frozen=True)
+class ElasticGains:
+    """The elastic map's grid: torque gains K_T x damping ratios ζ_T."""
+
+    gains: tuple = (0.5, 2.0, 8.0)
+    ratios: tuple = (0.35, 0.7, 1.4)
+    runs: int = 2
+    spread: float = 0.02
+    duration: float = 1.0
+
+
+def armature_sensitivity(builds, sc: scenario.Scenario, grid: Sensitivity, key: str = "table_iv", workers=None) -> dict:
+    """Share of stable runs per law over rotor-inertia scale x bandwidth (nominal gains, the scenario's delay)."""
+    bandwidths, scales = robustness.log_range(grid.bandwidth, "bandwidth"), grid.scales
+    runs, spread, duration = grid.runs, grid.spread, grid.duration
+    delay = sc.actuation.delay if sc.actuation is not None else 0
+    share = {c: np.zeros((len(scales), len(bandwidths))) for c in ORDER}
+    lowest, start = {c: [] for c in ORDER}, time.perf_counter()
+    for i, s in enumerate(scales):
+        res = robustness.sweep(builds.get(key, s), sc, bandwidths, np.array([1.0]), [delay], list(ORDER), runs=runs,
+                               spread=spread, duration=duration, workers=workers)
+        for done in res["cells"]:
+            share[done["controller"]][i, int(np.argmin(np.abs(bandwidths - done["bandwidth_hz"])))] = done["share"]
+        for c in ORDER:
+            lowest[c].append(res["lowest_stable_bandwidth_hz"][c][str(delay)])
+    return {"x": [float(b) for b in bandwidths], "y": [float(s) for s in scales], "share": share,
+            "lowest": lowest, "runs": runs, "duration": duration, "delay": delay, "spread": spread,
+            "wall_s": time.perf_counter() - start}
+
+
+def tuned(el: scenario.Elastic, gain: float, ratio: float) -> scenario.Elastic:
+    """`el` with torque gain K_T = gain and D_T for damping ratio `ratio` of the clamped-link torque loop."""
+    omega = np.sqrt(el.stiffness * (1.0 + gain) / el.shaped)
+    return dataclasses.replace(el, torque_gain=np.full_like(omega, gain),
+                               torque_damping=2.0 * ratio * (1.0 + gain) / omega)
+
+
+def _substeps(ctrl, sc: scenario.Scenario, margin: float = 1.1) -> int:
+    """The scenario's substeps, or more if the springs need them at q(0) (their rate times `margin` for the
+    model error)."""
+    st = scenario.resolve(ctrl, sc)
+    M = sim.scenario_plant(ctrl, sc.with_(model_error=dataclasses.replace(sc.model_error, scale=0.0))
+                           if sc.model_error is not None else sc).mass_matrix(st.q_init)
+    fric = sc.friction
+    slope = None if fric is None else st.friction_viscous + st.friction_coulomb / fric.velocity_scale
+    omega = elastic_plant.fastest_mode(st.elastic, M, slope)
+    return max(sc.substeps, elastic_plant.needed_substeps(margin * omega, sc.control_period))
+
+
+_JOBS: list = []
+_LOADED: dict = {}
+
+
+def _run(i: int):
+    """(stable, stop note) of job i of _JOBS, in this process (a forked worker)."""
+    path, sc, name, setup = _JOBS[i]
+    if path not in _LOADED:
+        _LOADED[path] = Controller(path)
+    r = sim.simulate(_LOADED[path], sc, name, setup=setup, progress=False, record="lean")
+    return i, not r.ended_early, r.stop_note
+
+
+def _cell_runs(ctrl, sc: scenario.Scenario, runs: int, spread: float, seed: int = 0) -> list:
+    """(scenario, setup) of the cell's runs: offsets, noise and model-error seeds as robustness.sweep draws them."""
+    st0 = scenario.resolve(ctrl, sc)
+    out = []
+    for r in range(runs):
+        g = np.random.default_rng([seed, r])
+        off = g.uniform(-spread, spread, ctrl.n)
+        v = sc
+        if sc.noise is not None:
+            v = v.with_(noise=dataclasses.replace(sc.noise, seed=int(g.integers(2 ** 62))))
+        if sc.model_error is not None:
+            v = v.with_(model_error=dataclasses.replace(sc.model_error, seed=int(g.integers(2 ** 62))))
+        out.append((v, dataclasses.replace(st0, q_init=st0.q_init + off)))
+    return out
+
+
+def elastic_gains(ctrl, sc: scenario.Scenario, grid: ElasticGains, workers: int | None = None) -> dict:
+    """Share of stable runs per law over K_T x ζ_T of the elastic scenario `sc` (Python loop, `workers`
+    forked processes, default os.cpu_count())."""
+    gains, ratios, runs, spread, duration = grid.gains, grid.ratios, grid.runs, grid.spread, grid.duration
+    start = time.perf_counter()
+    cells = []
+    for j, ratio in enumerate(ratios):
+        for k, gain in enumerate(gains):
+            v = sc.with_(elastic=tuned(sc.elastic, gain, ratio), duration=duration)
+            v = v.with_(substeps=_substeps(ctrl, v))
+            cells += [(j, k, c, run) for c in ORDER for run in _cell_runs(ctrl, v, runs, spread)]
+    _JOBS[:] = [(str(ctrl.path), v, c, st) for _, _, c, (v, st) in cells]
+    workers = min(workers or os.cpu_count() or 1, len(_JOBS))
+    if workers == 1:
+        found = [_run(i) for i in range(len(_JOBS))]
+    else:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            found = list(pool.imap_unordered(_run, range(len(_JOBS))))
+    share = {c: np.zeros((len(ratios), len(gains))) for c in ORDER}
+    notes = {}
+    for i, stable, note in found:
+        j, k, c, _ = cells[i]
+        share[c][j, k] += stable / runs
+        if not stable:
+            notes.setdefault(c, []).append(note)
+    _JOBS.clear()
+    return {"x": [float(g) for g in gains], "y": [float(r) for r in ratios], "share": share, "notes": notes,
+            "runs": runs, "duration": duration, "spread": spread, "wall_s": time.perf_counter() - start}
+
+
+def plot(res: dict, path, xlabel: str, ylabel: str, title: str, xlog: bool = True) -> None:
+    """One heat map (share stable) per law, side by side; rows of res["share"][law] are res["y"]."""
+    plt = pyplot()
+    x, y = np.array(res["x"]), np.array(res["y"])
+    fig, axes = plt.subplots(1, len(ORDER), figsize=(3.0 * len(ORDER) + 1.2, 3.3), sharey=True, squeeze=False,
+                             layout="constrained")
+    cmap = plt.colormaps["RdYlGn"]
+    mesh = None
+    for ax, c in zip(axes[0], ORDER):
+        mesh = ax.pcolormesh(np.arange(len(x) + 1), np.arange(len(y) + 1), res["share"][c], cmap=cmap, vmin=0, vmax=1)
+        for j in range(len(y)):
+            for k in range(len(x)):
+                ax.text(k + 0.5, j + 0.5, f"{res['share'][c][j, k]:.2g}", ha="center", va="center", fontsize=7)
+        ax.set_xticks(np.arange(len(x)) + 0.5, [f"{v:.3g}" for v in x], fontsize=7)
+        ax.set_yticks(np.arange(len(y)) + 0.5, [f"{v:g}" for v in y], fontsize=7)
+        ax.set_title(LABELS[c], fontsize=9)
+        ax.set_xlabel(xlabel, fontsize=8)
+    axes[0, 0].set_ylabel(ylabel, fontsize=8)
+    fig.colorbar(mesh, ax=axes, shrink=0.9, label="share of runs without e-stop")
+    fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def share_table(res: dict, row: str, col: str) -> str:
+    """Per law and row value: the shares along the columns."""
+    lines = [f"| law | {row} | " + " | ".join(f"{col} {v:.3g}" for v in res["x"]) + " |",
+             "|---|---:|" + "---:|" * len(res["x"])]
+    for c in ORDER:
+        for j, v in enumerate(res["y"]):
+            lines.append(f"| {LABELS[c]} | {v:g} | " + " | ".join(f"{s:.2g}" for s in res["share"][c][j]) + " |")
+    return "\n".join(lines)
+
+
+def _stable_everywhere(res: dict) -> list[str]:
+    return [LABELS[c] for c in ORDER if np.all(res["share"][c] >= robustness.STABLE_SHARE)]
+
+
+def sensitivity_reading(res: dict) -> str:
+    """Per law: the smallest rotor-inertia scale from which on it is stable (≥ 95 %) at every bandwidth of the grid."""
+    parts = []
+    for c in ORDER:
+        ok = [bool(np.all(row >= robustness.STABLE_SHARE)) for row in res["share"][c]]
+        k = len(ok)
+        while k > 0 and ok[k - 1]:
+            k -= 1
+        parts.append(f"{LABELS[c]} " + (f"from × {res['y'][k]:g}" if k < len(ok) else "at no scale of the grid"))
+    return "Stable (≥ 95 %) at every bandwidth of the grid, from this rotor-inertia scale up: " + ", ".join(parts) + "."
+
+
+def elastic_reading(res: dict) -> str:
+    every = _stable_everywhere(res)
+    return ("Stable (≥ 95 %) in every cell: " + (", ".join(every) if every else "none") + ". "
+            + "; ".join(f"{LABELS[c]}: {len(v)} runs stopped, first {cell(v[0])}" for c, v in res["notes"].items()
+                        if v) + ("." if res["notes"] else ""))
+
+
+def hz(v) -> str:
+    return "—" if v is None or (isinstance(v, float) and math.isinf(v)) else f"{v:.3g} Hz"
+
+
+def section(sens: dict | None, elastic: dict | None, sc_elastic=None) -> str:
+    """Markdown of the two maps (figures in stability_maps/)."""
+    L = []
+    if sens is not None:
+        L += ["### upper17, Exp. #1: rotor inertia × torque-loop bandwidth", "",
+              f"The robot's rotor inertia scaled (tasks.yaml's `armature:` × s, in the controllers' model and the "
+              f"plant alike: one build per scale; × 0 is the model without rotor inertia), Table IV gains, "
+              f"{sens['runs']} runs per cell of {sens['duration']:g} s, initial offsets ±{sens['spread']:g}, delay "
+              f"{sens['delay']} sample(s), the scenario's second-order loop, friction, noise and model error; "
+              f"{len(sens['y']) * len(sens['x']) * len(ORDER)} cells in {sens['wall_s']:.0f} s (C batch loop).", "",
+              "![rotor inertia × bandwidth](stability_maps/upper17_armature.png)", "",
+              share_table(sens, "armature ×", "bw [Hz]"), "",
+              "Lowest stable bandwidth at nominal gains (≥ 95 % from it up), per scale: "
+              + "; ".join(f"{LABELS[c]} " + ", ".join(f"×{s:g}: {hz(v)}" for s, v in zip(sens["y"], sens["lowest"][c]))
+                          for c in ORDER) + ".", "", sensitivity_reading(sens), ""]
+    if elastic is not None:
+        L += ["### upper17, Exp. #1 on elastic joints: the joint torque controller's gains", "",
+              f"`{sc_elastic.path.name if sc_elastic is not None and sc_elastic.path else 'exp1_elastic.yaml'}` with "
+              f"its torque gain K_T and the damping ratio ζ_T of the clamped-link torque loop "
+              f"(D_T = 2ζ_T(1 + K_T)/ω_n, ω_n = √(K_J(1 + K_T)/B)) varied; {elastic['runs']} runs per cell of "
+              f"{elastic['duration']:g} s, initial offsets ±{elastic['spread']:g}; "
+              f"{len(elastic['y']) * len(elastic['x']) * len(ORDER)} cells in {elastic['wall_s']:.0f} s (Python loop: "
+              "the C batch loop's plant carries the build's rotor inertia on the links).", "",
+              "![torque controller gains](stability_maps/upper17_elastic_gains.png)", "",
+              share_table(elastic, "ζ_T", "K_T"), "", elastic_reading(elastic), ""]
+    return "\n".join(L)
