@@ -202,7 +202,7 @@ def scenario_files(robot_dir: Path, plants=PLANTS) -> dict:
 
 def run_plant(out, builds, plant: Plant, files: dict, say=print, progress=False) -> dict:
     """Exps. #1 and #2 of one plant on `builds` (variants.Builds); figures and NPZ/CSV into out/plant.folder;
-    {"exp1": {key: results}, "exp2": (ctrl, results, metrics), "sc1", "sc2", "modes": {key: softest T2 mode}}."""
+    {"exp1": {key: results}, "exp2": (results, metrics), "sc1", "sc2", "modes": {key: softest T2 mode}}."""
     folder = Path(out) / plant.folder
     sc1, sc2 = scenario.Scenario.load(files[plant.exp1]), scenario.Scenario.load(files[plant.exp2])
     exp1, modes = {}, {}
@@ -223,4 +223,9 @@ def run_plant(out, builds, plant: Plant, files: dict, say=print, progress=False)
         r.save(sub)
     plot_interaction(ctrl, exp2, metrics, sub / "interaction.png",
                      f"Experiment #2 analog, upper17, {plant.title}: F_ext from the momentum observer")
-    return {"exp1": exp1, "exp2": (ctrl, exp2, metrics), "sc1": sc1, "sc2": sc2, "modes": modes}
+    return {"exp1": exp1, "exp2": (exp2, metrics), "sc1": sc1, "sc2": sc2, "modes": modes}
+
+
+def needed_builds(plants=PLANTS) -> list[tuple[str, float]]:
+    """(tasks key, rotor-inertia scale) of every build the plants run, in order."""
+    return list(dict.fromkeys((k, p.armature_scale) for p in plants.values() for k in (*p.exp1_tasks, EXP2_TASKS)))

@@ -244,12 +244,13 @@ def _blocks(ctrl, Omega_d) -> list[str]:
 
 def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = None, scenarios=None,
           robot_dir=None, quiet: bool = False, experiments: bool = True, stability_maps: bool = True,
-          grids: dict | None = None) -> str:
+          grids: dict | None = None, builds=None) -> str:
     """`fndgen paper`: build planar6, run Sims #1-#3 (and, with `experiments`, the Section VI experiments on
     upper17 on the rigid plant with and without rotor inertia and on elastic joints: fndgen.studies.section6;
     with `stability_maps`, the maps of fndgen.studies.maps on `grids`, default maps.GRIDS: planar6 Sim #2, and
     with the experiments upper17 Exp. #1 and the maps of fndgen.studies.plant_maps, grids "armature" and
-    "elastic"), write README.md with figures, tables and the wall time of each part."""
+    "elastic"), write README.md with figures, tables and the wall time of each part. builds: the
+    variants.Builds to take the upper17 builds from (default: build them into `out`)."""
 
     out = Path(out)
     robot_dir = Path(robot_dir) if robot_dir else robot_data.robots_dir() / "planar6"
@@ -296,7 +297,7 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     plot_scaling(sweep, out / "sim3_scaling.png")
 
     Omega, Omega_d = ctrl.inertia(np.array(ctrl.manifest.q0))
-    builds = variants.Builds(out, robot_dir.parent / "upper17", exps.EXP1_TASKS, build, clock.phase)
+    builds = builds or variants.Builds(out, robot_dir.parent / "upper17", exps.EXP1_TASKS, build, clock.phase)
     section6_text = ""
     if experiments:
         section6_text = section6.section(out, builds, clock.phase, progress)

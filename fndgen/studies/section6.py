@@ -5,6 +5,9 @@ Every number written comes from the runs passed in.
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+
 import numpy as np
 
 from fndgen.controllers import LABELS
@@ -28,12 +31,34 @@ PLANT_NOTES = {
 }
 
 
-def section(out, builds, say=print, progress=False, plants=exps.PLANTS) -> str:
+def section(out, builds, say=print, progress=False, plants=exps.PLANTS, workers: int | None = None) -> str:
     """Run Exps. #1 and #2 on every plant of `plants` with the upper17 builds of `builds` (variants.Builds),
-    write figures and NPZ/CSV into `out`; the Markdown section of the report."""
+    one plant per forked worker process (`workers`, default os.cpu_count(); 1: in this process; every build
+    made first), write figures and NPZ/CSV into `out`; the Markdown section of the report."""
     files = exps.scenario_files(builds.robot_dir, plants)
-    found = {name: exps.run_plant(out, builds, p, files, say, progress) for name, p in plants.items()}
-    return markdown(plants, found)
+    for key, scale in exps.needed_builds(plants):
+        builds.get(key, scale)
+    workers = min(workers or os.cpu_count() or 1, len(plants))
+    _TASK[:] = [out, builds, plants, files, say, progress]
+    if workers == 1:
+        found = dict(map(_plant, plants))
+    else:
+        say(f"Section VI: {len(plants)} plants in {workers} processes")
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            found = dict(pool.imap_unordered(_plant, plants))
+    _TASK.clear()
+    for name, p in plants.items():
+        found[name]["exp2"] = (builds.get(exps.EXP2_TASKS, p.armature_scale), *found[name]["exp2"])
+    return markdown(plants, {name: found[name] for name in plants})
+
+
+_TASK: list = []
+
+
+def _plant(name: str):
+    """(name, exps.run_plant of plant `name`) with the arguments in _TASK (set before the workers fork)."""
+    out, builds, plants, files, say, progress = _TASK
+    return name, exps.run_plant(out, builds, plants[name], files, say, progress)
 
 
 def _link(plant, *parts) -> str:

@@ -43,14 +43,15 @@ def test_interaction_metric_is_zero_quasi_statically_with_force_feedback(control
     assert np.max(dev_plain[-1]) > 100 * np.max(dev_ext[-1])
 
 
-@pytest.mark.parametrize("name", [experiments.EXP1, experiments.EXP2])
+@pytest.mark.parametrize("name", sorted({n for p in experiments.PLANTS.values() for n in (p.exp1, p.exp2)}))
 def test_upper17_experiments_run_with_the_actuation_set(controller, name):
-    """The shipped Exp. #1/#2 scenarios resolve against the upper17 build and run every controller they
-    list (a short piece); the F_ext-feedback controllers get the observer's estimate, not the true force."""
+    """The shipped Exp. #1/#2 scenarios of every plant resolve against the upper17 build and run every
+    controller they list (a short piece); the F_ext-feedback controllers get the observer's estimate, not
+    the true force."""
     ctrl = controller("upper17")
     sc = scenario.Scenario.load(ROOT / "robots/upper17/scenarios" / f"{name}.yaml").with_(duration=0.02)
     assert sc.actuation is not None and sc.noise is not None and sc.emergency_stop is not None
-    if name == experiments.EXP2:
+    if name.startswith("exp2"):
         results, metrics = experiments.run_exp2(ctrl, sc)
         fed = [r for r in results.values() if r.F_ext_fed is not None]
         assert fed and all(np.all(np.isfinite(r.F_ext_fed)) for r in fed)

@@ -60,3 +60,9 @@ def test_elastic_scenarios_put_the_rotors_on_the_motors(name):
     assert sc.model_error.scale == rigid.model_error.scale and repr(sc.terms) == repr(rigid.terms)
     assert repr(sc.disturbance) == repr(rigid.disturbance) and repr(sc.gains) == repr(rigid.gains)
     assert name in {p.exp1 for p in experiments.PLANTS.values()} | {p.exp2 for p in experiments.PLANTS.values()}
+
+
+def test_every_build_of_the_plants_once_in_order():
+    assert experiments.needed_builds() == [("table_iv", 1.0), ("ratio", 1.0), ("table_iv", 0.0), ("ratio", 0.0)]
+    one = {"e": experiments.PLANTS["elastic"]}
+    assert experiments.needed_builds(one) == [("table_iv", 1.0), ("ratio", 1.0)]
