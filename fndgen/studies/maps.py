@@ -101,6 +101,25 @@ def reading(res: dict, smax: dict, where: str) -> str:
     return text + "."
 
 
+def stops(cells: list[dict]) -> str:
+    """Per law, the runs of `cells` that hit the emergency stop: how many, the bounds crossed first and the
+    median time of the stop over those cells ("" : none stopped)."""
+    parts = []
+    for c in ORDER:
+        mine = [x for x in cells if x["controller"] == c and x["stable"] < x["runs"]]
+        if not mine:
+            continue
+        reasons = {}
+        for x in mine:
+            for k, v in x["stop_reasons"].items():
+                reasons[k] = reasons.get(k, 0) + v
+        times = [x["median_t_stop"] for x in mine if x["median_t_stop"] is not None]
+        parts.append(f"{LABELS[c]} {sum(x['runs'] - x['stable'] for x in mine)} "
+                     f"({', '.join(f'{k} {v}' for k, v in sorted(reasons.items(), key=lambda kv: -kv[1]))}"
+                     + (f"; median {float(np.median(times)):.3g} s" if times else "") + ")")
+    return ", ".join(parts).replace("|", "\\|")
+
+
 def section(maps: dict, sim3: dict, samples: int) -> str:
     """Markdown of the maps: {key: (title, result, figure, smax, where)}; sim3: the Sim #3 sweep."""
     L = ["## Stability maps: the torque-loop bandwidth each law needs", "",
@@ -120,4 +139,7 @@ def section(maps: dict, sim3: dict, samples: int) -> str:
               + (f"; not modelled: {', '.join(res['not_modelled'])}" if res["not_modelled"] else "")
               + f"; {len(res['cells'])} cells in {res['wall_s']:.0f} s.", "",
               f"![{title}]({figure})", "", table(res), "", reading(res, smax, where), ""]
+        nominal = stops([x for x in res["cells"] if math.isclose(x["gain_scale"], 1.0, rel_tol=1e-9)])
+        if nominal:
+            L += [f"Runs stopped at nominal gains (bound first crossed, median time of the stop): {nominal}.", ""]
     return "\n".join(L)

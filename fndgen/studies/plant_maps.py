@@ -29,7 +29,7 @@ from fndgen.runtime.controller import Controller
 from fndgen.sim import loop as sim
 from fndgen.sim import scenario
 from fndgen.sim.plants import elastic as elastic_plant
-from fndgen.studies import robustness
+from fndgen.studies import maps, robustness
 from fndgen.studies.variants import ARMATURE_SCALES
 from fndgen.studies.presentation import cell, pyplot
 
@@ -61,17 +61,23 @@ def armature_sensitivity(builds, sc: scenario.Scenario, grid: Sensitivity, key: 
     runs, spread, duration = grid.runs, grid.spread, grid.duration
     delay = sc.actuation.delay if sc.actuation is not None else 0
     share = {c: np.zeros((len(scales), len(bandwidths))) for c in ORDER}
-    lowest, start = {c: [] for c in ORDER}, time.perf_counter()
+    lowest, cells, start = {c: [] for c in ORDER}, [], time.perf_counter()
     for i, s in enumerate(scales):
         res = robustness.sweep(builds.get(key, s), sc, bandwidths, np.array([1.0]), [delay], list(ORDER), runs=runs,
                                spread=spread, duration=duration, workers=workers)
         for done in res["cells"]:
             share[done["controller"]][i, int(np.argmin(np.abs(bandwidths - done["bandwidth_hz"])))] = done["share"]
+            cells.append(dict(done, armature_scale=float(s)))
         for c in ORDER:
             lowest[c].append(res["lowest_stable_bandwidth_hz"][c][str(delay)])
     return {"x": [float(b) for b in bandwidths], "y": [float(s) for s in scales], "share": share,
-            "lowest": lowest, "runs": runs, "duration": duration, "delay": delay, "spread": spread,
+            "lowest": lowest, "cells": cells, "runs": runs, "duration": duration, "delay": delay, "spread": spread,
             "wall_s": time.perf_counter() - start}
+
+
+def write_json(res: dict, path) -> None:
+    """res (either map) as JSON: the shares as nested lists, rows res["y"], columns res["x"]."""
+    robustness.write_json(dict(res, share={c: v.tolist() for c, v in res["share"].items()}), path)
 
 
 def tuned(el: scenario.Elastic, gain: float, ratio: float) -> scenario.Elastic:
@@ -225,6 +231,9 @@ def section(sens: dict | None, elastic: dict | None, sc_elastic=None) -> str:
               f"{len(sens['y']) * len(sens['x']) * len(ORDER)} cells in {sens['wall_s']:.0f} s (C batch loop).", "",
               "![rotor inertia × bandwidth](stability_maps/upper17_armature.png)", "",
               share_table(sens, "armature ×", "bw [Hz]"), "",
+              "Runs stopped, per rotor-inertia scale (bound first crossed, median time of the stop): "
+              + "; ".join(f"× {y:g}: " + (maps.stops([x for x in sens["cells"] if x["armature_scale"] == y]) or "none")
+                          for y in sens["y"]) + ".", "",
               "Lowest stable bandwidth at nominal gains (≥ 95 % from it up), per scale: "
               + "; ".join(f"{LABELS[c]} " + ", ".join(f"×{s:g}: {hz(v)}" for s, v in zip(sens["y"], sens["lowest"][c]))
                           for c in ORDER) + ".", "", sensitivity_reading(sens), ""]

@@ -338,11 +338,13 @@ def _stability_maps(out, ctrl, sc2, robot_dir, experiments, sim3, samples, grids
         return text
     say("stability map: upper17, rotor inertia × torque-loop bandwidth")
     sens = plant_maps.armature_sensitivity(builds, sc1, grids.get("armature", plant_maps.Sensitivity()))
+    plant_maps.write_json(sens, folder / "upper17_armature.json")
     plant_maps.plot(sens, folder / "upper17_armature.png", "torque-loop bandwidth [Hz]", "rotor inertia × the model's",
                     "upper17 / exp1_tracking: Table IV gains, rotor inertia scaled in model and plant")
     say("stability map: upper17, elastic joints, torque-controller gains")
     sce = scenario.Scenario.load(scen / f"{exps.PLANTS['elastic'].exp1}.yaml")
     el = plant_maps.elastic_gains(up, sce, grids.get("elastic", plant_maps.ElasticGains()))
+    plant_maps.write_json(el, folder / "upper17_elastic_gains.json")
     plant_maps.plot(el, folder / "upper17_elastic_gains.png", "torque gain K_T", "damping ratio ζ_T",
                     f"upper17 / {sce.name}: Table IV gains, joint torque controller K_T × ζ_T")
     return text + "\n" + plant_maps.section(sens, el, sce)

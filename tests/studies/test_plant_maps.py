@@ -1,6 +1,7 @@
 """The report's upper17 models and the maps beside fndgen robustness (fndgen.studies.variants, plant_maps), on
 planar6 and lwr7 with tiny grids."""
 
+import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -11,7 +12,7 @@ from fndgen.controllers import LABELS, TABLE_I
 from fndgen.model import spec as robot_spec
 from fndgen.sim import loop as sim
 from fndgen.sim import scenario
-from fndgen.studies import plant_maps, robustness, variants
+from fndgen.studies import maps, plant_maps, robustness, variants
 from fndgen.studies.presentation import Phases
 
 ELASTIC = {"stiffness": 1.0e3, "motor_inertia": 0.05, "torque_gain": 2.0, "torque_damping": 0.01}
@@ -123,3 +124,19 @@ def test_phases_time_each_part():
     table = clock.table()
     assert said[0].startswith("a (") and len(said) == 2
     assert "| a | 0 |" in table and "| b \\| c | 0 |" in table
+
+
+def test_stops_count_the_stopped_runs_and_their_bounds():
+    cells = [{"controller": "fnd", "runs": 4, "stable": 1, "stop_reasons": {"|dq| of r7": 2, "|dq| of r1": 1},
+              "median_t_stop": 0.01},
+             {"controller": "fnd", "runs": 4, "stable": 3, "stop_reasons": {"|dq| of r7": 1}, "median_t_stop": 0.03},
+             {"controller": "id1", "runs": 4, "stable": 4, "stop_reasons": {}, "median_t_stop": None}]
+    assert maps.stops(cells) == f"{LABELS['fnd']} 4 (\\|dq\\| of r7 3, \\|dq\\| of r1 1; median 0.02 s)"
+    assert maps.stops(cells[2:]) == ""
+
+
+def test_write_json_keeps_the_shares(tmp_path):
+    res = {"x": [1.0, 2.0], "y": [0.5], "share": {c: np.array([[0.25, 1.0]]) for c in TABLE_I}, "runs": 4}
+    plant_maps.write_json(res, tmp_path / "m.json")
+    back = json.loads((tmp_path / "m.json").read_text())
+    assert back["share"]["fnd"] == [[0.25, 1.0]] and back["x"] == [1.0, 2.0]
