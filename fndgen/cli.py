@@ -286,9 +286,11 @@ def _add_paper(sub) -> None:
     r.add_argument("--samples", type=_count, default=100_000, help="random configurations for Sim #3")
     r.add_argument("--seed", type=_seed, default=0)
     r.add_argument("--no-experiments", action="store_true",
-                   help="skip the Section VI experiments on upper17 (two extra builds, about 4 min)")
+                   help="skip the Section VI experiments on upper17 (three plants; four upper17 builds, three "
+                        "more for the maps: the longest part, docs/experiments.md)")
     r.add_argument("--no-maps", action="store_true",
-                   help="skip the stability maps (fndgen robustness on a reduced grid, planar6 and upper17)")
+                   help="skip the stability maps (reduced grids: planar6, and upper17 with its rotor-inertia and "
+                        "elastic-plant maps)")
     r.add_argument("-q", "--quiet", action="store_true")
     r.set_defaults(run=_paper)
 
