@@ -189,13 +189,14 @@ def _robustness(args) -> int:
 def _paper(args) -> int:
     writable_folder(args.output)
     report.paper(args.output, samples=args.samples, seed=args.seed, progress=False if args.quiet else None,
-                 quiet=args.quiet, experiments=not args.no_experiments, stability_maps=not args.no_maps)
+                 quiet=args.quiet, experiments=not args.no_experiments, stability_maps=not args.no_maps,
+                 beyond_paper=not args.no_beyond)
     return 0
 
 
 def _add_build(sub) -> None:
-    b = sub.add_parser("build", help="generate C controllers (and a shared library) from a URDF and tasks.yaml")
-    b.add_argument("urdf", help="robot description (URDF)")
+    b = sub.add_parser("build", help="generate C controllers (and a shared library) from a URDF (or MJCF) and tasks.yaml")
+    b.add_argument("urdf", help="robot description (URDF, or MJCF for a .xml file)")
     b.add_argument("tasks", help="task list (YAML)")
     b.add_argument("-o", "--output", type=Path, help="build folder (default: generated/<urdf stem>)")
     b.add_argument("--no-compile", action="store_true", help="write the C sources only")
@@ -217,7 +218,7 @@ def _add_build(sub) -> None:
 def _add_check(sub) -> None:
     c = sub.add_parser("check", help="validate a URDF and tasks.yaml and report J(q0), task inertias and "
                                      "closed-loop modes, without generating C")
-    c.add_argument("urdf", help="robot description (URDF)")
+    c.add_argument("urdf", help="robot description (URDF, or MJCF for a .xml file)")
     c.add_argument("tasks", help="task list (YAML)")
     c.add_argument("--json", action="store_true", help="print the report as JSON")
     c.set_defaults(run=_check)
@@ -291,6 +292,9 @@ def _add_paper(sub) -> None:
     r.add_argument("--no-maps", action="store_true",
                    help="skip the stability maps (reduced grids: planar6, and upper17 with its rotor-inertia and "
                         "elastic-plant maps)")
+    r.add_argument("--no-beyond", action="store_true",
+                   help="skip the two pages beyond the paper: the null space of lwr7 with a 6-D TCP task "
+                        "(docs/redundancy.md) and the passes through singular configurations (docs/singularities.md)")
     r.add_argument("-q", "--quiet", action="store_true")
     r.set_defaults(run=_paper)
 

@@ -25,7 +25,7 @@ from fndgen.pipeline.assemble import build
 from fndgen.codegen.templating import Templates
 from fndgen.runtime.controller import Controller
 from fndgen.studies import experiments as exps
-from fndgen.studies import maps, plant_maps, section6, variants
+from fndgen.studies import maps, plant_maps, redundancy, section6, singularity, variants
 from fndgen.studies.analysis import CONTROLLERS
 
 _TEMPLATES = Templates(Path(__file__).parent / "templates")
@@ -244,13 +244,14 @@ def _blocks(ctrl, Omega_d) -> list[str]:
 
 def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = None, scenarios=None,
           robot_dir=None, quiet: bool = False, experiments: bool = True, stability_maps: bool = True,
-          grids: dict | None = None, builds=None) -> str:
+          grids: dict | None = None, builds=None, beyond_paper: bool = True) -> str:
     """`fndgen paper`: build planar6, run Sims #1-#3 (and, with `experiments`, the Section VI experiments on
     upper17 on the rigid plant with and without rotor inertia and on elastic joints: fndgen.studies.section6;
     with `stability_maps`, the maps of fndgen.studies.maps on `grids`, default maps.GRIDS: planar6 Sim #2, and
     with the experiments upper17 Exp. #1 and the maps of fndgen.studies.plant_maps, grids "armature" and
-    "elastic"), write README.md with figures, tables and the wall time of each part. builds: the
-    variants.Builds to take the upper17 builds from (default: build them into `out`)."""
+    "elastic"; with `beyond_paper`, one page each for the null space of fndgen.studies.redundancy and the
+    singularities of fndgen.studies.singularity), write README.md with figures, tables and the wall time of
+    each part. builds: the variants.Builds to take the upper17 builds from (default: build them into `out`)."""
 
     out = Path(out)
     robot_dir = Path(robot_dir) if robot_dir else robot_data.robots_dir() / "planar6"
@@ -304,12 +305,30 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     if stability_maps:
         section6_text += "\n" + _stability_maps(out, ctrl, sc2, robot_dir, experiments, sweep, samples, grids or {},
                                                 clock.phase, builds)
+    if beyond_paper:
+        section6_text += "\n" + _beyond_paper(out, robot_dir.parent, clock.phase)
     clock.phase("")
     text = _readme(ctrl, sims, conv, steps, coupling, coupling_ct, sweep, Omega_d, samples, seed,
                    clock.total()) + ("\n" + section6_text if section6_text else "") + "\n" + clock.table()
     (out / "README.md").write_text(text)
     say(f"wrote {out / 'README.md'} ({clock.total():.0f} s)")
     return text
+
+
+def _beyond_paper(out: Path, robots: Path, say) -> str:
+    """The pages redundancy/README.md (fndgen.studies.redundancy, lwr7) and singularities/README.md
+    (fndgen.studies.singularity, planar6 and lwr7), and the report's section that links them."""
+    pages = (("redundancy", "Fewer task dimensions than joints: the null space",
+              lambda folder: redundancy.section(folder, robots / "lwr7", build, say)),
+             ("singularities", "Through a singular configuration and back",
+              lambda folder: singularity.section(folder, robots, build, say)))
+    lines = ["## Beyond the paper", ""]
+    for folder, title, section in pages:
+        say(f"beyond the paper: {title}")
+        (out / folder).mkdir(parents=True, exist_ok=True)
+        (out / folder / "README.md").write_text(section(out / folder) + "\n")
+        lines.append(f"- [{title}]({folder}/README.md)")
+    return "\n".join(lines) + "\n"
 
 
 def _stability_maps(out, ctrl, sc2, robot_dir, experiments, sim3, samples, grids, say, builds=None) -> str:
