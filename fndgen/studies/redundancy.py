@@ -43,6 +43,25 @@ def table(rows: dict) -> str:
     return "\n".join(out)
 
 
+def reading(rows: dict) -> str:
+    """What the table says, from its numbers: which laws hold the TCP during the posture step (to 1e-9) and how far
+    the others let it move; how much the TCP step moves the null space."""
+    posture = {law: r for (name, law), r in rows.items() if name == "null_posture_step"}
+    step = {law: r for (name, law), r in rows.items() if name == "null_tcp_step"}
+    held = [law for law, r in posture.items() if r["tcp_max"] < 1e-9]
+    moved = [f"{law} {short(r['tcp_max'])}" for law, r in posture.items() if r["tcp_max"] >= 1e-9]
+    out = [f"Posture step: {', '.join(held) or 'no law'} hold the TCP to "
+           f"{short(max([posture[law]['tcp_max'] for law in held] or [float('nan')]))} while the null space moves "
+           f"(|v_N| up to {short(max(r['v_null_max'] for r in posture.values()))})"
+           + (f"; the TCP moves under {', '.join(moved)} (a law whose closed loop keeps the coupling terms)"
+              if moved else "") + "."]
+    if step:
+        out.append(f"TCP step: |v_N| up to {short(max(r['v_null_max'] for r in step.values()))}: the step changes "
+                   "q − q0, on which the posture spring acts (with a damped null space only, v_N stays below 1e-9: "
+                   "tests/laws/test_null_space.py).")
+    return " ".join(out)
+
+
 def plot(ctrl: Controller, results: dict, png: Path, title: str) -> None:
     """log10 of the TCP error and of |v_N| over time, one line per law."""
     curves = {id(r): [np.log10(np.maximum(v, 1e-17)) for v in split(ctrl, r)] for r in results.values()}
@@ -82,4 +101,6 @@ def section(out, robot_dir: Path, build, say=print) -> str:
         *figures,
         "",
         table(rows),
+        "",
+        reading(rows),
     ])

@@ -32,6 +32,8 @@ def test_fnd_holds_the_tcp_while_the_posture_moves_the_null_space(posture_step):
     assert pdplus["tcp_max"] > 1e3 * fnd["tcp_max"]
     rows = redundancy.table({("null_posture_step", "fnd"): fnd}).splitlines()
     assert rows[2].startswith("| null_posture_step | fnd | completed |")
+    text = redundancy.reading({("null_posture_step", "fnd"): fnd, ("null_posture_step", "pdplus"): pdplus})
+    assert text.startswith("Posture step: fnd hold the TCP") and "the TCP moves under pdplus" in text
 
 
 def test_split_reads_the_null_rows(posture_step):
