@@ -9,8 +9,8 @@ from pathlib import Path
 from fndgen import toolchain
 
 SOURCE_DIR = Path(__file__).parent / "bridge"
-UNITS = ("crba.cpp", "coriolis.cpp", "aba.cpp", "aba_scaled.cpp", "kinematics.cpp", "gravity.cpp", "com.cpp",
-         "jacobians.cpp", "main.cpp")
+UNITS = ("crba.cpp", "coriolis.cpp", "aba.cpp", "aba_scaled.cpp", "kinematics.cpp", "gravity.cpp", "energy.cpp",
+         "com.cpp", "jacobians.cpp", "main.cpp")
 
 
 def artefact() -> toolchain.Artefact:

@@ -2,8 +2,8 @@
 
 The C++ bridge (`fndgen/bridge`, compiled once by `bridge_build`) evaluates Pinocchio's
 `forwardKinematics`/`updateFramePlacements`, `crba`, `computeCoriolisMatrix`,
-`computeGeneralizedGravity`, `aba` (also with symbolic body-inertia factors), `centerOfMass`, the frame
-Jacobians with their time variation (`computeJointJacobiansTimeVariation`,
+`computeGeneralizedGravity`, `computeKineticEnergy`, `aba` (also with symbolic body-inertia factors),
+`centerOfMass`, the frame Jacobians with their time variation (`computeJointJacobiansTimeVariation`,
 `getFrameJacobian[TimeVariation]`, LOCAL_WORLD_ALIGNED) and the centroidal map with its time variation
 (J_com, J̇_com) on SX and saves them as casadi Functions of Pinocchio's configuration, with the spec's rotor
 inertia on the joints (model.armature: crba adds it to the diagonal of M, aba includes it). This module runs it
@@ -34,6 +34,7 @@ class SymbolicDynamics:
     M: ca.SX
     C: ca.SX
     g: ca.SX
+    kinetic_energy: ca.SX          # T = ½ q̇ᵀMq̇ by Pinocchio's recursion over the body velocities
     frame_position: dict[str, ca.SX]
     frame_rotation: dict[str, ca.SX]
     frame_jacobian: dict[str, ca.SX]      # 6 x n, LOCAL_WORLD_ALIGNED: (ṗ, ω) = J q̇ in world axes
@@ -73,8 +74,8 @@ def build(spec: RobotSpec) -> SymbolicDynamics:
     with tempfile.TemporaryDirectory(prefix="fndgen-bridge-") as tmp:
         _run_bridge(spec, Path(tmp))
         load = lambda name: ca.Function.load(str(Path(tmp) / f"{name}.casadi"))  # noqa: E731
-        kin, crba, cor, grav, aba, aba_scaled, com, jac = (load(n) for n in (
-            "kinematics", "crba", "coriolis", "gravity", "aba", "aba_scaled", "com", "jacobians"))
+        kin, crba, cor, grav, energy, aba, aba_scaled, com, jac = (load(n) for n in (
+            "kinematics", "crba", "coriolis", "gravity", "energy", "aba", "aba_scaled", "com", "jacobians"))
     n, nq = spec.dof, spec.dof + sum(spec.continuous)
     if crba.size1_out(0) != n or crba.size1_in(0) != nq:
         raise FndgenError(f"{spec.urdf_path}: the bridge model has nv = {crba.size1_out(0)}, nq = {crba.size1_in(0)}; "
@@ -90,7 +91,7 @@ def build(spec: RobotSpec) -> SymbolicDynamics:
                                                     [aba_scaled(qc, dq, tau, factors)],
                                                     ["q", "dq", "tau", "factors"], ["ddq"])
     return SymbolicDynamics(
-        q=q, dq=dq, M=crba(qc), C=cor(qc, dq), g=grav(qc),
+        q=q, dq=dq, M=crba(qc), C=cor(qc, dq), g=grav(qc), kinetic_energy=energy(qc, dq),
         frame_position={f: placements[2 * k] for k, f in enumerate(spec.frames)},
         frame_rotation={f: placements[2 * k + 1] for k, f in enumerate(spec.frames)},
         frame_jacobian={f: ca.sparsify(jacobians[2 * k]) for k, f in enumerate(spec.frames)},

@@ -49,6 +49,8 @@ namespace fndgen_bridge
   /// (q, dq, tau, factors) -> ddq of aba with body b's mass, centre of mass and inertia about it scaled
   /// by factors(3b), factors(3b + 1), factors(3b + 2) (plant.perturbed's model error).
   casadi::Function make_aba_scaled(const ADModel & model);
+  /// (q, dq) -> T = dq^T M dq / 2 of computeKineticEnergy (body velocities of forwardKinematics, armature).
+  casadi::Function make_energy(const ADModel & model);
   /// (q) -> world position of the centre of mass (centerOfMass).
   casadi::Function make_com(const ADModel & model);
   /// (q, dq) -> (J_k, dJ_k) LOCAL_WORLD_ALIGNED frame Jacobian of each frame and its time variation

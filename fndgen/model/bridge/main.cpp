@@ -2,7 +2,7 @@
 // Loads the URDF (or an MJCF file: MODEL ending in .xml) with Pinocchio, locks joints (buildReducedModel),
 // sets gravity and the rotor inertia of each remaining joint (model.armature: crba adds it to M's
 // diagonal, aba includes it; NARMATURE 0 keeps the parser's), casts the model to casadi::SX and saves
-// kinematics, crba, coriolis, gravity, aba, aba_scaled, com and jacobians as casadi Function files.
+// kinematics, crba, coriolis, gravity, energy, aba, aba_scaled, com and jacobians as casadi Function files.
 // The functions take Pinocchio's configuration (nq entries: (cos, sin) for a continuous joint).
 // A locked joint's VALUE is its angle (or prismatic position), also for continuous joints.
 #include "bridge.hpp"
@@ -98,6 +98,7 @@ int main(int argc, char ** argv)
     make_crba(ad_model).save(outdir + "/crba.casadi");
     make_coriolis(ad_model).save(outdir + "/coriolis.casadi");
     make_gravity(ad_model).save(outdir + "/gravity.casadi");
+    make_energy(ad_model).save(outdir + "/energy.casadi");
     make_aba(ad_model).save(outdir + "/aba.casadi");
     make_aba_scaled(ad_model).save(outdir + "/aba_scaled.casadi");
     make_com(ad_model).save(outdir + "/com.casadi");
