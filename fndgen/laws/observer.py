@@ -36,9 +36,12 @@ class ObserverKernels:
 
 
 def momentum(ts: TaskSpaceDynamics) -> tuple[ca.SX, ca.SX]:
-    """p = M q̇ and β = Cᵀq̇ − g, with Cᵀq̇ = Ṁq̇ − Cq̇ = ½ ∂(q̇ᵀMq̇)/∂q (Lagrange: Cq̇ = Ṁq̇ − ½ ∂(q̇ᵀMq̇)/∂q):
-    one reverse sweep over M instead of the full matrix C (about 30 % fewer operations on lwr7)."""
-    return ca.mtimes(ts.M, ts.dq), 0.5 * ca.gradient(ca.bilin(ts.M, ts.dq, ts.dq), ts.q) - ts.g
+    """p = ∂T/∂q̇ = M q̇ and β = ∂T/∂q − g = Cᵀq̇ − g (Lagrange: Cq̇ = Ṁq̇ − ∂T/∂q, and Ṁ = C + Cᵀ) from one
+    reverse sweep over Pinocchio's kinetic energy T = ½ q̇ᵀMq̇, summed over the body velocities (O(n)):
+    neither M nor C is formed."""
+    n = ts.spec.dof
+    dT = ca.gradient(ts.dyn.kinetic_energy, ca.vertcat(ts.q, ts.dq))
+    return dT[n:], dT[:n] - ts.g
 
 
 def kernels(ts: TaskSpaceDynamics) -> ObserverKernels:

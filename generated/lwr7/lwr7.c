@@ -631,4 +631,4 @@ void lwr7_default_gains(double K[49], double D[49]) {
   for (i = 0; i < 49; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
 }
 
-const char* lwr7_build_id(void) { return "1aba5acfb7f70a02"; }
+const char* lwr7_build_id(void) { return "def399103eaefc67"; }

@@ -236,7 +236,7 @@ int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void lwr7_default_gains(double K[49], double D[49]);
 
-/* The build id of manifest.json, "1aba5acfb7f70a02": fndgen.load runs this library only with that manifest. */
+/* The build id of manifest.json, "def399103eaefc67": fndgen.load runs this library only with that manifest. */
 const char* lwr7_build_id(void);
 
 #ifdef __cplusplus

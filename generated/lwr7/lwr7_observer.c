@@ -29,7 +29,7 @@ int lwr7_observer_init(LWR7_observer_state* state, const double q[N], const doub
   const casadi_real* arg[2];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[354];
+  casadi_real w[96];
   double p[N], beta[N];
   int i;
   if (!(observer_finite(q, N) && observer_finite(dq, N))) return LWR7_NONFINITE_INPUT;
@@ -57,7 +57,7 @@ int lwr7_observer_step(LWR7_observer_state* state, const double q[N], const doub
   const casadi_real* arg[8];
   casadi_real* res[5];
   casadi_int iw[1];
-  casadi_real w[371];
+  casadi_real w[96];
   double p[N], beta[N], r[N], F[N], sigma_est;
   int i, gains_ok = 1, status = LWR7_OK;
   for (i = 0; i < N; ++i) gains_ok &= K_O[i] >= 0.0;

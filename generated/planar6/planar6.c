@@ -631,4 +631,4 @@ void planar6_default_gains(double K[36], double D[36]) {
   for (i = 0; i < 36; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
 }
 
-const char* planar6_build_id(void) { return "72290efad41f295d"; }
+const char* planar6_build_id(void) { return "9f344862eba5e0c6"; }

@@ -238,7 +238,7 @@ int planar6_qp_identity_data(const double q[6], const double dq[6], const double
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void planar6_default_gains(double K[36], double D[36]);
 
-/* The build id of manifest.json, "72290efad41f295d": fndgen.load runs this library only with that manifest. */
+/* The build id of manifest.json, "9f344862eba5e0c6": fndgen.load runs this library only with that manifest. */
 const char* planar6_build_id(void);
 
 #ifdef __cplusplus

@@ -29,7 +29,7 @@ int planar6_observer_init(PLANAR6_observer_state* state, const double q[N], cons
   const casadi_real* arg[2];
   casadi_real* res[2];
   casadi_int iw[1];
-  casadi_real w[103];
+  casadi_real w[47];
   double p[N], beta[N];
   int i;
   if (!(observer_finite(q, N) && observer_finite(dq, N))) return PLANAR6_NONFINITE_INPUT;
@@ -57,7 +57,7 @@ int planar6_observer_step(PLANAR6_observer_state* state, const double q[N], cons
   const casadi_real* arg[8];
   casadi_real* res[5];
   casadi_int iw[1];
-  casadi_real w[116];
+  casadi_real w[51];
   double p[N], beta[N], r[N], F[N], sigma_est;
   int i, gains_ok = 1, status = PLANAR6_OK;
   for (i = 0; i < N; ++i) gains_ok &= K_O[i] >= 0.0;

@@ -631,4 +631,4 @@ void upper17_default_gains(double K[289], double D[289]) {
   for (i = 0; i < 289; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
 }
 
-const char* upper17_build_id(void) { return "e4c3745a622068e7"; }
+const char* upper17_build_id(void) { return "3d5e8b09cd075950"; }

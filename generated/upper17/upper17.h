@@ -240,7 +240,7 @@ int upper17_qp_identity_data(const double q[17], const double dq[17], const doub
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void upper17_default_gains(double K[289], double D[289]);
 
-/* The build id of manifest.json, "e4c3745a622068e7": fndgen.load runs this library only with that manifest. */
+/* The build id of manifest.json, "3d5e8b09cd075950": fndgen.load runs this library only with that manifest. */
 const char* upper17_build_id(void);
 
 #ifdef __cplusplus
