@@ -13,6 +13,11 @@ from conftest import ROOT, expect_error, robot_files, run_cli, tasks_text
 URDF, TASKS = robot_files("planar6")
 
 
+def _with_null_space(block: str):
+    """A case: planar6's tasks with T1 on x only (5 of 6 DOF) and the null-space `block` after them."""
+    return lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"axes: [x, y]": "axes: [x]"}) + block))
+
+
 def tree_digest(folder: Path) -> str:
     h = hashlib.sha256()
     for p in sorted(folder.rglob("*")):
@@ -88,17 +93,13 @@ CASES = {
                                       ["t.yaml:", "'null_space' is given but the tasks span all 6 DOF"]),
     "tasks exceed the DOF": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(**{"axes: [x, y]": "axes: [x, y, z]"}))),
                              ["add up to 7", "6 DOF", "may not exceed"]),
-    "null space ratio without posture": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
-        **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  damping_ratio: 0.7\n")),
+    "null space ratio without posture": (_with_null_space("null_space:\n  damping_ratio: 0.7\n"),
                                          ["t.yaml:38", "damping_ratio needs a posture stiffness"]),
-    "null space joints of the wrong count": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
-        **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  D: 1.0\n  joints: [j2, j3]\n")),
+    "null space joints of the wrong count": (_with_null_space("null_space:\n  D: 1.0\n  joints: [j2, j3]\n"),
                                              ["t.yaml:39", "must list 1 distinct joints"]),
-    "null space D negative": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
-        **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  D: -1.0\n")),
+    "null space D negative": (_with_null_space("null_space:\n  D: -1.0\n"),
                               ["t.yaml:38", "D of task 'null_space'", "not symmetric positive definite"]),
-    "null space unknown key": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
-        **{"axes: [x, y]": "axes: [x]"}) + "null_space:\n  D: 1.0\n  stiffness: 3\n")),
+    "null space unknown key": (_with_null_space("null_space:\n  D: 1.0\n  stiffness: 3\n"),
                                ["t.yaml:39", "null_space: unknown key 'stiffness'"]),
     "singularity sigma_min not positive": (lambda d: (URDF, _write(d / "t.yaml", tasks_text(
         **{"tasks:\n": "singularity: {sigma_min: 0.0}\ntasks:\n"}))),
