@@ -52,6 +52,18 @@ def robust_planar6(build_root):
 
 
 @pytest.fixture(scope="session")
+def lwr7_tcp(build_root):
+    """lwr7 built from robots/lwr7/tasks_tcp.yaml (6-D TCP task + null space of dimension 1) at -O0, once."""
+    import fndgen
+
+    out = build_root / "lwr7-tcp"
+    if not out.is_dir():
+        fndgen.build(ROOT / "robots" / "lwr7" / "lwr7.urdf", ROOT / "robots" / "lwr7" / "tasks_tcp.yaml", out,
+                     quiet=True, optimisation="-O0")
+    return fndgen.load(out)
+
+
+@pytest.fixture(scope="session")
 def controller(built):
     import fndgen
 

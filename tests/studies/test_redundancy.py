@@ -8,7 +8,6 @@ import pytest
 
 from conftest import ROOT
 
-import fndgen
 from fndgen.sim import loop as sim
 from fndgen.sim import scenario
 from fndgen.studies import redundancy
@@ -17,10 +16,8 @@ LWR7 = ROOT / "robots" / "lwr7"
 
 
 @pytest.fixture(scope="module")
-def posture_step(build_root):
-    fndgen.build(LWR7 / "lwr7.urdf", LWR7 / redundancy.TASKS, build_root / "lwr7-tcp", quiet=True,
-                 optimisation="-O0")
-    ctrl = fndgen.load(build_root / "lwr7-tcp")
+def posture_step(lwr7_tcp):
+    ctrl = lwr7_tcp
     sc = scenario.Scenario.load(LWR7 / "scenarios" / "null_posture_step.yaml")
     return ctrl, sim.run_all(ctrl, dataclasses.replace(sc, duration=0.3), ["fnd", "pdplus"], record="lean")
 
