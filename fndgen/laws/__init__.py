@@ -33,7 +33,7 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
     robust = ts.spec.singularity is not None
     guard = (Port("sigma_est", singularity.sigma_estimate(ts), "1/||J^-1||_F (0 where not finite): the robust laws "
                   "are defined at every J") if robust else
-             Port("sigma_est", 1 / ca.norm_fro(ts.Jinv), "1/||J^-1||_F, a lower bound of sigma_min(J)"))
+             Port("sigma_est", ts.sigma_estimate(), "1/||J^-1||_F, a lower bound of sigma_min(J)"))
 
     def law(tau: ca.SX, external: bool = True) -> ca.SX:
         """The law's τ, faded into the Jacobian-transpose impedance near singular J in a robust build."""

@@ -54,7 +54,7 @@ def kernels(ts: TaskSpaceDynamics) -> ObserverKernels:
     decay = ca.exp(-K_O * dt)
     r = decay * r_prev - ca.expm1(-K_O * dt) * tau_ext_mean
     F_ext = ca.mtimes(ts.Jinv.T, r)
-    sigma = 1 / ca.norm_fro(ts.Jinv)
+    sigma = ts.sigma_estimate()
     q_dq = [("q", ts.q), ("dq", ts.dq)]
     return ObserverKernels(
         init_inputs=q_dq, init_outputs=[("p", p), ("beta", beta)],

@@ -28,7 +28,7 @@ from fndgen.laws.task_space import TaskSpaceDynamics
 
 def sigma_estimate(ts: TaskSpaceDynamics) -> ca.SX:
     """1/‖J⁻¹‖_F, a lower bound of σ_min(J); 0 where J⁻¹ is not finite (fmax drops a NaN)."""
-    return ca.fmax(1 / ca.norm_fro(ts.Jinv), 0)
+    return ca.fmax(ts.sigma_estimate(), 0)
 
 
 def transpose_impedance(ts: TaskSpaceDynamics, u: LawInputs, external: bool = True) -> ca.SX:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 
 from fndgen.model.dynamics import SymbolicDynamics
-from fndgen.model.jacobian_inverse import block_triangular_inverse
+from fndgen.model.linear_algebra import block_triangular_inverse, spd_solve
 from fndgen.laws import damping
 from fndgen.model.spec import RobotSpec
 from fndgen.model.tasks import SymbolicTasks
@@ -25,22 +25,19 @@ def block_diagonal(A: ca.SX, slices: list[slice]) -> ca.SX:
     return ca.diagcat(*[A[s, s] for s in slices])
 
 
+def wrap_angle(e: ca.SX) -> ca.SX:
+    """e on the circle, in [−π, π)."""
+    return e - 2 * ca.pi * ca.floor((e + ca.pi) / (2 * ca.pi))
+
+
 def solve_block_diagonal(A: ca.SX, slices: list[slice], b: ca.SX) -> ca.SX:
     """A_d⁻¹ b for A_d = diag(A_11, ..., A_rr), one small solve per block."""
     return ca.vertcat(*[ca.solve(A[s, s], b[s, :]) for s in slices])
 
 
 def solve_spd_block_diagonal(A: ca.SX, slices: list[slice], b: ca.SX) -> ca.SX:
-    """A_d⁻¹ b for a symmetric positive definite A_d = diag(A_11, ..., A_rr): per block A_ii = RᵀR
-    (Cholesky, lower triangle read), then two triangular substitutions; a 1 x 1 block divides."""
-    out = []
-    for s in slices:
-        if s.stop - s.start == 1:
-            out.append(b[s, :] / A[s, s])
-            continue
-        R = ca.chol(ca.tril(A[s, s]) + ca.tril(A[s, s], False).T)
-        out.append(ca.solve(R, ca.solve(R.T, b[s, :])))
-    return ca.vertcat(*out)
+    """A_d⁻¹ b for a symmetric positive definite A_d = diag(A_11, ..., A_rr), one Cholesky solve per block."""
+    return ca.vertcat(*[spd_solve(A[s, s], b[s, :]) for s in slices])
 
 
 @dataclass
@@ -64,6 +61,10 @@ class TaskSpaceDynamics:
                             ca.mtimes(self.C - ca.mtimes(self.MJinv, self.Jdot), self.Jinv))
         self.mu_d = block_diagonal(self.mu, self.slices)                   # (23)
 
+    def sigma_estimate(self) -> ca.SX:
+        """σ_est = 1/‖J⁻¹‖_F (σ_min/√n ≤ σ_est ≤ σ_min(J)): the laws' singularity measure."""
+        return 1 / ca.norm_fro(self.Jinv)
+
     def mu_d_times(self, v: ca.SX) -> ca.SX:
         """μ_d v, block by block: μ_ii v_i = (J⁻ᵀ)_i (C y_i − M J⁻¹ J̇ y_i), y_i = (J⁻¹)_{:,i} v_i (17), (23)."""
         out = []
@@ -79,8 +80,7 @@ class TaskSpaceDynamics:
         x_err = self.x - u.x_d
         angles = self.spec.angular_coordinates()
         if angles:
-            wrapped = [x_err[i] - 2 * ca.pi * ca.floor((x_err[i] + ca.pi) / (2 * ca.pi)) if i in angles else x_err[i]
-                       for i in range(x_err.numel())]
+            wrapped = [wrap_angle(x_err[i]) if i in angles else x_err[i] for i in range(x_err.numel())]
             x_err = ca.vertcat(*wrapped)
         null = self.spec.null_space
         if null is not None:
@@ -90,8 +90,7 @@ class TaskSpaceDynamics:
     def posture_error(self) -> ca.SX:
         """q − q0 of the null space's posture term, continuous joints on the circle."""
         e = self.q - self.spec.q0
-        return ca.vertcat(*[e[i] - 2 * ca.pi * ca.floor((e[i] + ca.pi) / (2 * ca.pi)) if c else e[i]
-                            for i, c in enumerate(self.spec.continuous)])
+        return ca.vertcat(*[wrap_angle(e[i]) if c else e[i] for i, c in enumerate(self.spec.continuous)])
 
     def null_stiffness(self) -> ca.SX:
         """K_N = Ž K_p Žᵀ, the posture stiffness seen in the null-space velocities (for damping by ratio)."""

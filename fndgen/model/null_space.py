@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from fndgen.model.jacobian_inverse import block_triangular_inverse
+from fndgen.model.linear_algebra import block_triangular_inverse, spd_solve
 
 #: Up to this many splits the choice at q0 tries every one; above it, a column-pivoted QR of J(q0) picks a.
 EXHAUSTIVE_SPLITS = 5000
@@ -43,14 +43,6 @@ def split_conditioning(J0: np.ndarray, free: list[int]) -> float:
     return float(np.linalg.svd(J0[:, a], compute_uv=False)[-1])
 
 
-def _spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
-    """A⁻¹b for a symmetric positive definite A (Cholesky of the lower triangle; a 1 x 1 A divides)."""
-    if A.size1() == 1:
-        return b / A
-    R = ca.chol(ca.tril(A) + ca.tril(A, False).T)
-    return ca.solve(R, ca.solve(R.T, b))
-
-
 def complete(J: ca.SX, Jdot: ca.SX, M: ca.SX, C: ca.SX, free: list[int]) -> dict[str, ca.SX]:
     """Z, Ż, the basis Ž and the inverse [J; Z]⁻¹ for the split with null-space columns `free` (module doc)."""
     r, n = J.shape
@@ -65,10 +57,10 @@ def complete(J: ca.SX, Jdot: ca.SX, M: ca.SX, C: ca.SX, free: list[int]) -> dict
     S[a, :] = Ja_inv
     M_basis = ca.mtimes(M, basis.T)                                   # M Žᵀ
     Lambda = ca.mtimes(basis, M_basis)                                # Λ_N = Ž M Žᵀ
-    Z = _spd_solve(Lambda, M_basis.T)                                 # Λ_N⁻¹ Ž M
+    Z = spd_solve(Lambda, M_basis.T)                                 # Λ_N⁻¹ Ž M
     M_dot = C + C.T
     Lambda_dot = (ca.mtimes(basis_dot, M_basis) + ca.mtimes(basis, ca.mtimes(M_dot, basis.T))
                   + ca.mtimes(M_basis.T, basis_dot.T))
-    Z_dot = _spd_solve(Lambda, ca.mtimes(basis_dot, M) + ca.mtimes(basis, M_dot) - ca.mtimes(Lambda_dot, Z))
+    Z_dot = spd_solve(Lambda, ca.mtimes(basis_dot, M) + ca.mtimes(basis, M_dot) - ca.mtimes(Lambda_dot, Z))
     X = S - ca.mtimes(basis.T, ca.mtimes(Z, S))
     return {"Z": Z, "Z_dot": Z_dot, "basis": basis, "Lambda": Lambda, "Jinv": ca.horzcat(X, basis.T)}

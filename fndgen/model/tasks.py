@@ -19,6 +19,7 @@ import numpy as np
 from fndgen.model import null_space
 from fndgen.model.dynamics import SymbolicDynamics
 from fndgen.model.spec import AXES, ORIENTATION_TASKS, RobotSpec, Task
+from fndgen.model.tasks_file import joint_unit
 
 
 @dataclass
@@ -176,7 +177,7 @@ def build(spec: RobotSpec, dyn: SymbolicDynamics) -> SymbolicTasks:
         J0 = np.array(ca.Function("J", [dyn.q], [J])(spec.q0))
         free = null_space.choose_free_joints(J0)
         names = tuple(spec.joint_names[j] for j in free)
-        units = tuple("m" if spec.joint_types[j] == "prismatic" else "rad" for j in free)
+        units = tuple(joint_unit(spec.joint_types[j]) for j in free)
         spec.tasks[-1] = null = replace(null, joints=names, joint_units=units)
     free = [spec.joint_names.index(j) for j in null.joints]
     ext = null_space.complete(J, Jdot, dyn.M, dyn.C, free)

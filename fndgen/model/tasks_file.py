@@ -234,6 +234,29 @@ def _frames(at: Where, raw: Map, tname: str, kind: str, model) -> dict:
     return fields
 
 
+def joint_unit(kind: str) -> str:
+    """The unit of a joint of type `kind`: m for a prismatic joint, rad otherwise."""
+    return "m" if kind == "prismatic" else "rad"
+
+
+def _joint_list(at: Where, raw: Map, owner: str, joints: urdf.Joints, locked, count: int | None = None) -> list[str]:
+    """`joints:` of `raw` (a name or a list): distinct, known and not locked; exactly `count` of them if given."""
+    names = raw.get("joints")
+    if isinstance(names, str):
+        names = [names]
+    if (not isinstance(names, list) or not names or not all(isinstance(j, str) for j in names)
+            or len(set(names)) != len(names) or (count is not None and len(names) != count)):
+        what = (f"must list {count} distinct joints (the null space has dimension {count})" if count is not None
+                else "must be a list of distinct joint names")
+        at.fail(raw, "joints", f"{owner}: 'joints' {what}, got {names!r}")
+    for j in names:
+        if j in locked:
+            at.fail(raw, "joints", f"{owner}: joint '{j}' is locked")
+        if j not in joints.names:
+            at.fail(raw, "joints", f"{owner}: unknown joint {j!r} (joints: {', '.join(joints.names)})")
+    return names
+
+
 def _coordinates(at: Where, raw: Map, tname: str, kind: str, joints: urdf.Joints, locked) -> tuple[dict, int]:
     """The task's coordinates (axes, orientation coordinates or joints) and its dimension m_i."""
     if kind in ("position", "relative_position", "com"):
@@ -245,19 +268,9 @@ def _coordinates(at: Where, raw: Map, tname: str, kind: str, joints: urdf.Joints
             at.fail(raw, "coordinates", f"task '{tname}': coordinates must be one of "
                                         f"{', '.join(ORIENTATION_COORDINATES)}, got {coords!r}")
         return {"coordinates": coords}, (3 if coords in EULER else 1)
-    names = raw.get("joints")
-    if isinstance(names, str):
-        names = [names]
-    if (not isinstance(names, list) or not names or not all(isinstance(j, str) for j in names)
-            or len(set(names)) != len(names)):
-        at.fail(raw, "joints", f"task '{tname}': 'joints' must be a list of distinct joint names, got {names!r}")
-    for j in names:
-        if j in locked:
-            at.fail(raw, "joints", f"task '{tname}': joint '{j}' is locked")
-        if j not in joints.names:
-            at.fail(raw, "joints", f"task '{tname}': unknown joint {j!r} (joints: {', '.join(joints.names)})")
+    names = _joint_list(at, raw, f"task '{tname}'", joints, locked)
     kinds = dict(zip(joints.names, joints.types))
-    return {"joints": tuple(names), "joint_units": tuple("m" if kinds[j] == "prismatic" else "rad" for j in names),
+    return {"joints": tuple(names), "joint_units": tuple(joint_unit(kinds[j]) for j in names),
             "joint_angular": tuple(kinds[j] == "continuous" for j in names)}, len(names)
 
 
@@ -326,7 +339,7 @@ def null_space(path: Path, doc: Map, joints: urdf.Joints, locked, declared: list
     D = np.zeros((m, m)) if zeta is not None else _gain(at, named, "D", m)
     kinds = dict(zip(joints.names, joints.types))
     task = Task(name=NULL_SPACE, kind=NULL_SPACE, dim=m, K=np.zeros((m, m)), D=D, joints=free,
-                joint_units=tuple("m" if kinds[j] == "prismatic" else "rad" for j in free),
+                joint_units=tuple(joint_unit(kinds[j]) for j in free),
                 description=str(raw.get("description", "")), line=raw.line,
                 damping_ratio=zeta)
     return task, posture
@@ -337,17 +350,7 @@ def _free_joints(at: Where, raw: Map, m: int, joints: urdf.Joints, locked) -> tu
     the build choose them at q0."""
     if "joints" not in raw:
         return ()
-    names = raw["joints"]
-    if isinstance(names, str):
-        names = [names]
-    if (not isinstance(names, list) or len(names) != m or not all(isinstance(j, str) for j in names)
-            or len(set(names)) != m):
-        at.fail(raw, "joints", f"null_space: 'joints' must list {m} distinct joints (the null space has "
-                               f"dimension {m}), got {names!r}")
-    for j in names:
-        if j in locked or j not in joints.names:
-            at.fail(raw, "joints", f"null_space: {'locked' if j in locked else 'unknown'} joint {j!r} "
-                                   f"(joints: {', '.join(joints.names)})")
+    names = _joint_list(at, raw, NULL_SPACE, joints, locked, count=m)
     return tuple(sorted(names, key=joints.names.index))
 
 

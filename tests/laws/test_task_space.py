@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fndgen.laws.task_space import solve_spd_block_diagonal
-from fndgen.model.jacobian_inverse import block_triangular_inverse
+from fndgen.model.linear_algebra import block_triangular_inverse
 
 
 def _two_arms_and_joint_rows() -> np.ndarray:

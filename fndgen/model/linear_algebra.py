@@ -1,5 +1,6 @@
-"""J⁻¹ of a square task Jacobian by block substitution on its block-triangular form: joint tasks and
-kinematic branches make J structurally sparse, and the inverse keeps those structural zeros."""
+"""Linear algebra on SX shared by the task-space quantities: J⁻¹ of a square task Jacobian by block substitution
+on its block-triangular form (joint tasks and kinematic branches make J structurally sparse, and the inverse keeps
+those structural zeros), and solves with symmetric positive definite matrices by Cholesky."""
 
 from __future__ import annotations
 
@@ -26,3 +27,12 @@ def block_triangular_inverse(J: ca.SX) -> ca.SX:
     Jinv = ca.SX(n, n)
     Jinv[cp, rp] = ca.blockcat(X)
     return Jinv
+
+
+def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """A⁻¹b for a symmetric positive definite A: A = RᵀR (Cholesky, lower triangle read), then two triangular
+    substitutions; a 1 x 1 A divides."""
+    if A.size1() == 1:
+        return b / A
+    R = ca.chol(ca.tril(A) + ca.tril(A, False).T)
+    return ca.solve(R, ca.solve(R.T, b))
