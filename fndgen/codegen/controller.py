@@ -29,6 +29,7 @@ from fndgen.codegen.templating import Template, user_text
 from fndgen.laws import EntryPoint
 from fndgen.laws.observer import ObserverKernels
 from fndgen.model.spec import RobotSpec
+from fndgen.model.tasks_file import joint_unit
 
 #: Flags of the CMake target (gcc/clang): FMA contraction where the CPU has it, no errno from libm,
 #: no trap assumptions. NaN/Inf still propagate, which the status checks rely on (no -ffast-math).
@@ -120,7 +121,7 @@ def _finite(v: float) -> float | None:
 def _manifest(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Function],
               sources: list[str], observer: dict, real: str) -> Manifest:
     K, D = spec.default_gains()
-    joint_units = ["m" if t == "prismatic" else "rad" for t in spec.joint_types]
+    joint_units = [joint_unit(t) for t in spec.joint_types]
     tasks = []
     for t, s in zip(spec.tasks, spec.task_slices()):
         tasks.append({
