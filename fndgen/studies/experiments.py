@@ -21,7 +21,7 @@ import numpy as np
 
 from fndgen.sim import scenario
 from fndgen.sim import loop as sim
-from fndgen.errors import FndgenError
+from fndgen.errors import require_files
 from fndgen.studies import variants
 from fndgen.studies.presentation import cell, ordered, pyplot, short, stacked
 
@@ -192,11 +192,10 @@ def build_folder(out, key: str) -> Path:
 
 def scenario_files(robot_dir: Path, plants=PLANTS) -> dict:
     """Scenario name -> file of every scenario the plants run; FndgenError for a missing one."""
-    scen = Path(robot_dir) / "scenarios"
-    files = {name: scen / f"{name}.yaml" for p in plants.values() for name in (p.exp1, p.exp2)}
-    for p in [Path(robot_dir) / "upper17.urdf", *files.values()] + [Path(robot_dir) / t for t in EXP1_TASKS.values()]:
-        if not p.is_file():
-            raise FndgenError(f"{p}: not found (the Section VI experiments need the upper17 robot and scenarios)")
+    robot = Path(robot_dir)
+    files = {name: robot / "scenarios" / f"{name}.yaml" for p in plants.values() for name in (p.exp1, p.exp2)}
+    require_files([robot / "upper17.urdf", *files.values()] + [robot / t for t in EXP1_TASKS.values()],
+                  "the Section VI experiments need the upper17 robot and scenarios")
     return files
 
 

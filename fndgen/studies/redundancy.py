@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fndgen.errors import FndgenError
+from fndgen.errors import require_files
 from fndgen.runtime.controller import Controller
 from fndgen.sim import loop as sim
 from fndgen.sim import scenario
@@ -72,9 +72,7 @@ def section(out, robot_dir: Path, build, say=print) -> str:
     """Build lwr7 with TASKS into `out`, run SCENARIOS for CONTROLLERS, write figures and runs; the Markdown."""
     out = Path(out)
     files = [robot_dir / "lwr7.urdf", robot_dir / TASKS] + [robot_dir / "scenarios" / f"{s}.yaml" for s in SCENARIOS]
-    for p in files:
-        if not p.is_file():
-            raise FndgenError(f"{p}: not found (the redundancy study needs lwr7 and its scenarios)")
+    require_files(files, "the redundancy study needs lwr7 and its scenarios")
     say(f"redundancy: building lwr7 with {TASKS}")
     build(robot_dir / "lwr7.urdf", robot_dir / TASKS, out / "build_lwr7_tcp", quiet=True)
     ctrl = Controller(out / "build_lwr7_tcp")

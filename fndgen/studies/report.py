@@ -17,7 +17,7 @@ from fndgen.model import spec as robot_spec
 from fndgen.sim import scenario
 from fndgen.sim import loop as sim
 from fndgen.controllers import LABELS, TABLE_I as ORDER
-from fndgen.errors import FndgenError
+from fndgen.errors import require_files
 from fndgen.studies.metrics import settling_times
 from fndgen.studies.presentation import Phases, cell, ordered, pyplot, short, stacked
 from fndgen.studies.analysis import check_samples, plot_scaling, scaling_sweep
@@ -257,9 +257,8 @@ def paper(out, samples: int = 100_000, seed: int = 0, progress: bool | None = No
     robot_dir = Path(robot_dir) if robot_dir else robot_data.robots_dir() / "planar6"
     scenarios = Path(scenarios) if scenarios else robot_dir / "scenarios"
     urdf, tasks = robot_dir / "planar6.urdf", robot_dir / "tasks.yaml"
-    for p in (urdf, tasks, scenarios / "sim1_tracking.yaml", scenarios / "sim2_regulation.yaml"):
-        if not p.is_file():
-            raise FndgenError(f"{p}: not found (fndgen paper needs the planar6 robot and its scenarios)")
+    require_files((urdf, tasks, scenarios / "sim1_tracking.yaml", scenarios / "sim2_regulation.yaml"),
+                  "fndgen paper needs the planar6 robot and its scenarios")
     check_samples(samples, len(robot_spec.load(urdf, tasks).joint_names))
     if progress is None:
         progress = sys.stderr.isatty()

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fndgen.errors import FndgenError
+from fndgen.errors import require_files
 from fndgen.runtime.controller import Controller
 from fndgen.sim import loop as sim
 from fndgen.sim import scenario
@@ -103,9 +103,7 @@ def section(out, robots: Path, build, say=print) -> str:
     for robot, (name, moving) in CASES.items():
         folder = Path(robots) / robot
         files = [folder / f"{robot}.urdf", folder / "scenarios" / f"{name}.yaml"] + [folder / t for t in TASKS.values()]
-        for p in files:
-            if not p.is_file():
-                raise FndgenError(f"{p}: not found (the singularity study needs {robot} and its scenario)")
+        require_files(files, f"the singularity study needs {robot} and its scenario")
         ctrls = {}
         for key, tasks in TASKS.items():
             say(f"singularities: building {robot} with {tasks}")
