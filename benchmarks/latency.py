@@ -71,6 +71,11 @@ def robot_files(robot: str) -> tuple[Path, Path]:
     return urdf, (tasks.with_name(f"{variant}.yaml") if variant else tasks)
 
 
+def folder_name(robot: str) -> str:
+    """A file name for ROBOT or ROBOT:FILE."""
+    return robot.replace(":", "-")
+
+
 def _current_build(folder: Path, robot: str, urdf: Path, tasks: Path) -> bool:
     """True when `folder` holds an fndgen build of `robot` made from the current URDF and tasks."""
     try:
@@ -88,14 +93,14 @@ def build_dir(robot: str, build_root: Path | None, scratch: Path, qp: bool = Fal
     urdf, tasks = robot_files(robot)
     kind = "--qp build" if qp else "build"
     if build_root is not None:
-        for cand in (build_root / robot.replace(":", "-"), build_root):
+        for cand in (build_root / folder_name(robot), build_root):
             if _current_build(cand, robot, urdf, tasks) and (
                     not qp or "qp" in json.loads((cand / codegen.MANIFEST).read_text())):
                 say(f"{robot}: reusing the {kind} in {cand}")
                 return cand
-        out = build_root / robot.replace(":", "-")
+        out = build_root / folder_name(robot)
     else:
-        out = scratch / robot.replace(":", "-")
+        out = scratch / folder_name(robot)
     say(f"{robot}: building ({kind}) into {out} ...")
     t0 = time.monotonic()
     fndgen.build(urdf, tasks, out, quiet=True, qp=qp)
@@ -203,14 +208,14 @@ def main(argv=None) -> int:
         ctrls, exes, refs, states = {}, {}, {}, {}
         for r in args.robots:
             ctrls[r] = fndgen.load(folders[r])
-            exes[r] = scratch / f"harness_{r.replace(':', '-')}"
+            exes[r] = scratch / f"harness_{folder_name(r)}"
             say(f"{r}: compiling the harness ({' '.join(CFLAGS)})")
             compile_harness(folders[r], exes[r])
             null = ctrls[r].manifest.tasks[-1]
             refs[r] = Reference(*robot_files(r), null_joints=null["joints"] if null["type"] == "null_space" else None)
             say(f"{r}: drawing {args.states} random states")
             states[r] = random_states(refs[r], args.states, args.seed)
-            states[r].tofile(scratch / f"states_{r.replace(':', '-')}.bin")
+            states[r].tofile(scratch / f"states_{folder_name(r)}.bin")
         pinned = pin_to_one_core()
         say(pinned)
         for r in args.robots:
@@ -229,7 +234,7 @@ def main(argv=None) -> int:
             err = max(float(np.max(np.abs(ctrl.fnd(*s) - ref_fnd(*s))) / max(1.0, float(np.max(np.abs(ref_fnd(*s))))))
                       for s in st[:50])
             say(f"{r}: running the C harness, {args.calls} calls")
-            out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{r.replace(':', '-')}.bin")],
+            out = subprocess.run([str(exes[r]), str(args.calls), str(scratch / f"states_{folder_name(r)}.bin")],
                                  check=True, capture_output=True, text=True).stdout.split()
             c_med, c_p99, c_max = map(float, out[:3])
             say(f"{r}: ctypes, {args.ctypes_calls} calls")

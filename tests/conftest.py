@@ -39,28 +39,27 @@ def built(build_root):
     return get
 
 
-@pytest.fixture(scope="session")
-def robust_planar6(build_root):
-    """planar6 built from robots/planar6/tasks_robust.yaml (singularity: {sigma_min: 0.02}) once, with the flags
-    of `built` (the robust laws are compared bit for bit with that build's)."""
+def _variant(build_root, robot: str, tasks: str, **options):
+    """The controller of robots/<robot>/<tasks>.yaml, built into build_root once per session."""
     import fndgen
 
-    out = build_root / "planar6-robust"
+    out = build_root / f"{robot}-{tasks}"
     if not out.is_dir():
-        fndgen.build(robot_files("planar6")[0], ROOT / "robots" / "planar6" / "tasks_robust.yaml", out, quiet=True)
+        fndgen.build(robot_files(robot)[0], ROOT / "robots" / robot / f"{tasks}.yaml", out, quiet=True, **options)
     return fndgen.load(out)
+
+
+@pytest.fixture(scope="session")
+def robust_planar6(build_root):
+    """planar6 from tasks_robust.yaml (singularity: {sigma_min: 0.02}), with the flags of `built` (the robust laws
+    are compared bit for bit with that build's)."""
+    return _variant(build_root, "planar6", "tasks_robust")
 
 
 @pytest.fixture(scope="session")
 def lwr7_tcp(build_root):
-    """lwr7 built from robots/lwr7/tasks_tcp.yaml (6-D TCP task + null space of dimension 1) at -O0, once."""
-    import fndgen
-
-    out = build_root / "lwr7-tcp"
-    if not out.is_dir():
-        fndgen.build(ROOT / "robots" / "lwr7" / "lwr7.urdf", ROOT / "robots" / "lwr7" / "tasks_tcp.yaml", out,
-                     quiet=True, optimisation="-O0")
-    return fndgen.load(out)
+    """lwr7 from tasks_tcp.yaml (6-D TCP task + null space of dimension 1), at -O0."""
+    return _variant(build_root, "lwr7", "tasks_tcp", optimisation="-O0")
 
 
 @pytest.fixture(scope="session")
@@ -148,6 +147,17 @@ def run_cli(*args, cwd=None):
     """`python cli.py args...` in a subprocess."""
     return subprocess.run([sys.executable, str(ROOT / "cli.py"), *map(str, args)], capture_output=True, text=True,
                           cwd=cwd)
+
+
+def five_dof_tasks_text() -> str:
+    """planar6's tasks file with j6 locked and T2 dropped: 5 DOF, the same robot name."""
+    text = robot_files("planar6")[1].read_text()
+    text = text[:text.index("  - name: T2")] + text[text.index("  - name: T3"):]
+    q0 = ("q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
+          "-0.7853981633974483]")
+    assert q0 in text
+    return text.replace(q0, "locked_joints: {j6: 0.3}\nq0: [0.0, 0.7853981633974483, -0.7853981633974483, "
+                            "-0.7853981633974483, -0.7853981633974483]")
 
 
 def tasks_text(**replace):

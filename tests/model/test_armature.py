@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from armature import armature_build, armature_files, with_armature
-from conftest import ROOT, expect_error, rel_err, robot_files, run_cli, worst_errors
+from conftest import ROOT, expect_error, five_dof_tasks_text, rel_err, robot_files, run_cli, worst_errors
 from reference import Reference
 
 import fndgen
@@ -29,14 +29,8 @@ def _tasks(tmp_path, armature: str, tasks=TASKS):
 
 def _five(tmp_path, armature: str):
     """planar6 with j6 locked and T2 dropped (5 DOF) and `armature`."""
-    text = TASKS.read_text()
-    text = text[:text.index("  - name: T2")] + text[text.index("  - name: T3"):]
-    text = text.replace("q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
-                        "-0.7853981633974483, -0.7853981633974483]",
-                        "locked_joints: {j6: 0.3}\nq0: [0.0, 0.7853981633974483, -0.7853981633974483, "
-                        "-0.7853981633974483, -0.7853981633974483]")
     path = tmp_path / "five.yaml"
-    path.write_text(text)
+    path.write_text(five_dof_tasks_text())
     return _tasks(tmp_path, armature, path)
 
 

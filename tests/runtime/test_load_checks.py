@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import expect_error, robot_files, run_cli
+from conftest import expect_error, five_dof_tasks_text, robot_files, run_cli
 
 URDF, TASKS = robot_files("planar6")
 
@@ -20,14 +20,8 @@ def five(tmp_path_factory):
     """planar6 with j6 locked and T2 dropped: 5 DOF, the same robot and library name; generated, not compiled."""
     import fndgen
 
-    text = TASKS.read_text()
-    text = text[:text.index("  - name: T2")] + text[text.index("  - name: T3"):]
-    text = text.replace("q0: [0.0, 0.7853981633974483, -0.7853981633974483, -0.7853981633974483, "
-                        "-0.7853981633974483, -0.7853981633974483]",
-                        "locked_joints: {j6: 0.3}\nq0: [0.0, 0.7853981633974483, -0.7853981633974483, "
-                        "-0.7853981633974483, -0.7853981633974483]")
     root = tmp_path_factory.mktemp("five")
-    (root / "tasks.yaml").write_text(text)
+    (root / "tasks.yaml").write_text(five_dof_tasks_text())
     fndgen.build(URDF, root / "tasks.yaml", root / "out", compile=False, quiet=True)
     return root / "out"
 
