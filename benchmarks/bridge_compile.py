@@ -53,7 +53,7 @@ def main(argv=None) -> int:
         header = scratch / "headers_only.cpp"
         header.write_text('#include "bridge.hpp"\n')
         for label, fl in variants.items():
-            jobs = [(u, bridge_build.SOURCE_DIR / u) for u in args.units] + [("headers only", header)]
+            jobs = [(u, bridge_build.SOURCE_DIR / u) for u in args.units]
             print(f"bridge_compile: {label}, {len(jobs)} compiles, {args.jobs} at a time", file=sys.stderr, flush=True)
             start = time.monotonic()
             with ThreadPoolExecutor(max_workers=args.jobs) as pool:
@@ -62,6 +62,7 @@ def main(argv=None) -> int:
                 for unit, result in done:
                     rows.setdefault(unit, {})[label] = result
             rows.setdefault("wall time, all units", {})[label] = (time.monotonic() - start, float("nan"))
+            rows.setdefault("headers only (after)", {})[label] = compile_unit(cxx, fl, header, scratch / "headers.o")
     labels = list(variants)
     print(f"<!-- {cxx}; {os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.2f} at the end; "
           f"{args.jobs} compiles at a time -->")

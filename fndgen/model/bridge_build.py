@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from fndgen import toolchain
+from fndgen.errors import FndgenError
 
 SOURCE_DIR = Path(__file__).parent / "bridge"
-UNITS = ("crba.cpp", "coriolis.cpp", "aba.cpp", "aba_scaled.cpp", "kinematics.cpp", "gravity.cpp", "energy.cpp",
-         "com.cpp", "jacobians.cpp", "main.cpp")
+#: The translation units: Pinocchio's templates on casadi::SX are instantiated once per unit, so the algorithm
+#: files (one algorithm a file) compile in two groups, balanced for two cores, next to main.cpp.
+UNITS = ("unit_dynamics.cpp", "unit_motion.cpp", "main.cpp")
 
 
 def artefact() -> toolchain.Artefact:
@@ -23,18 +28,63 @@ def artefact() -> toolchain.Artefact:
                               cache_objects=True)
 
 
+def _numbers(values) -> str:
+    return " ".join(repr(float(v)) for v in np.asarray(values, float).ravel())
+
+
+def _axis(model, jm) -> np.ndarray:
+    """The joint's axis, as stored: the angular (revolute) or linear (prismatic) part of its motion subspace."""
+    import pinocchio as pin
+
+    data = jm.createData()
+    jm.calc(data, pin.neutral(model))
+    S = np.asarray(data.S, float).reshape(6, -1)[:, 0]
+    return S[:3] if jm.shortname().startswith("JointModelP") else S[3:]
+
+
+def write_model(path: Path, model, gravity, exported: list[str]) -> None:
+    """The bridge's input: Pinocchio `model` (reduced, with its rotor inertia) as text, every double in its
+    shortest exact decimal form so that the bridge rebuilds the same model. Per joint: its type, parent, axis,
+    placement (R row by row, p), mass, centre of mass, rotational inertia (xx xy yy xz yz zz) and armature;
+    per frame: joint, parent frame, type and placement; names on their own lines."""
+    lines = ["fndgen-bridge-model 1", f"gravity {_numbers(gravity)}", f"joints {model.njoints - 1}"]
+    for jid in range(1, model.njoints):
+        jm, body, X = model.joints[jid], model.inertias[jid], model.jointPlacements[jid]
+        I = body.inertia
+        lines += [f"joint {jm.shortname()} {model.parents[jid]} {_numbers(_axis(model, jm))} {_numbers(X.rotation)} "
+                  f"{_numbers(X.translation)} {_numbers([body.mass])} {_numbers(body.lever)} "
+                  f"{_numbers([I[0, 0], I[1, 0], I[1, 1], I[2, 0], I[2, 1], I[2, 2]])} "
+                  f"{_numbers([model.armature[jm.idx_v]])}", model.names[jid]]
+    lines.append(f"frames {len(model.frames) - 1}")
+    for f in list(model.frames)[1:]:
+        lines += [f"frame {f.parentJoint} {f.parentFrame} {int(f.type)} {_numbers(f.placement.rotation)} "
+                  f"{_numbers(f.placement.translation)}", f.name]
+    lines += [f"exported {len(exported)}", *exported]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def run(model, gravity, exported: list[str], outdir: Path) -> None:
+    """Run the bridge on Pinocchio `model` under `gravity`: its nine casadi Function files into `outdir`
+    (`exported`: the frames of the kinematics and Jacobians); FndgenError with the bridge's message."""
+    write_model(outdir / "model.txt", model, gravity, exported)
+    proc = subprocess.run([str(bridge_executable()), str(outdir / "model.txt"), str(outdir)], capture_output=True,
+                          text=True)
+    if proc.returncode != 0:
+        raise FndgenError(f"the Pinocchio bridge failed: {proc.stderr.strip()}")
+
+
 def _say(message: str) -> None:
     print(f"fndgen: {message}", file=sys.stderr, flush=True)
 
 
 def bridge_executable() -> Path:
-    """Path of the compiled bridge; compiles it on first use (a few minutes, two cores)."""
+    """Path of the compiled bridge; compiles it on first use (about a minute and a half on two cores)."""
     start = time.monotonic()
     built = []
 
     def announce():
         _say(f"compiling the Pinocchio-on-CasADi bridge once for this environment "
-             f"({len(UNITS)} translation units, a few minutes) ...")
+             f"({len(UNITS)} translation units, a minute or two) ...")
 
     def progress(what, done, total):
         built.append(what)

@@ -1,6 +1,7 @@
 """Symbolic rigid-body dynamics (1) from Pinocchio's own algorithms on casadi::SX.
 
-The C++ bridge (`fndgen/bridge`, compiled once by `bridge_build`) evaluates Pinocchio's
+The C++ bridge (`fndgen/model/bridge`, compiled once by `bridge_build`) rebuilds the spec's reduced Pinocchio
+model (`bridge_build.write_model`) on the joints an arm has and evaluates Pinocchio's
 `forwardKinematics`/`updateFramePlacements`, `crba`, `computeCoriolisMatrix`,
 `computeGeneralizedGravity`, `computeKineticEnergy`, `aba` (also with symbolic body-inertia factors),
 `centerOfMass`, the frame Jacobians with their time variation (`computeJointJacobiansTimeVariation`,
@@ -13,7 +14,6 @@ joint's angle enters Pinocchio as (cos q_i, sin q_i), inside the same graph.
 
 from __future__ import annotations
 
-import subprocess
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,16 +57,10 @@ def configuration(q: ca.SX, continuous: list[bool]) -> ca.SX:
 
 
 def _run_bridge(spec: RobotSpec, outdir: Path) -> None:
-    args = [str(bridge_build.bridge_executable()), str(spec.urdf_path.resolve()), str(outdir)]
-    args += [repr(float(v)) for v in spec.gravity]
-    args += [str(len(spec.locked_joints))]
-    for name, value in spec.locked_joints.items():
-        args += [name, repr(float(value))]
-    args += [str(len(spec.frames)), *spec.frames]
-    args += [str(spec.dof), *(repr(float(a)) for a in spec.armature)]
-    proc = subprocess.run(args, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise FndgenError(f"{spec.urdf_path}: the Pinocchio bridge failed: {proc.stderr.strip()}")
+    try:
+        bridge_build.run(spec.pinocchio_model(), spec.gravity, spec.frames, outdir)
+    except FndgenError as e:
+        raise FndgenError(f"{spec.urdf_path}: {e}") from None
 
 
 def build(spec: RobotSpec) -> SymbolicDynamics:

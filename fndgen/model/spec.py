@@ -77,6 +77,13 @@ class RobotSpec:
         return [(t.name, s.start + t.euler_pitch()) for t, s in zip(self.tasks, self.task_slices())
                 if t.euler_pitch() is not None]
 
+    def pinocchio_model(self):
+        """The robot file's Pinocchio model reduced by the locked joints, with this spec's rotor inertia."""
+        full = mjcf.read(self.urdf_path)[0] if mjcf.is_mjcf(self.urdf_path) else urdf.build(self.urdf_path)
+        model = urdf.reduce(full, self.locked_joints)
+        model.armature = self.armature
+        return model
+
     def task_slices(self) -> list[slice]:
         out, start = [], 0
         for t in self.tasks:

@@ -1,9 +1,62 @@
 // fndgen bridge: Pinocchio's algorithms evaluated on casadi::SX.
-// Each algorithm lives in its own translation unit so they compile in parallel.
+// One algorithm a file; the unit_*.cpp files compile them in two groups (bridge_build.UNITS).
 #pragma once
 
 #include <pinocchio/autodiff/casadi.hpp>
 #include <pinocchio/multibody.hpp>
+
+namespace fndgen_bridge
+{
+  /// The joints of a fixed-base arm (revolute, continuous and prismatic, on a coordinate axis or not) and the
+  /// mimic joint that DataTpl requires. Pinocchio's algorithms are instantiated on casadi::SX for these alone,
+  /// not for the 25 joint types of JointCollectionDefault: the same expressions, a fraction of the compile.
+  template<typename _Scalar, int _Options>
+  struct JointCollectionTpl
+  {
+    typedef _Scalar Scalar;
+    static constexpr int Options = _Options;
+
+    typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 0> JointModelRX;
+    typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 1> JointModelRY;
+    typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 2> JointModelRZ;
+    typedef pinocchio::JointModelRevoluteUnalignedTpl<Scalar, Options> JointModelRevoluteUnaligned;
+    typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 0> JointModelRUBX;
+    typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 1> JointModelRUBY;
+    typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 2> JointModelRUBZ;
+    typedef pinocchio::JointModelRevoluteUnboundedUnalignedTpl<Scalar, Options>
+      JointModelRevoluteUnboundedUnaligned;
+    typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 0> JointModelPX;
+    typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
+    typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
+    typedef pinocchio::JointModelPrismaticUnalignedTpl<Scalar, Options> JointModelPrismaticUnaligned;
+    typedef pinocchio::JointModelMimicTpl<Scalar, Options, fndgen_bridge::JointCollectionTpl> JointModelMimic;
+    typedef boost::variant<
+      JointModelRX, JointModelRY, JointModelRZ, JointModelRevoluteUnaligned, JointModelRUBX, JointModelRUBY,
+      JointModelRUBZ, JointModelRevoluteUnboundedUnaligned, JointModelPX, JointModelPY, JointModelPZ,
+      JointModelPrismaticUnaligned, boost::recursive_wrapper<JointModelMimic>>
+      JointModelVariant;
+
+    typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 0> JointDataRX;
+    typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 1> JointDataRY;
+    typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 2> JointDataRZ;
+    typedef pinocchio::JointDataRevoluteUnalignedTpl<Scalar, Options> JointDataRevoluteUnaligned;
+    typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 0> JointDataRUBX;
+    typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 1> JointDataRUBY;
+    typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 2> JointDataRUBZ;
+    typedef pinocchio::JointDataRevoluteUnboundedUnalignedTpl<Scalar, Options>
+      JointDataRevoluteUnboundedUnaligned;
+    typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 0> JointDataPX;
+    typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 1> JointDataPY;
+    typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 2> JointDataPZ;
+    typedef pinocchio::JointDataPrismaticUnalignedTpl<Scalar, Options> JointDataPrismaticUnaligned;
+    typedef pinocchio::JointDataMimicTpl<Scalar, Options, fndgen_bridge::JointCollectionTpl> JointDataMimic;
+    typedef boost::variant<
+      JointDataRX, JointDataRY, JointDataRZ, JointDataRevoluteUnaligned, JointDataRUBX, JointDataRUBY,
+      JointDataRUBZ, JointDataRevoluteUnboundedUnaligned, JointDataPX, JointDataPY, JointDataPZ,
+      JointDataPrismaticUnaligned, boost::recursive_wrapper<JointDataMimic>>
+      JointDataVariant;
+  };
+} // namespace fndgen_bridge
 
 #include <string>
 #include <vector>
@@ -11,8 +64,8 @@
 namespace fndgen_bridge
 {
   typedef casadi::SX SX;
-  typedef pinocchio::ModelTpl<SX> ADModel;
-  typedef pinocchio::DataTpl<SX> ADData;
+  typedef pinocchio::ModelTpl<SX, 0, JointCollectionTpl> ADModel;
+  typedef pinocchio::DataTpl<SX, 0, JointCollectionTpl> ADData;
   typedef Eigen::Matrix<SX, Eigen::Dynamic, 1> ADVector;
   typedef Eigen::Matrix<SX, Eigen::Dynamic, Eigen::Dynamic> ADMatrix;
 

@@ -1,28 +1,177 @@
-// fndgen_bridge MODEL OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]... NARMATURE [VALUE]...
-// Loads the URDF (or an MJCF file: MODEL ending in .xml) with Pinocchio, locks joints (buildReducedModel),
-// sets gravity and the rotor inertia of each remaining joint (model.armature: crba adds it to M's
-// diagonal, aba includes it; NARMATURE 0 keeps the parser's), casts the model to casadi::SX and saves
-// kinematics, crba, coriolis, gravity, energy, aba, aba_scaled, com and jacobians as casadi Function files.
-// The functions take Pinocchio's configuration (nq entries: (cos, sin) for a continuous joint).
-// A locked joint's VALUE is its angle (or prismatic position), also for continuous joints.
+// fndgen_bridge MODEL OUTDIR
+// MODEL is the reduced Pinocchio model as fndgen.model.bridge_build.write_model writes it (joints, bodies,
+// rotor inertia, frames, gravity, and the frames whose kinematics are exported). The model is rebuilt on the bridge's joint
+// collection, cast to casadi::SX, and kinematics, crba, coriolis, gravity, energy, aba, aba_scaled, com and
+// jacobians are saved as casadi Function files. The functions take Pinocchio's configuration (nq entries:
+// (cos, sin) for a continuous joint).
 #include "bridge.hpp"
 
-#include <pinocchio/algorithm/joint-configuration.hpp>
-#include <pinocchio/algorithm/model.hpp>
-#include <pinocchio/parsers/mjcf.hpp>
-#include <pinocchio/parsers/urdf.hpp>
-
-#include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <stdexcept>
 
 namespace
 {
-  int fail(const std::string & message)
+  typedef pinocchio::ModelTpl<double, 0, fndgen_bridge::JointCollectionTpl> Model;
+  typedef Model::JointModel JointModel;
+
+  /// Whitespace-separated words and numbers, and whole lines for names.
+  class Reader
   {
-    std::cerr << "fndgen_bridge: " << message << std::endl;
-    return 1;
+  public:
+    explicit Reader(const std::string & path)
+    : in_(path)
+    {
+      if (!in_)
+        throw std::runtime_error("cannot read " + path);
+    }
+
+    std::string word()
+    {
+      std::string w;
+      if (!(in_ >> w))
+        throw std::runtime_error("the model file ends early");
+      return w;
+    }
+
+    void expect(const std::string & keyword)
+    {
+      const std::string w = word();
+      if (w != keyword)
+        throw std::runtime_error("expected '" + keyword + "' in the model file, found '" + w + "'");
+    }
+
+    double number()
+    {
+      const std::string w = word();
+      char * end = nullptr;
+      const double v = std::strtod(w.c_str(), &end);
+      if (end == w.c_str() || *end != '\0')
+        throw std::runtime_error("not a number in the model file: '" + w + "'");
+      return v;
+    }
+
+    long count()
+    {
+      return static_cast<long>(number());
+    }
+
+    std::string name()
+    {
+      std::string line;
+      std::getline(in_ >> std::ws, line);
+      return line;
+    }
+
+    pinocchio::SE3 placement()
+    {
+      Eigen::Matrix3d R;
+      Eigen::Vector3d p;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          R(i, j) = number();
+      for (int i = 0; i < 3; ++i)
+        p[i] = number();
+      return pinocchio::SE3(R, p);
+    }
+
+  private:
+    std::ifstream in_;
+  };
+
+  JointModel joint_model(const std::string & type, const Eigen::Vector3d & axis)
+  {
+    typedef fndgen_bridge::JointCollectionTpl<double, 0> J;
+    if (type == "JointModelRX")
+      return J::JointModelRX();
+    if (type == "JointModelRY")
+      return J::JointModelRY();
+    if (type == "JointModelRZ")
+      return J::JointModelRZ();
+    if (type == "JointModelRevoluteUnaligned")
+      return J::JointModelRevoluteUnaligned(axis);
+    if (type == "JointModelRUBX")
+      return J::JointModelRUBX();
+    if (type == "JointModelRUBY")
+      return J::JointModelRUBY();
+    if (type == "JointModelRUBZ")
+      return J::JointModelRUBZ();
+    if (type == "JointModelRevoluteUnboundedUnaligned")
+      return J::JointModelRevoluteUnboundedUnaligned(axis);
+    if (type == "JointModelPX")
+      return J::JointModelPX();
+    if (type == "JointModelPY")
+      return J::JointModelPY();
+    if (type == "JointModelPZ")
+      return J::JointModelPZ();
+    if (type == "JointModelPrismaticUnaligned")
+      return J::JointModelPrismaticUnaligned(axis);
+    throw std::runtime_error(
+      "joint type " + type + " is not one of the bridge's revolute, continuous and prismatic joints");
+  }
+
+  /// The model of the file, and the frames to export.
+  Model read_model(const std::string & path, std::vector<std::string> & exported)
+  {
+    Reader in(path);
+    in.expect("fndgen-bridge-model");
+    in.expect("1");
+    Model model;
+    in.expect("gravity");
+    for (int i = 0; i < 3; ++i)
+      model.gravity.linear()[i] = in.number();
+    in.expect("joints");
+    const long njoints = in.count();
+    std::vector<pinocchio::Inertia> inertias;
+    std::vector<double> armature;
+    for (long k = 0; k < njoints; ++k)
+    {
+      in.expect("joint");
+      const std::string type = in.word();
+      const long parent = in.count();
+      Eigen::Vector3d axis;
+      for (int i = 0; i < 3; ++i)
+        axis[i] = in.number();
+      const pinocchio::SE3 placement = in.placement();
+      const double mass = in.number();
+      Eigen::Vector3d lever;
+      for (int i = 0; i < 3; ++i)
+        lever[i] = in.number();
+      Eigen::Matrix<double, 6, 1> rotational;
+      for (int i = 0; i < 6; ++i)
+        rotational[i] = in.number();
+      inertias.emplace_back(mass, lever, pinocchio::Symmetric3(rotational));
+      armature.push_back(in.number());
+      model.addJoint(static_cast<pinocchio::JointIndex>(parent), joint_model(type, axis), placement, in.name());
+    }
+    in.expect("frames");
+    const long nframes = in.count();
+    for (long k = 0; k < nframes; ++k)
+    {
+      in.expect("frame");
+      const long joint = in.count(), parent = in.count(), type = in.count();
+      const pinocchio::SE3 placement = in.placement();
+      model.addFrame(
+        pinocchio::Frame(
+          in.name(), static_cast<pinocchio::JointIndex>(joint), static_cast<pinocchio::FrameIndex>(parent),
+          placement, static_cast<pinocchio::FrameType>(type)),
+        false);
+    }
+    for (long k = 0; k < njoints; ++k)
+    {
+      model.inertias[k + 1] = inertias[k];
+      model.armature[k] = armature[k];
+    }
+    in.expect("exported");
+    const long nexported = in.count();
+    for (long k = 0; k < nexported; ++k)
+    {
+      exported.push_back(in.name());
+      if (!model.existFrame(exported.back()))
+        throw std::runtime_error("unknown frame: " + exported.back());
+    }
+    return model;
   }
 } // namespace
 
@@ -31,82 +180,25 @@ int main(int argc, char ** argv)
   using namespace fndgen_bridge;
   try
   {
-    if (argc < 8)
-      return fail("usage: fndgen_bridge MODEL OUTDIR GX GY GZ NLOCKED [JOINT VALUE]... NFRAMES [FRAME]... "
-                  "NARMATURE [VALUE]...");
-    int a = 1;
-    const std::string path = argv[a++], outdir = argv[a++];
-    pinocchio::Model full;
-    if (path.size() > 4 && path.compare(path.size() - 4, 4, ".xml") == 0)
-      pinocchio::mjcf::buildModel(path, full);
-    else
-      pinocchio::urdf::buildModel(path, full);
-    full.gravity.linear() << std::atof(argv[a]), std::atof(argv[a + 1]), std::atof(argv[a + 2]);
-    a += 3;
-
-    const int nlocked = std::atoi(argv[a++]);
-    std::vector<pinocchio::JointIndex> locked;
-    Eigen::VectorXd q_ref = pinocchio::neutral(full);
-    for (int k = 0; k < nlocked; ++k, a += 2)
-    {
-      if (a + 1 >= argc)
-        return fail("missing locked joint value");
-      const std::string name = argv[a];
-      if (!full.existJointName(name))
-        return fail("unknown joint to lock: " + name);
-      const pinocchio::JointIndex id = full.getJointId(name);
-      const int nq = full.joints[id].nq(), iq = full.joints[id].idx_q();
-      const double value = std::atof(argv[a + 1]);
-      if (full.joints[id].nv() != 1 || nq > 2)
-        return fail("only 1-dof joints can be locked: " + name);
-      locked.push_back(id);
-      if (nq == 1)
-        q_ref[iq] = value;
-      else
-        q_ref.segment<2>(iq) << std::cos(value), std::sin(value);
-    }
-    pinocchio::Model model =
-      locked.empty() ? full : pinocchio::buildReducedModel(full, locked, q_ref);
-
-    if (a >= argc)
-      return fail("missing frame count");
-    const int nframes = std::atoi(argv[a++]);
+    if (argc != 3)
+      throw std::runtime_error("usage: fndgen_bridge MODEL OUTDIR");
+    const std::string outdir = argv[2];
     std::vector<std::string> frames;
-    for (int k = 0; k < nframes; ++k)
-    {
-      if (a >= argc)
-        return fail("missing frame name");
-      frames.push_back(argv[a++]);
-      if (!model.existFrame(frames.back()))
-        return fail("unknown frame: " + frames.back());
-    }
-
-    if (a >= argc)
-      return fail("missing armature count");
-    const int narmature = std::atoi(argv[a++]);
-    if (narmature != 0 && narmature != model.nv)
-      return fail("armature needs one value per joint of the model");
-    for (int k = 0; k < narmature; ++k)
-    {
-      if (a >= argc)
-        return fail("missing armature value");
-      model.armature[k] = std::atof(argv[a++]);
-    }
-
-    const ADModel ad_model = model.cast<SX>();
-    make_kinematics(ad_model, frames).save(outdir + "/kinematics.casadi");
-    make_crba(ad_model).save(outdir + "/crba.casadi");
-    make_coriolis(ad_model).save(outdir + "/coriolis.casadi");
-    make_gravity(ad_model).save(outdir + "/gravity.casadi");
-    make_energy(ad_model).save(outdir + "/energy.casadi");
-    make_aba(ad_model).save(outdir + "/aba.casadi");
-    make_aba_scaled(ad_model).save(outdir + "/aba_scaled.casadi");
-    make_com(ad_model).save(outdir + "/com.casadi");
-    make_jacobians(ad_model, frames).save(outdir + "/jacobians.casadi");
+    const ADModel model = read_model(argv[1], frames).cast<SX>();
+    make_kinematics(model, frames).save(outdir + "/kinematics.casadi");
+    make_crba(model).save(outdir + "/crba.casadi");
+    make_coriolis(model).save(outdir + "/coriolis.casadi");
+    make_gravity(model).save(outdir + "/gravity.casadi");
+    make_energy(model).save(outdir + "/energy.casadi");
+    make_aba(model).save(outdir + "/aba.casadi");
+    make_aba_scaled(model).save(outdir + "/aba_scaled.casadi");
+    make_com(model).save(outdir + "/com.casadi");
+    make_jacobians(model, frames).save(outdir + "/jacobians.casadi");
   }
   catch (const std::exception & e)
   {
-    return fail(e.what());
+    std::cerr << "fndgen_bridge: " << e.what() << std::endl;
+    return 1;
   }
   return 0;
 }
