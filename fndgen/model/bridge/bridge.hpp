@@ -5,6 +5,29 @@
 #include <pinocchio/autodiff/casadi.hpp>
 #include <pinocchio/multibody.hpp>
 
+/// Pinocchio's joint model (KIND Model) or joint data (KIND Data) types of the bridge's joint collection.
+#define FNDGEN_BRIDGE_JOINTS(KIND)                                                                                 \
+  typedef pinocchio::Joint##KIND##RevoluteTpl<Scalar, Options, 0> Joint##KIND##RX;                                 \
+  typedef pinocchio::Joint##KIND##RevoluteTpl<Scalar, Options, 1> Joint##KIND##RY;                                 \
+  typedef pinocchio::Joint##KIND##RevoluteTpl<Scalar, Options, 2> Joint##KIND##RZ;                                 \
+  typedef pinocchio::Joint##KIND##RevoluteUnalignedTpl<Scalar, Options> Joint##KIND##RevoluteUnaligned;            \
+  typedef pinocchio::Joint##KIND##RevoluteUnboundedTpl<Scalar, Options, 0> Joint##KIND##RUBX;                      \
+  typedef pinocchio::Joint##KIND##RevoluteUnboundedTpl<Scalar, Options, 1> Joint##KIND##RUBY;                      \
+  typedef pinocchio::Joint##KIND##RevoluteUnboundedTpl<Scalar, Options, 2> Joint##KIND##RUBZ;                      \
+  typedef pinocchio::Joint##KIND##RevoluteUnboundedUnalignedTpl<Scalar, Options>                                   \
+    Joint##KIND##RevoluteUnboundedUnaligned;                                                                       \
+  typedef pinocchio::Joint##KIND##PrismaticTpl<Scalar, Options, 0> Joint##KIND##PX;                                \
+  typedef pinocchio::Joint##KIND##PrismaticTpl<Scalar, Options, 1> Joint##KIND##PY;                                \
+  typedef pinocchio::Joint##KIND##PrismaticTpl<Scalar, Options, 2> Joint##KIND##PZ;                                \
+  typedef pinocchio::Joint##KIND##PrismaticUnalignedTpl<Scalar, Options> Joint##KIND##PrismaticUnaligned;          \
+  typedef pinocchio::Joint##KIND##MimicTpl<Scalar, Options, fndgen_bridge::JointCollectionTpl> Joint##KIND##Mimic; \
+  typedef boost::variant<                                                                                          \
+    Joint##KIND##RX, Joint##KIND##RY, Joint##KIND##RZ, Joint##KIND##RevoluteUnaligned, Joint##KIND##RUBX,          \
+    Joint##KIND##RUBY, Joint##KIND##RUBZ, Joint##KIND##RevoluteUnboundedUnaligned, Joint##KIND##PX,                \
+    Joint##KIND##PY, Joint##KIND##PZ, Joint##KIND##PrismaticUnaligned,                                             \
+    boost::recursive_wrapper<Joint##KIND##Mimic>>                                                                  \
+    Joint##KIND##Variant;
+
 namespace fndgen_bridge
 {
   /// The joints of a fixed-base arm (revolute, continuous and prismatic, on a coordinate axis or not) and the
@@ -15,46 +38,8 @@ namespace fndgen_bridge
   {
     typedef _Scalar Scalar;
     static constexpr int Options = _Options;
-
-    typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 0> JointModelRX;
-    typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 1> JointModelRY;
-    typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 2> JointModelRZ;
-    typedef pinocchio::JointModelRevoluteUnalignedTpl<Scalar, Options> JointModelRevoluteUnaligned;
-    typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 0> JointModelRUBX;
-    typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 1> JointModelRUBY;
-    typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 2> JointModelRUBZ;
-    typedef pinocchio::JointModelRevoluteUnboundedUnalignedTpl<Scalar, Options>
-      JointModelRevoluteUnboundedUnaligned;
-    typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 0> JointModelPX;
-    typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
-    typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
-    typedef pinocchio::JointModelPrismaticUnalignedTpl<Scalar, Options> JointModelPrismaticUnaligned;
-    typedef pinocchio::JointModelMimicTpl<Scalar, Options, fndgen_bridge::JointCollectionTpl> JointModelMimic;
-    typedef boost::variant<
-      JointModelRX, JointModelRY, JointModelRZ, JointModelRevoluteUnaligned, JointModelRUBX, JointModelRUBY,
-      JointModelRUBZ, JointModelRevoluteUnboundedUnaligned, JointModelPX, JointModelPY, JointModelPZ,
-      JointModelPrismaticUnaligned, boost::recursive_wrapper<JointModelMimic>>
-      JointModelVariant;
-
-    typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 0> JointDataRX;
-    typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 1> JointDataRY;
-    typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 2> JointDataRZ;
-    typedef pinocchio::JointDataRevoluteUnalignedTpl<Scalar, Options> JointDataRevoluteUnaligned;
-    typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 0> JointDataRUBX;
-    typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 1> JointDataRUBY;
-    typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 2> JointDataRUBZ;
-    typedef pinocchio::JointDataRevoluteUnboundedUnalignedTpl<Scalar, Options>
-      JointDataRevoluteUnboundedUnaligned;
-    typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 0> JointDataPX;
-    typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 1> JointDataPY;
-    typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 2> JointDataPZ;
-    typedef pinocchio::JointDataPrismaticUnalignedTpl<Scalar, Options> JointDataPrismaticUnaligned;
-    typedef pinocchio::JointDataMimicTpl<Scalar, Options, fndgen_bridge::JointCollectionTpl> JointDataMimic;
-    typedef boost::variant<
-      JointDataRX, JointDataRY, JointDataRZ, JointDataRevoluteUnaligned, JointDataRUBX, JointDataRUBY,
-      JointDataRUBZ, JointDataRevoluteUnboundedUnaligned, JointDataPX, JointDataPY, JointDataPZ,
-      JointDataPrismaticUnaligned, boost::recursive_wrapper<JointDataMimic>>
-      JointDataVariant;
+    FNDGEN_BRIDGE_JOINTS(Model)
+    FNDGEN_BRIDGE_JOINTS(Data)
   };
 } // namespace fndgen_bridge
 

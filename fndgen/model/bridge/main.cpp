@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <stdexcept>
 
 namespace
@@ -83,32 +84,27 @@ namespace
   JointModel joint_model(const std::string & type, const Eigen::Vector3d & axis)
   {
     typedef fndgen_bridge::JointCollectionTpl<double, 0> J;
-    if (type == "JointModelRX")
-      return J::JointModelRX();
-    if (type == "JointModelRY")
-      return J::JointModelRY();
-    if (type == "JointModelRZ")
-      return J::JointModelRZ();
     if (type == "JointModelRevoluteUnaligned")
       return J::JointModelRevoluteUnaligned(axis);
-    if (type == "JointModelRUBX")
-      return J::JointModelRUBX();
-    if (type == "JointModelRUBY")
-      return J::JointModelRUBY();
-    if (type == "JointModelRUBZ")
-      return J::JointModelRUBZ();
     if (type == "JointModelRevoluteUnboundedUnaligned")
       return J::JointModelRevoluteUnboundedUnaligned(axis);
-    if (type == "JointModelPX")
-      return J::JointModelPX();
-    if (type == "JointModelPY")
-      return J::JointModelPY();
-    if (type == "JointModelPZ")
-      return J::JointModelPZ();
     if (type == "JointModelPrismaticUnaligned")
       return J::JointModelPrismaticUnaligned(axis);
-    throw std::runtime_error(
-      "joint type " + type + " is not one of the bridge's revolute, continuous and prismatic joints");
+    const std::map<std::string, JointModel> aligned = {
+      {"JointModelRX", J::JointModelRX()},
+      {"JointModelRY", J::JointModelRY()},
+      {"JointModelRZ", J::JointModelRZ()},
+      {"JointModelRUBX", J::JointModelRUBX()},
+      {"JointModelRUBY", J::JointModelRUBY()},
+      {"JointModelRUBZ", J::JointModelRUBZ()},
+      {"JointModelPX", J::JointModelPX()},
+      {"JointModelPY", J::JointModelPY()},
+      {"JointModelPZ", J::JointModelPZ()}};
+    const auto found = aligned.find(type);
+    if (found == aligned.end())
+      throw std::runtime_error(
+        "joint type " + type + " is not one of the bridge's revolute, continuous and prismatic joints");
+    return found->second;
   }
 
   /// The model of the file, and the frames to export.
