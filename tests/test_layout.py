@@ -101,3 +101,22 @@ def test_no_import_cycles():
         if node not in state:
             visit(node, [node])
     assert not cycles, "import cycles:\n" + "\n".join(cycles)
+
+
+#: Size limits of the package's own Python (templates and vendored code are not Python modules here).
+MODULE_LINES, FUNCTION_LINES = 450, 80
+
+
+def test_modules_and_functions_stay_readable():
+    long = []
+    for path in _sources():
+        text = path.read_text()
+        where = path.relative_to(ROOT)
+        if text.count("\n") > MODULE_LINES:
+            long.append(f"{where}: {text.count(chr(10))} lines (limit {MODULE_LINES})")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                size = node.end_lineno - node.lineno + 1
+                if size > FUNCTION_LINES:
+                    long.append(f"{where}:{node.lineno} {node.name}: {size} lines (limit {FUNCTION_LINES})")
+    assert not long, "split these:\n" + "\n".join(long)

@@ -12,36 +12,9 @@ from fndgen.laws.task_space import TaskSpaceDynamics
 __all__ = ["EntryPoint", "LawInputs", "Port", "TaskSpaceDynamics", "entry_points"]
 
 
-def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
-    q = Port("q", ts.q, "joint positions [rad | m]")
-    dq = Port("dq", ts.dq, "joint velocities [rad/s | m/s]")
-    refs = [Port("x_d", u.x_d, "desired task coordinates (8)"),
-            Port("dx_d", u.dx_d, "desired task velocities"),
-            Port("ddx_d", u.ddx_d, "desired task accelerations")]
-    ext = [Port("F_ext", u.F_ext, "external task-space forces (12)"),
-           Port("tau_ext", u.tau_ext, "external joint torques (1)"),
-           Port("alpha", u.alpha, "1: feed back external forces, 0: do not (25)")]
-    gains = [Port("K", u.K, "stiffness (26), n x n, only diagonal blocks read"),
-             Port("D", u.D, "damping (27), n x n, only diagonal blocks read")]
-    n = ts.spec.dof
-    tau = ca.SX.sym("tau", n)
-    Omega_d_ref = Port("Omega_d_ref", ca.SX.sym("Omega_d_ref", n, n),
-                       "frozen desired inertia Omega_d(q_ref) of inverse dynamics #2, only diagonal blocks read")
-    law_inputs = [q, dq, *refs, *ext, *gains]
-    factors = Port("factors", ca.SX.sym("factors", 3 * n),
-                   "per body (joint order): mass, centre-of-mass and I_com factors (3 n)")
-    robust = ts.spec.singularity is not None
-    guard = (Port("sigma_est", singularity.sigma_estimate(ts), "1/||J^-1||_F (0 where not finite): the robust laws "
-                  "are defined at every J") if robust else
-             Port("sigma_est", ts.sigma_estimate(), "1/||J^-1||_F, a lower bound of sigma_min(J)"))
-
-    def law(tau: ca.SX, external: bool = True) -> ca.SX:
-        """The law's τ, faded into the Jacobian-transpose impedance near singular J in a robust build."""
-        return singularity.robust(ts, u, tau, external) if robust else tau
-
-    free_inputs = [q, dq, *refs, *gains]
-    h = nullspace.hierarchical_dynamics(ts)
-    entries = [
+def _model_entries(ts: TaskSpaceDynamics, q: Port, dq: Port) -> list[EntryPoint]:
+    """The model's own quantities: (1), the task kinematics (2)-(4) and the task-space matrices."""
+    return [
         EntryPoint("dynamics", [q, dq], [Port("M", ts.M, "inertia matrix (1)"),
                                          Port("C", ts.C, "Coriolis matrix, dM/dt = C + C^T"),
                                          Port("g", ts.g, "gravity torques")],
@@ -59,6 +32,54 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
                                          Port("mu_d", ts.mu_d, "block diagonal of mu (23)"),
                                          Port("mu_hat", ts.mu_hat(), "Omega_d (J M^-1 C - Jdot) J^-1 (21)")],
                    "Task-space Coriolis/centrifugal matrices (17), (21), (23)."),
+    ]
+
+
+def _simulation_entries(ts: TaskSpaceDynamics, q: Port, dq: Port) -> list[EntryPoint]:
+    """Forward dynamics (1) for the plants, also with scaled bodies (model error)."""
+    n = ts.spec.dof
+    tau = ca.SX.sym("tau", n)
+    factors = Port("factors", ca.SX.sym("factors", 3 * n),
+                   "per body (joint order): mass, centre-of-mass and I_com factors (3 n)")
+    return [
+        EntryPoint("forward_dynamics", [q, dq, Port("tau", tau, "joint torques")],
+                   [Port("ddq", ts.dyn.forward_dynamics(ts.q, ts.dq, tau), "joint accelerations")],
+                   "Forward dynamics (1) from Pinocchio's aba (for simulation)."),
+        EntryPoint("forward_dynamics_scaled", [q, dq, Port("tau", tau, "joint torques"), factors],
+                   [Port("ddq", ts.dyn.forward_dynamics_scaled(ts.q, ts.dq, tau, factors.expr),
+                         "joint accelerations")],
+                   "Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass "
+                   "and inertia about it scaled (for simulation)."),
+    ]
+
+
+def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
+    q = Port("q", ts.q, "joint positions [rad | m]")
+    dq = Port("dq", ts.dq, "joint velocities [rad/s | m/s]")
+    refs = [Port("x_d", u.x_d, "desired task coordinates (8)"),
+            Port("dx_d", u.dx_d, "desired task velocities"),
+            Port("ddx_d", u.ddx_d, "desired task accelerations")]
+    ext = [Port("F_ext", u.F_ext, "external task-space forces (12)"),
+           Port("tau_ext", u.tau_ext, "external joint torques (1)"),
+           Port("alpha", u.alpha, "1: feed back external forces, 0: do not (25)")]
+    gains = [Port("K", u.K, "stiffness (26), n x n, only diagonal blocks read"),
+             Port("D", u.D, "damping (27), n x n, only diagonal blocks read")]
+    n = ts.spec.dof
+    Omega_d_ref = Port("Omega_d_ref", ca.SX.sym("Omega_d_ref", n, n),
+                       "frozen desired inertia Omega_d(q_ref) of inverse dynamics #2, only diagonal blocks read")
+    law_inputs = [q, dq, *refs, *ext, *gains]
+    robust = ts.spec.singularity is not None
+    guard = (Port("sigma_est", singularity.sigma_estimate(ts), "1/||J^-1||_F (0 where not finite): the robust laws "
+                  "are defined at every J") if robust else
+             Port("sigma_est", ts.sigma_estimate(), "1/||J^-1||_F, a lower bound of sigma_min(J)"))
+
+    def law(tau: ca.SX, external: bool = True) -> ca.SX:
+        """The law's τ, faded into the Jacobian-transpose impedance near singular J in a robust build."""
+        return singularity.robust(ts, u, tau, external) if robust else tau
+
+    free_inputs = [q, dq, *refs, *gains]
+    h = nullspace.hierarchical_dynamics(ts)
+    entries = _model_entries(ts, q, dq) + [
         EntryPoint("fnd", law_inputs, [Port("tau", law(fnd.torque(ts, u)), "joint torques (25)")],
                    "Full natural decoupling control law (25).", guard=guard),
         EntryPoint("scaling_fnd", [q], [Port("S", fnd.scaling(ts), "J^T Omega Omega_d^-1")],
@@ -84,13 +105,5 @@ def entry_points(ts: TaskSpaceDynamics, u: LawInputs) -> list[EntryPoint]:
         EntryPoint("storage", [q, dq, refs[0], refs[1], gains[0]],
                    [Port("V", fnd.storage(ts, u), "per-task summands of the storage function (30)")],
                    "Storage function (30), one summand per task."),
-        EntryPoint("forward_dynamics", [q, dq, Port("tau", tau, "joint torques")],
-                   [Port("ddq", ts.dyn.forward_dynamics(ts.q, ts.dq, tau), "joint accelerations")],
-                   "Forward dynamics (1) from Pinocchio's aba (for simulation)."),
-        EntryPoint("forward_dynamics_scaled", [q, dq, Port("tau", tau, "joint torques"), factors],
-                   [Port("ddq", ts.dyn.forward_dynamics_scaled(ts.q, ts.dq, tau, factors.expr),
-                         "joint accelerations")],
-                   "Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass "
-                   "and inertia about it scaled (for simulation)."),
     ]
-    return entries + qp.entry_points(ts, u, law_inputs)
+    return entries + _simulation_entries(ts, q, dq) + qp.entry_points(ts, u, law_inputs)

@@ -81,3 +81,50 @@ class Phases:
         rows = [f"| {cell(n)} | {((e or time.monotonic()) - b):.0f} |" for n, b, e in self.parts]
         return "\n".join(["## Run time", "", f"Wall time of each part of this run ({self.total():.0f} s in all; "
                           "shared machine, so a rough guide):", "", "| part | s |", "|---|---:|", *rows, ""])
+
+
+# ============================================================================ the figures of a simulation report
+def force_unit(joint: dict) -> str:
+    """N for a prismatic joint (a manifest joint entry), N m otherwise."""
+    return "N" if joint.get("unit") == "m" or joint.get("type") == "prismatic" else "Nm"
+
+
+def plot_storage(results: dict, png, title: str = "") -> None:
+    """Per-task storage V_i of (30): one subplot per task, one line per controller (Figs. 6, 9)."""
+    tasks = ordered(results)[0].task_names
+    stacked(results, png, lambda r, i: r.V[:, i], [f"V_{name} [J]" for name in tasks],
+             title or "Storage functions per task (30)", 1.8)
+
+
+def plot_errors(results: dict, png, units=None, title: str = "") -> None:
+    """Task errors x~ = x - x_d per coordinate, one line per controller (Fig. 7)."""
+    coords = ordered(results)[0].coord_names
+    units = units or [""] * len(coords)
+    stacked(results, png, lambda r, i: r.e[:, i],
+             [f"{name} error [{u}]" if u else f"{name} error" for name, u in zip(coords, units)],
+             title or "Task-space errors", 1.6)
+
+
+def plot_scaling_time(results: dict, png, title: str = "") -> None:
+    """max |element| of the n x n feedback scaling matrix over time (Figs. 8, 10)."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for r in ordered(results):
+        ax.plot(r.t, r.S_max, label=r.label)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("max |S_jk|")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title or "Feedback scaling matrix, max |element|", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def plot_torques(results: dict, png, joints=None, title: str = "") -> None:
+    """Commanded joint forces/torques, one subplot per joint."""
+    names = ordered(results)[0].joint_names
+    joints = joints or [{} for _ in names]
+    stacked(results, png, lambda r, j: r.tau[:, j],
+             [f"τ_{name} [{force_unit(joint)}]" for name, joint in zip(names, joints)],
+             title or "Commanded joint forces and torques", 1.6)

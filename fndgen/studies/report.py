@@ -19,7 +19,8 @@ from fndgen.sim import loop as sim
 from fndgen.controllers import LABELS, TABLE_I as ORDER
 from fndgen.errors import require_files
 from fndgen.studies.metrics import settling_times
-from fndgen.studies.presentation import Phases, cell, ordered, pyplot, short, stacked
+from fndgen.studies.presentation import (Phases, cell, force_unit, ordered, plot_errors, plot_scaling_time,
+                                          plot_storage, plot_torques, short)
 from fndgen.studies.analysis import check_samples, plot_scaling, scaling_sweep
 from fndgen.pipeline.assemble import build
 from fndgen.codegen.templating import Templates
@@ -31,52 +32,6 @@ from fndgen.studies.analysis import CONTROLLERS
 _TEMPLATES = Templates(Path(__file__).parent / "templates")
 
 
-def _force_unit(joint: dict) -> str:
-    return "N" if joint.get("unit") == "m" or joint.get("type") == "prismatic" else "Nm"
-
-
-# ============================================================================ figures
-def plot_storage(results: dict, png, title: str = "") -> None:
-    """Per-task storage V_i of (30): one subplot per task, one line per controller (Figs. 6, 9)."""
-    tasks = ordered(results)[0].task_names
-    stacked(results, png, lambda r, i: r.V[:, i], [f"V_{name} [J]" for name in tasks],
-             title or "Storage functions per task (30)", 1.8)
-
-
-def plot_errors(results: dict, png, units=None, title: str = "") -> None:
-    """Task errors x~ = x - x_d per coordinate, one line per controller (Fig. 7)."""
-    coords = ordered(results)[0].coord_names
-    units = units or [""] * len(coords)
-    stacked(results, png, lambda r, i: r.e[:, i],
-             [f"{name} error [{u}]" if u else f"{name} error" for name, u in zip(coords, units)],
-             title or "Task-space errors", 1.6)
-
-
-def plot_scaling_time(results: dict, png, title: str = "") -> None:
-    """max |element| of the n x n feedback scaling matrix over time (Figs. 8, 10)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    for r in ordered(results):
-        ax.plot(r.t, r.S_max, label=r.label)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("max |S_jk|")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(title or "Feedback scaling matrix, max |element|", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-
-
-def plot_torques(results: dict, png, joints=None, title: str = "") -> None:
-    """Commanded joint forces/torques, one subplot per joint."""
-    names = ordered(results)[0].joint_names
-    joints = joints or [{} for _ in names]
-    stacked(results, png, lambda r, j: r.tau[:, j],
-             [f"τ_{name} [{_force_unit(joint)}]" for name, joint in zip(names, joints)],
-             title or "Commanded joint forces and torques", 1.6)
-
-
 # ============================================================================ tables
 def _fmt(v: float, digits: int = 1) -> str:
     return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}f}"
@@ -84,7 +39,7 @@ def _fmt(v: float, digits: int = 1) -> str:
 
 def torque_table(results: dict, joints: list[dict]) -> str:
     """Table III layout: one row per controller, max |τ_j| per joint."""
-    head = [f"J{j + 1} [{_force_unit(jt)}]" for j, jt in enumerate(joints)]
+    head = [f"J{j + 1} [{force_unit(jt)}]" for j, jt in enumerate(joints)]
     lines = ["| Controller | " + " | ".join(head) + " | note |", "|---|" + "---:|" * len(head) + "---|"]
     for r in ordered(results):
         lines.append(f"| {r.label} | " + " | ".join(_fmt(v) for v in r.max_abs_tau()) + f" | {cell(r.stop_note)} |")
