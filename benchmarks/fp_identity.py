@@ -5,7 +5,7 @@ Runs examples/closed_loop.c of the folder (the step response of tests/test_realt
 built in several ways and compares each trajectory with the x86-64 build `gcc -std=c99 -O2 -ffp-contract=off`:
 AArch64 with -ffp-contract=off and =fast (run under qemu-aarch64), x86-64 with glibc's FMA variants of the
 libm functions switched off (GLIBC_TUNABLES), and AArch64 through the generated CMakeLists.txt and
-docs/toolchains/aarch64-linux-gnu.cmake (Release, with -DCMAKE_C_FLAGS=-ffp-contract=off). Needs gcc,
+docs/toolchains/aarch64-linux-gnu.cmake (Release, with its default and with -D<ROBOT>_FP_CONTRACT=off). Needs gcc,
 aarch64-linux-gnu-gcc, qemu-aarch64 and cmake.
 """
 
@@ -24,7 +24,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 QEMU = ["qemu-aarch64", "-L", "/usr/aarch64-linux-gnu"]
-FUSED = ("fmadd", "fmsub", "fnmadd", "fnmsub")
+FUSED = ("fmadd", "fmsub", "fnmadd", "fnmsub", "fmla", "fmls")
 #: The step response of tests/test_realtime.py (paper's Sim #2) on planar6.
 X_ERR0 = [-0.17, -0.24, np.deg2rad(34), np.deg2rad(-12), -0.28, np.deg2rad(-25)]
 K, D = np.diag([150.0, 150, 40, 80, 100, 25]), np.diag([30.0, 30, 4, 8, 10, 2.5])
@@ -88,14 +88,17 @@ def main(argv=None):
         env = {**os.environ, "GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
         variants["x86-64 reference binary, glibc libm without its FMA variants"] = (
             trajectory([x86], scenario, tmp / "x86" / "nofma", env), None)
-        print("building aarch64 with CMake (Release, -DCMAKE_C_FLAGS=-ffp-contract=off)", file=sys.stderr)
-        b = tmp / "cmake"
-        run(["cmake", "-S", folder, "-B", b, "-DCMAKE_BUILD_TYPE=Release", "-DCMAKE_C_FLAGS=-ffp-contract=off",
-             f"-DCMAKE_TOOLCHAIN_FILE={ROOT / 'docs' / 'toolchains' / 'aarch64-linux-gnu.cmake'}"])
-        run(["cmake", "--build", b, f"-j{args.jobs}"])
-        exe = next(b.glob("*_closed_loop"))
-        variants["aarch64 generated CMakeLists.txt, Release, `-DCMAKE_C_FLAGS=-ffp-contract=off`"] = (
-            trajectory([*QEMU, exe], scenario, b / "t"), fused(exe))
+        robot = json.loads((folder / "manifest.json").read_text())["name"].upper()
+        for option in ("", f"-D{robot}_FP_CONTRACT=off"):
+            print(f"building aarch64 with CMake (Release {option})", file=sys.stderr)
+            b = tmp / f"cmake{len(option)}"
+            run(["cmake", "-S", folder, "-B", b, "-DCMAKE_BUILD_TYPE=Release", *([option] if option else []),
+                 f"-DCMAKE_TOOLCHAIN_FILE={ROOT / 'docs' / 'toolchains' / 'aarch64-linux-gnu.cmake'}"])
+            run(["cmake", "--build", b, f"-j{args.jobs}"])
+            exe = next(b.glob("*_closed_loop"))
+            label = f"`{option}`" if option else "its default"
+            variants[f"aarch64 generated CMakeLists.txt, Release, {label}"] = (
+                trajectory([*QEMU, exe], scenario, b / "t"), fused(exe))
     print(f"reference: x86-64 `gcc -std=c99 -O2 -ffp-contract=off`, {folder.name} closed loop, {ref.size} values\n")
     print("| build | bit-identical | values that differ | max rel diff | AArch64 fused multiply-adds |")
     print("|---|---|---:|---:|---:|")

@@ -31,11 +31,14 @@ from fndgen.laws.observer import ObserverKernels
 from fndgen.model.spec import RobotSpec
 from fndgen.model.tasks_file import joint_unit
 
-#: Flags of the CMake target (gcc/clang): FMA contraction where the CPU has it, no errno from libm,
-#: no trap assumptions. NaN/Inf still propagate, which the status checks rely on (no -ffast-math).
+#: The CMake target's default -ffp-contract: FMA contraction where the CPU has it. Its cache variable
+#: <ROBOT>_FP_CONTRACT takes `off` for the same bits on every target (docs/targets.md).
+FP_CONTRACT = "fast"
+#: Flags of the CMake target (gcc/clang): the contraction, no errno from libm, no trap assumptions.
+#: NaN/Inf still propagate, which the status checks rely on (no -ffast-math).
 #: A frame pointer makes the kernels' many spill slots rbp- instead of rsp-relative (no SIB byte:
 #: about 5 % less code, which these straight-line kernels are bound by; docs/latency.md).
-RT_C_FLAGS = ["-ffp-contract=fast", "-fno-math-errno", "-fno-trapping-math", "-fno-omit-frame-pointer"]
+RT_C_FLAGS = [f"-ffp-contract={FP_CONTRACT}", "-fno-math-errno", "-fno-trapping-math", "-fno-omit-frame-pointer"]
 #: Default singularity threshold on the estimate 1/||J⁻¹||_F ≤ σ_min(J) ≤ √n/||J⁻¹||_F.
 SIGMA_MIN_DEFAULT = 1e-6
 #: The same of a float build: below it float's τ is not even finite near singularities (docs/float.md).
@@ -108,7 +111,7 @@ def context(spec: RobotSpec, entries: list[EntryPoint], kernels: list[ca.Functio
                     for e, f in zip(entries, kernels)],
         "K": K.flatten(order="F").tolist(), "D": D.flatten(order="F").tolist(), "q0": spec.q0.tolist(),
         **observer_emit.context(spec, observer_functions, real),
-        "rt_c_flags": RT_C_FLAGS, "example": EXAMPLE, "sources": sources,
+        "fp_contract": FP_CONTRACT, "rt_c_flags": RT_C_FLAGS[1:], "example": EXAMPLE, "sources": sources,
     }
 
 

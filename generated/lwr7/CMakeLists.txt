@@ -36,8 +36,12 @@ target_include_directories(lwr7 PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/lwr7>)
 option(LWR7_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
+set(LWR7_FP_CONTRACT "fast" CACHE STRING
+  "-ffp-contract of the library: fast (FMA where the CPU has it) or off (the same bits on every target)")
+set_property(CACHE LWR7_FP_CONTRACT PROPERTY STRINGS fast on off)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(lwr7 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer $<$<BOOL:${LWR7_NATIVE}>:-march=native>)
+  target_compile_options(lwr7 PRIVATE -ffp-contract=${LWR7_FP_CONTRACT} -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer
+    $<$<BOOL:${LWR7_NATIVE}>:-march=native>)
 endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)
@@ -52,6 +56,9 @@ endif()
 if(LWR7_BUILD_EXAMPLES)
   add_executable(lwr7_closed_loop ${CMAKE_CURRENT_SOURCE_DIR}/examples/closed_loop.c)
   target_link_libraries(lwr7_closed_loop PRIVATE lwr7)
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(lwr7_closed_loop PRIVATE -ffp-contract=${LWR7_FP_CONTRACT})
+  endif()
 endif()
 
 install(TARGETS lwr7 EXPORT lwr7Targets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

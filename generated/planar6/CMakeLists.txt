@@ -36,8 +36,12 @@ target_include_directories(planar6 PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/planar6>)
 option(PLANAR6_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
+set(PLANAR6_FP_CONTRACT "fast" CACHE STRING
+  "-ffp-contract of the library: fast (FMA where the CPU has it) or off (the same bits on every target)")
+set_property(CACHE PLANAR6_FP_CONTRACT PROPERTY STRINGS fast on off)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(planar6 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer $<$<BOOL:${PLANAR6_NATIVE}>:-march=native>)
+  target_compile_options(planar6 PRIVATE -ffp-contract=${PLANAR6_FP_CONTRACT} -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer
+    $<$<BOOL:${PLANAR6_NATIVE}>:-march=native>)
 endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)
@@ -52,6 +56,9 @@ endif()
 if(PLANAR6_BUILD_EXAMPLES)
   add_executable(planar6_closed_loop ${CMAKE_CURRENT_SOURCE_DIR}/examples/closed_loop.c)
   target_link_libraries(planar6_closed_loop PRIVATE planar6)
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(planar6_closed_loop PRIVATE -ffp-contract=${PLANAR6_FP_CONTRACT})
+  endif()
 endif()
 
 install(TARGETS planar6 EXPORT planar6Targets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

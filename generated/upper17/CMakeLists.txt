@@ -36,8 +36,12 @@ target_include_directories(upper17 PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/upper17>)
 option(UPPER17_NATIVE "Compile for this machine's CPU (-march=native: FMA, AVX)" OFF)
+set(UPPER17_FP_CONTRACT "fast" CACHE STRING
+  "-ffp-contract of the library: fast (FMA where the CPU has it) or off (the same bits on every target)")
+set_property(CACHE UPPER17_FP_CONTRACT PROPERTY STRINGS fast on off)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(upper17 PRIVATE -ffp-contract=fast -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer $<$<BOOL:${UPPER17_NATIVE}>:-march=native>)
+  target_compile_options(upper17 PRIVATE -ffp-contract=${UPPER17_FP_CONTRACT} -fno-math-errno -fno-trapping-math -fno-omit-frame-pointer
+    $<$<BOOL:${UPPER17_NATIVE}>:-march=native>)
 endif()
 find_library(M_LIBRARY m)
 if(M_LIBRARY)
@@ -52,6 +56,9 @@ endif()
 if(UPPER17_BUILD_EXAMPLES)
   add_executable(upper17_closed_loop ${CMAKE_CURRENT_SOURCE_DIR}/examples/closed_loop.c)
   target_link_libraries(upper17_closed_loop PRIVATE upper17)
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(upper17_closed_loop PRIVATE -ffp-contract=${UPPER17_FP_CONTRACT})
+  endif()
 endif()
 
 install(TARGETS upper17 EXPORT upper17Targets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

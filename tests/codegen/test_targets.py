@@ -2,6 +2,7 @@
 program on x86-64) and Cortex-M7 (strict compile, libm only). Skipped when a toolchain is absent."""
 
 import platform
+import re
 import shutil
 
 import numpy as np
@@ -153,6 +154,24 @@ def test_cmake_toolchain_file_builds_lwr7_for_aarch64(tmp_path):
     assert "worst status 0" in out, out
     errors = [float(v) for v in out.split("final task errors:")[1].split("\n")[0].split()]
     assert max(abs(e) for e in errors) < 5e-3, out                   # from 5 cm
+
+
+def test_cmake_fp_contract_switches_the_fused_multiply_adds(daqp_build, tmp_path):
+    """<ROBOT>_FP_CONTRACT: `fast` (the default) contracts into scalar and vector FMAs on AArch64 in a Release
+    build, `off` leaves none in the library and the example, so that Release builds give the x86-64 bits
+    (docs/targets.md)."""
+    need(A64_CC, "aarch64-linux-gnu-objdump", "cmake")
+    robot = manifest(daqp_build)["name"]
+    fused = {}
+    for contract in ("default", "off"):
+        b = tmp_path / contract
+        option = [] if contract == "default" else [f"-D{robot.upper()}_FP_CONTRACT={contract}"]
+        run(["cmake", "-S", daqp_build, "-B", b, "-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN_FILE}",
+             *option])
+        run(["cmake", "--build", b, "-j2"])
+        dump = run(["aarch64-linux-gnu-objdump", "-d", b / f"{robot}_closed_loop"]).stdout
+        fused[contract] = len(re.findall(r"\tf(?:n?madd|n?msub|mla|mls)\t", dump))
+    assert fused["default"] > 0 and fused["off"] == 0, fused
 
 
 def test_cortex_m7_strict_compile_libm_only(daqp_build, tmp_path):
