@@ -120,3 +120,13 @@ def test_modules_and_functions_stay_readable():
                 if size > FUNCTION_LINES:
                     long.append(f"{where}:{node.lineno} {node.name}: {size} lines (limit {FUNCTION_LINES})")
     assert not long, "split these:\n" + "\n".join(long)
+
+
+def test_pyproject_ships_every_package():
+    """pyproject.toml lists the packages by hand because robots/ ships as fndgen.robots (a folder outside the
+    package, which setuptools' find cannot map): the list must name every package folder."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    on_disk = {_module(p) for p in PACKAGE.rglob("__init__.py") if "vendor" not in p.parts}
+    assert listed == on_disk | {"fndgen.robots"}, (sorted(on_disk - listed), sorted(listed - on_disk))
