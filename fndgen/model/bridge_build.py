@@ -60,6 +60,11 @@ def write_model(path: Path, model, gravity, exported: list[str]) -> None:
         lines += [f"frame {f.parentJoint} {f.parentFrame} {int(f.type)} {_numbers(f.placement.rotation)} "
                   f"{_numbers(f.placement.translation)}", f.name]
     lines += [f"exported {len(exported)}", *exported]
+    names = [*list(model.names)[1:], *(f.name for f in model.frames), *exported]
+    broken = next((name for name in names if "\n" in name or "\r" in name or name != name.strip()), None)
+    if broken is not None:
+        raise FndgenError(f"the name {broken!r} has a line break or surrounding spaces; the bridge takes names "
+                          "without them")
     path.write_text("\n".join(lines) + "\n")
 
 

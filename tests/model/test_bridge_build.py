@@ -84,3 +84,11 @@ def test_a_joint_outside_the_collection_is_named(tmp_path):
     model = _chain([("revolute", "1 0 0"), ("floating", "1 0 0")])
     with pytest.raises(FndgenError, match="JointModelFreeFlyer is not one of the bridge's"):
         bridge_build.run(model, np.zeros(3), ["tool"], tmp_path)
+
+
+def test_a_name_the_text_format_cannot_carry_is_refused(tmp_path):
+    model = _chain([("revolute", "1 0 0")])
+    model.names[1] = "j0\nframes 0"
+    with pytest.raises(FndgenError, match="line break"):
+        bridge_build.run(model, np.zeros(3), ["tool"], tmp_path)
+    assert not (tmp_path / "model.txt").exists()
