@@ -47,6 +47,7 @@ def layout(n: int, nt: int):
               ("Q_INIT", n), ("DQ_INIT", n), ("X_ORIGIN", n), ("OFFSET", n), ("SAT_LO", n), ("SAT_HI", n),
               ("VISCOUS", n), ("COULOMB", n), ("DQ_STOP", n), ("TAU_STOP", n), ("NOISE_Q", n), ("NOISE_DQ", n),
               ("K", n * n), ("D", n * n), ("OMEGA_D_REF", n * n), ("TERMS", 4 * MAX_TERMS), ("FACTORS", 3 * n),
+              ("ARMATURE", 1), ("D_ARMATURE", n),
               *hardware_params(n)]
     summary = [("STATE", 1), ("REASON", 1), ("INDEX", 1), ("VALUE", 1), ("BOUND", 1), ("T_END", 1), ("ROWS", 1),
                ("TAU_MAX", n), ("ERR_MAX", nt), ("V_FINAL", nt), ("E_FINAL", n), ("Q_FINAL", n), ("DQ_FINAL", n)]

@@ -28,6 +28,7 @@ from fndgen.runtime.parallel import dask_client, map_chunks, progress_bar, run_c
 from fndgen.sim import plants
 from fndgen.sim.plants import elastic, sensors
 from fndgen.sim.scenario import Scenario, Setup, resolve
+from fndgen.sim.scenario.resolve import plant_armature
 
 
 def _check_modelled(sc: Scenario, controller: str) -> None:
@@ -38,7 +39,6 @@ def _check_modelled(sc: Scenario, controller: str) -> None:
         raise FndgenError(f"{where}: the C closed loop runs the Table I laws ({', '.join(LAWS)}), not {info.name}")
     unsupported = [what for what, present in (
         ("model_error.plant_urdf", sc.model_error is not None and sc.model_error.plant_urdf is not None),
-        ("model_error.armature", sc.model_error is not None and sc.model_error.armature is not None),
         ("disturbance", sc.disturbance is not None and (sc.disturbance.wrenches or sc.disturbance.joint_torques)),
         ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous"),
         (f"plant: {sc.plant}", sc.plant != "pinocchio"),
@@ -109,6 +109,14 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
     for key, value in hardware_row(ctrl, sc, st).items():
         put(key, value)
     me = sc.model_error
+    if me is not None and me.armature is not None:
+        if me.scale > 0:
+            raise FndgenError(f"{where}: the C closed loop takes model_error.armature or model_error.scale, not "
+                              "both (its rotor-inertia correction uses the build's M); use fndgen simulate")
+        delta = plant_armature(ctrl.manifest, me, where) - ctrl.manifest.armature()
+        if np.any(delta != 0):
+            put("ARMATURE", 1.0)
+            put("D_ARMATURE", delta)
     if me is not None and me.scale > 0:
         if "forward_dynamics_scaled" not in ctrl.functions:
             raise FndgenError(f"{where}: model_error.scale needs the build's forward_dynamics_scaled (rebuild "

@@ -5,8 +5,8 @@
   nominal gains, by robustness.sweep in the C batch loop;
 - the joint torque controller's gains on the elastic plant: torque gain K_T x damping ratio ζ_T of the
   clamped-link torque loop (docs/elastic.md: ω_n = √(K_J(1 + K_T)/B_θ), D_T = 2ζ_T(1 + K_T)/ω_n), in the
-  Python loop (`sim.simulate`), since the C loop's plant is the build's own `aba` with its rotor inertia
-  on the links, where the elastic plant has it on the motors (`model_error.armature: 0`).
+  Python loop (`sim.simulate`), since the C loop takes the elastic plant's rotor inertia on the motors
+  (`model_error.armature: 0`) but not together with the scenario's body-scaled model error.
 
 Runs per cell as in fndgen.studies.robustness: run r starts at the scenario's q(0) plus a joint offset drawn
 uniformly in [-spread, spread] from default_rng([seed, r]), then its noise and model-error seeds from the

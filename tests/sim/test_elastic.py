@@ -239,6 +239,8 @@ C_CASES = {
                    "model_error": {"scale": 0.1, "seed": 2}, "emergency_stop": True,
                    "sensors": {"encoder_resolution": 1e-5, "velocity": {"cutoff_hz": 200}},
                    "command": {"low_pass_hz": 100, "rate_limit": 200}},
+    "elastic, link-side rotor inertia": {"elastic": ELASTIC,
+                                         "model_error": {"armature": [0.3, 0.2, 0.1, 0.05, 0.02, 0.01]}},
     "rigid, sensors and command": {"sensors": {"encoder_resolution": 2e-5, "velocity": {"cutoff_hz": 150}},
                                    "command": {"low_pass_hz": 80, "rate_limit": 100},
                                    "actuation": {"torque_loop": {"type": "second_order", "bandwidth_hz": 40}}},

@@ -1,6 +1,6 @@
 """Rotor inertia in the simulation: every plant takes the build's armature (manifest.json), a scenario's
 `model_error.armature` gives the plant another one, and the C batch loop, whose aba has the build's compiled
-in, runs an armature build as `sim.simulate` does and refuses `model_error.armature`."""
+in, runs an armature build and `model_error.armature` as `sim.simulate` does."""
 
 import numpy as np
 import pytest
@@ -104,12 +104,19 @@ def test_c_loop_runs_the_builds_armature(ctrl, tmp_path):
     compare(ctrl, loop, make(tmp_path, model_error={"scale": 0.2, "seed": 5}), "fnd")
 
 
-def test_c_loop_refuses_model_error_armature(ctrl, tmp_path):
-    sc = _scenario(tmp_path, {"armature": 0.1})
+@pytest.mark.parametrize("armature", [0.1, {"j2": 0.0, "j5": 0.3}])
+def test_c_loop_runs_model_error_armature(ctrl, tmp_path, armature):
+    """model_error.armature in the C loop ((M + diag(dA)) ddq' = M ddq on the build's aba): the trajectories of
+    sim.simulate's Pinocchio plant with that armature, to 1e-9."""
+    compare(ctrl, cl.ClosedLoop(ctrl), make(tmp_path, model_error={"armature": armature}), "fnd")
+
+
+def test_c_loop_refuses_model_error_armature_with_scale(ctrl, tmp_path):
+    sc = _scenario(tmp_path, {"armature": 0.1, "scale": 0.1, "seed": 1})
     with pytest.raises(FndgenError) as e:
         cl.encode(ctrl, sc, "fnd")
-    assert str(e.value) == (f"{sc.where}: the C closed loop does not model model_error.armature (its plant is the "
-                            "build's own aba); remove it or use fndgen simulate")
+    assert str(e.value) == (f"{sc.where}: the C closed loop takes model_error.armature or model_error.scale, not "
+                            "both (its rotor-inertia correction uses the build's M); use fndgen simulate")
 
 
 def test_reference_takes_the_armature(tmp_path):
