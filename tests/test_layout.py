@@ -112,8 +112,9 @@ def test_modules_and_functions_stay_readable():
     for path in _sources():
         text = path.read_text()
         where = path.relative_to(ROOT)
-        if text.count("\n") > MODULE_LINES:
-            long.append(f"{where}: {text.count(chr(10))} lines (limit {MODULE_LINES})")
+        lines = text.count("\n")
+        if lines > MODULE_LINES:
+            long.append(f"{where}: {lines} lines (limit {MODULE_LINES})")
         for node in ast.walk(ast.parse(text)):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 size = node.end_lineno - node.lineno + 1

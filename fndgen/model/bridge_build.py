@@ -32,12 +32,11 @@ def _numbers(values) -> str:
     return " ".join(repr(float(v)) for v in np.asarray(values, float).ravel())
 
 
-def _axis(model, jm) -> np.ndarray:
-    """The joint's axis, as stored: the angular (revolute) or linear (prismatic) part of its motion subspace."""
-    import pinocchio as pin
-
+def _axis(jm, q) -> np.ndarray:
+    """The joint's axis, as stored: the angular (revolute) or linear (prismatic) part of its motion subspace
+    (at any configuration q of the model)."""
     data = jm.createData()
-    jm.calc(data, pin.neutral(model))
+    jm.calc(data, q)
     S = np.asarray(data.S, float).reshape(6, -1)[:, 0]
     return S[:3] if jm.shortname().startswith("JointModelP") else S[3:]
 
@@ -47,11 +46,14 @@ def write_model(path: Path, model, gravity, exported: list[str]) -> None:
     shortest exact decimal form so that the bridge rebuilds the same model. Per joint: its type, parent, axis,
     placement (R row by row, p), mass, centre of mass, rotational inertia (xx xy yy xz yz zz) and armature;
     per frame: joint, parent frame, type and placement; names on their own lines."""
+    import pinocchio as pin
+
+    q = pin.neutral(model)
     lines = ["fndgen-bridge-model 1", f"gravity {_numbers(gravity)}", f"joints {model.njoints - 1}"]
     for jid in range(1, model.njoints):
         jm, body, X = model.joints[jid], model.inertias[jid], model.jointPlacements[jid]
         I = body.inertia
-        lines += [f"joint {jm.shortname()} {model.parents[jid]} {_numbers(_axis(model, jm))} {_numbers(X.rotation)} "
+        lines += [f"joint {jm.shortname()} {model.parents[jid]} {_numbers(_axis(jm, q))} {_numbers(X.rotation)} "
                   f"{_numbers(X.translation)} {_numbers([body.mass])} {_numbers(body.lever)} "
                   f"{_numbers([I[0, 0], I[1, 0], I[1, 1], I[2, 0], I[2, 1], I[2, 2]])} "
                   f"{_numbers([model.armature[jm.idx_v]])}", model.names[jid]]

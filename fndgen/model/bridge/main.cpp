@@ -119,8 +119,6 @@ namespace
       model.gravity.linear()[i] = in.number();
     in.expect("joints");
     const long njoints = in.count();
-    std::vector<pinocchio::Inertia> inertias;
-    std::vector<double> armature;
     for (long k = 0; k < njoints; ++k)
     {
       in.expect("joint");
@@ -137,9 +135,11 @@ namespace
       Eigen::Matrix<double, 6, 1> rotational;
       for (int i = 0; i < 6; ++i)
         rotational[i] = in.number();
-      inertias.emplace_back(mass, lever, pinocchio::Symmetric3(rotational));
-      armature.push_back(in.number());
-      model.addJoint(static_cast<pinocchio::JointIndex>(parent), joint_model(type, axis), placement, in.name());
+      const double armature = in.number();
+      const pinocchio::JointIndex id =
+        model.addJoint(static_cast<pinocchio::JointIndex>(parent), joint_model(type, axis), placement, in.name());
+      model.inertias[id] = pinocchio::Inertia(mass, lever, pinocchio::Symmetric3(rotational));
+      model.armature[model.joints[id].idx_v()] = armature;
     }
     in.expect("frames");
     const long nframes = in.count();
@@ -153,11 +153,6 @@ namespace
           in.name(), static_cast<pinocchio::JointIndex>(joint), static_cast<pinocchio::FrameIndex>(parent),
           placement, static_cast<pinocchio::FrameType>(type)),
         false);
-    }
-    for (long k = 0; k < njoints; ++k)
-    {
-      model.inertias[k + 1] = inertias[k];
-      model.armature[k] = armature[k];
     }
     in.expect("exported");
     const long nexported = in.count();
