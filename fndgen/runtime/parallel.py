@@ -4,6 +4,7 @@ they start) or a Dask cluster, with progress and results as each chunk finishes.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -81,17 +82,33 @@ def map_chunks(build, jobs: list, workers: int | None = None, scheduler=None, pr
         return out
     import multiprocessing
 
-    pool = multiprocessing.get_context("fork").Pool(min(workers, len(jobs)))
+    pool = multiprocessing.get_context("fork").Pool(min(workers, len(jobs)), initializer=_ignore_sigint)
     try:
         for i, res in pool.imap_unordered(_indexed_chunk, [(i, build, p, s) for i, (p, s) in enumerate(jobs)]):
             done(i, res)
     except BaseException:
-        pool.terminate()         # Ctrl-C or a failed job: stop the workers now, not after their queue
-        pool.join()
+        _stop(pool)              # Ctrl-C or a failed job: stop the workers now, not after their queue
         raise
     pool.close()
     pool.join()
     return out
+
+
+def _ignore_sigint():
+    """Workers leave Ctrl-C to the parent (a terminal sends it to the whole group): it stops them in one place."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop(pool):
+    """Terminate the pool; if its own clean-up fails half-way, kill the workers it still has."""
+    try:
+        pool.terminate()
+        pool.join()
+    except Exception:
+        for proc in getattr(pool, "_pool", []):
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
 
 
 def _indexed_chunk(job):
