@@ -16,7 +16,7 @@ from fndgen.sim import batch as closed_loop
 from fndgen.sim import loop as sim
 from fndgen.sim import scenario
 from fndgen.sim.plants import mujoco as mujoco_plant
-from fndgen.studies import analysis, render, report, robustness
+from fndgen.studies import analysis, plant_maps, render, report, robustness
 
 
 class _Parser(argparse.ArgumentParser):
@@ -152,10 +152,20 @@ def _simulate(args) -> int:
 
 def _robustness(args) -> int:
     _outputs(args)
-    bandwidths = robustness.log_range(args.bandwidth, "--bandwidth")
-    scales = robustness.log_range(args.gain_scale, "--gain-scale")
     names = robustness.controller_list(args.controllers)
     sc = scenario.Scenario.load(args.scenario)
+    axes = {"elastic": (("--torque-gain", args.torque_gain), ("--damping-ratio", args.damping_ratio)),
+            "rigid": (("--bandwidth", args.bandwidth), ("--gain-scale", args.gain_scale), ("--delay", args.delay),
+                      ("--model-error", args.model_error))}
+    plant = "elastic" if sc.elastic is not None else "rigid"
+    other = [flag for flag, value in axes["rigid" if plant == "elastic" else "elastic"] if value is not None]
+    if other:
+        raise FndgenError(f"{sc.where}: a map of {'elastic joints' if plant == 'elastic' else 'a rigid plant'} "
+                          f"is over {' x '.join(f for f, _ in axes[plant][:2])}; {', '.join(other)} does not apply")
+    if plant == "elastic":
+        return _robustness_elastic(args, sc, names)
+    bandwidths = robustness.log_range(args.bandwidth or "5:500:20", "--bandwidth")
+    scales = robustness.log_range(args.gain_scale or "0.25:4:12", "--gain-scale")
     act = sc.actuation
     delay_list = robustness.delays(args.delay) if args.delay is not None else [act.delay if act else 0]
     ctrl = Controller(args.build_dir)
@@ -183,6 +193,33 @@ def _robustness(args) -> int:
     if result["interrupted"]:
         print(f"fndgen: interrupted; {len(result['cells'])} finished cells written", file=sys.stderr)
         return 130
+    return 0
+
+
+def _robustness_elastic(args, sc, names) -> int:
+    """The K_T x ζ_T map of an elastic scenario (plant_maps.elastic_gains)."""
+    grid = plant_maps.ElasticGains(
+        gains=tuple(robustness.log_range(args.torque_gain or "0.5:8:5", "--torque-gain")),
+        ratios=tuple(robustness.log_range(args.damping_ratio or "0.35:1.4:3", "--damping-ratio")),
+        runs=args.runs_per_cell, spread=args.initial_spread,
+        duration=sc.duration if args.duration is None else args.duration)
+    ctrl = Controller(args.build_dir)
+    client = closed_loop.dask_client(args.scheduler) if args.scheduler else None
+    bar = closed_loop.progress_bar(f"robustness {sc.name}", False if args.quiet else None)
+    try:
+        res = plant_maps.elastic_gains(ctrl, sc, grid, workers=args.workers, names=names, seed=args.seed,
+                                       scheduler=client, progress=bar)
+    finally:
+        if client is not None:
+            client.close()
+    bar.done("")
+    if args.json is not None:
+        plant_maps.write_json(dict(res, scenario=sc.name, seed=args.seed), args.json)
+    if args.plot is not None:
+        plant_maps.plot(res, args.plot, "torque gain K_T", "damping ratio ζ_T",
+                        f"{ctrl.manifest.name} / {sc.name}: joint torque controller K_T × ζ_T")
+    print(plant_maps.share_table(res, "ζ_T", "K_T"))
+    print(plant_maps.elastic_reading(res))
     return 0
 
 
@@ -257,12 +294,17 @@ def _add_simulate(sub) -> None:
 
 def _add_robustness(sub) -> None:
     o = sub.add_parser("robustness", help="stability map: share of closed loops without e-stop over torque-loop "
-                                          "bandwidth x gain scale, per controller (C closed loops, parallel)")
+                                          "bandwidth x gain scale (elastic joints: torque controller K_T x ζ_T), "
+                                          "per controller (C closed loops, parallel)")
     o.add_argument("build_dir", type=Path, help="build folder")
     o.add_argument("--scenario", type=Path, required=True, help="scenario YAML (docs/scenarios.md)")
-    o.add_argument("--bandwidth", default="5:500:20", help="torque-loop bandwidths lo:hi:count [Hz], log-spaced")
-    o.add_argument("--gain-scale", default="0.25:4:12", help="gain scales s lo:hi:count (K s, D sqrt(s)), "
-                                                             "log-spaced; s = 1 is added when inside")
+    o.add_argument("--bandwidth", help="torque-loop bandwidths lo:hi:count [Hz], log-spaced (default 5:500:20)")
+    o.add_argument("--gain-scale", help="gain scales s lo:hi:count (K s, D sqrt(s)), log-spaced; s = 1 is added "
+                                        "when inside (default 0.25:4:12)")
+    o.add_argument("--torque-gain", help="elastic joints: the joint torque controller's K_T lo:hi:count, "
+                                         "log-spaced (default 0.5:8:5)")
+    o.add_argument("--damping-ratio", help="elastic joints: damping ratio ζ_T of the clamped-link torque loop "
+                                           "lo:hi:count, log-spaced (default 0.35:1.4:3)")
     o.add_argument("--delay", help="delays in control samples, comma list (default: the scenario's)")
     o.add_argument("--runs-per-cell", type=_count, default=20)
     o.add_argument("--controllers", default="all", help=f"comma list of {', '.join(controllers.TABLE_I)}, or all")

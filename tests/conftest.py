@@ -114,8 +114,9 @@ def worst_errors(ctrl, ref, rng, factor_rng, states, damping=None):
         tau = 5 * rng.normal(size=n)
         got["forward_dynamics"], Q["forward_dynamics"] = ctrl.forward_dynamics(q, dq, tau), ref.aba(q, dq, tau)
         factors = factor_rng.uniform(0.7, 1.3, (n, 3))
-        got["forward_dynamics_scaled"] = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
-        Q["forward_dynamics_scaled"] = ref.aba_scaled(q, dq, tau, factors)
+        armature = factor_rng.uniform(0.0, 0.3, n)
+        got["forward_dynamics_scaled"] = ctrl.forward_dynamics_scaled(q, dq, tau, factors, armature)
+        Q["forward_dynamics_scaled"] = ref.aba_scaled(q, dq, tau, factors, armature)
         for key, value in got.items():
             worst[key] = max(worst.get(key, 0.0), rel_err(value, Q[key]))
     return worst

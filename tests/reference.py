@@ -134,9 +134,12 @@ class Reference:
     def aba(self, q, dq, tau):
         return pin.aba(self.model, self.data, self.config(q), dq, tau).copy()
 
-    def aba_scaled(self, q, dq, tau, factors):
-        """aba with body b's mass, centre of mass and inertia about it times factors[b] (bodies x 3)."""
+    def aba_scaled(self, q, dq, tau, factors, armature=None):
+        """aba with body b's mass, centre of mass and inertia about it times factors[b] (bodies x 3) and rotor
+        inertia `armature` (default: the model's)."""
         model = self.model.copy()
+        if armature is not None:
+            model.armature = np.broadcast_to(np.asarray(armature, float), (model.nv,)).copy()
         for b, (fm, fc, fi) in enumerate(np.reshape(factors, (-1, 3)), start=1):
             I = model.inertias[b]
             model.inertias[b] = pin.Inertia(I.mass * fm, I.lever * fc, I.inertia * fi)

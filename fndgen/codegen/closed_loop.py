@@ -3,11 +3,12 @@ without Python in it, rendered for a build and compiled with the build's generat
 
 Each run is a Table I law (alpha = 0, ZOH at the scenario's control period) on the build's own
 `forward_dynamics` (Pinocchio's aba, generated) or `forward_dynamics_scaled` (model error: aba with per-body
-factors), RK4 with the scenario's substeps, and the actuation chain of `fndgen.sim.plant` (delay,
-saturation, first or second order torque loop, viscous + Coulomb friction), or elastic joints under joint
-torque control with their friction on the motors, and the sensor and command path of `fndgen.sim.plants.sensors`
-(encoder quantisation, differentiated and low-passed velocity, command low-pass and rate limit). One run is one
-parameter row and one summary row of doubles (`layout`).
+factors and the plant's rotor inertia), RK4 with the scenario's substeps, and the actuation chain of
+`fndgen.sim.plant` (delay, saturation, first or second order torque loop, viscous + Coulomb friction), or
+elastic joints under joint torque control with their friction on the motors and the torque sensor's noise, and
+the sensor and command path of `fndgen.sim.plants.sensors` (encoder quantisation, differentiated and
+low-passed velocity, command low-pass and rate limit). One run is one parameter row and one summary row of
+doubles (`layout`).
 """
 
 from __future__ import annotations
@@ -33,11 +34,13 @@ LOOPS = {None: 0, "first_order": 1, "second_order": 2}
 
 def hardware_params(n: int):
     """The parameters of elastic joints, sensors and command path (docs/elastic.md): ELASTIC (0/1), the
-    joints' K_J, D_J, B, B B_theta^-1, K_T, D_T; the encoder's RESOLUTION (0: exact), VELOCITY (0/1) and the
-    velocity filter's VEL_GAIN; the command's CMD_GAIN (0: no low-pass) and RATE_STEP (rate limit x dt, 0:
-    none). A row of zeros there is the rigid plant with the true state and the command as it is."""
+    joints' K_J, D_J, B, B B_theta^-1, K_T, D_T and their torque sensor's TORQUE_NOISE sigma; the encoder's
+    RESOLUTION (0: exact), VELOCITY (0/1) and the velocity filter's VEL_GAIN; the command's CMD_GAIN (0: no
+    low-pass) and RATE_STEP (rate limit x dt, 0: none). A row of zeros there is the rigid plant with the true
+    state and the command as it is."""
     return [("ELASTIC", 1), ("K_J", n), ("D_J", n), ("B_MOTOR", n), ("RATIO", n), ("K_T", n), ("D_T", n),
-            ("RESOLUTION", n), ("VELOCITY", 1), ("VEL_GAIN", n), ("CMD_GAIN", 1), ("RATE_STEP", n)]
+            ("TORQUE_NOISE", n), ("RESOLUTION", n), ("VELOCITY", 1), ("VEL_GAIN", n), ("CMD_GAIN", 1),
+            ("RATE_STEP", n)]
 
 
 def layout(n: int, nt: int):
@@ -47,7 +50,7 @@ def layout(n: int, nt: int):
               ("Q_INIT", n), ("DQ_INIT", n), ("X_ORIGIN", n), ("OFFSET", n), ("SAT_LO", n), ("SAT_HI", n),
               ("VISCOUS", n), ("COULOMB", n), ("DQ_STOP", n), ("TAU_STOP", n), ("NOISE_Q", n), ("NOISE_DQ", n),
               ("K", n * n), ("D", n * n), ("OMEGA_D_REF", n * n), ("TERMS", 4 * MAX_TERMS), ("FACTORS", 3 * n),
-              ("ARMATURE", 1), ("D_ARMATURE", n),
+              ("PLANT_ARMATURE", n),
               *hardware_params(n)]
     summary = [("STATE", 1), ("REASON", 1), ("INDEX", 1), ("VALUE", 1), ("BOUND", 1), ("T_END", 1), ("ROWS", 1),
                ("TAU_MAX", n), ("ERR_MAX", nt), ("V_FINAL", nt), ("E_FINAL", n), ("Q_FINAL", n), ("DQ_FINAL", n)]
@@ -71,7 +74,13 @@ def render(manifest) -> str:
         "robot": manifest.name, "ROBOT": manifest.name.upper(), "layout": offsets, "max_delay": MAX_DELAY,
         "max_terms": MAX_TERMS, "dq_limit": repr(float(DQ_LIMIT)), "error_limit": repr(float(ERROR_LIMIT)),
         "task_stop": [t["stop"] for t in tasks], "angular": [int(a) for t in tasks for a in t["angular"]],
-        "scaled": any(e.name == "forward_dynamics_scaled" for e in manifest.entry_points)})
+        "scaled": scaled_inputs(manifest)})
+
+
+def scaled_inputs(manifest) -> list[str]:
+    """The inputs of the build's forward_dynamics_scaled ([]: none; builds of earlier fndgen versions have
+    no `armature`)."""
+    return next(([p.name for p in e.inputs] for e in manifest.entry_points if e.name == "forward_dynamics_scaled"), [])
 
 
 def library(folder: Path, manifest) -> toolchain.Artefact:

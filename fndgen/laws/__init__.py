@@ -36,20 +36,21 @@ def _model_entries(ts: TaskSpaceDynamics, q: Port, dq: Port) -> list[EntryPoint]
 
 
 def _simulation_entries(ts: TaskSpaceDynamics, q: Port, dq: Port) -> list[EntryPoint]:
-    """Forward dynamics (1) for the plants, also with scaled bodies (model error)."""
+    """Forward dynamics (1) for the plants, also with scaled bodies and another rotor inertia (model error)."""
     n = ts.spec.dof
     tau = ca.SX.sym("tau", n)
     factors = Port("factors", ca.SX.sym("factors", 3 * n),
                    "per body (joint order): mass, centre-of-mass and I_com factors (3 n)")
+    armature = Port("armature", ca.SX.sym("armature", n), "the plant's rotor inertia per joint [kg m^2 | kg]")
     return [
         EntryPoint("forward_dynamics", [q, dq, Port("tau", tau, "joint torques")],
                    [Port("ddq", ts.dyn.forward_dynamics(ts.q, ts.dq, tau), "joint accelerations")],
                    "Forward dynamics (1) from Pinocchio's aba (for simulation)."),
-        EntryPoint("forward_dynamics_scaled", [q, dq, Port("tau", tau, "joint torques"), factors],
-                   [Port("ddq", ts.dyn.forward_dynamics_scaled(ts.q, ts.dq, tau, factors.expr),
+        EntryPoint("forward_dynamics_scaled", [q, dq, Port("tau", tau, "joint torques"), factors, armature],
+                   [Port("ddq", ts.dyn.forward_dynamics_scaled(ts.q, ts.dq, tau, factors.expr, armature.expr),
                          "joint accelerations")],
                    "Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass "
-                   "and inertia about it scaled (for simulation)."),
+                   "and inertia about it scaled and the plant's rotor inertia (for simulation)."),
     ]
 
 

@@ -43,8 +43,8 @@ class SymbolicDynamics:
     com_jacobian: ca.SX            # 3 x n, and its time derivative:
     com_jacobian_dot: ca.SX
     forward_dynamics: ca.Function  # (q, dq, tau) -> ddq, Pinocchio's aba
-    #: (q, dq, tau, factors) -> ddq of aba with body b's mass, centre of mass and I_com scaled by
-    #: factors[3b:3b + 3] (plant.perturbed's model error; bodies in joint order, fixed links merged)
+    #: (q, dq, tau, factors, armature) -> ddq of aba with body b's mass, centre of mass and I_com scaled by
+    #: factors[3b:3b + 3] and rotor inertia `armature` (model error; bodies in joint order, fixed links merged)
     forward_dynamics_scaled: ca.Function
 
 
@@ -80,10 +80,10 @@ def build(spec: RobotSpec) -> SymbolicDynamics:
     jacobians = jac.call([qc, dq])
     tau = ca.SX.sym("tau", n)
     forward = aba if qc is q else ca.Function("aba", [q, dq, tau], [aba(qc, dq, tau)], ["q", "dq", "tau"], ["ddq"])
-    factors = ca.SX.sym("factors", 3 * n)
-    scaled = aba_scaled if qc is q else ca.Function("aba_scaled", [q, dq, tau, factors],
-                                                    [aba_scaled(qc, dq, tau, factors)],
-                                                    ["q", "dq", "tau", "factors"], ["ddq"])
+    factors, armature = ca.SX.sym("factors", 3 * n), ca.SX.sym("armature", n)
+    scaled = aba_scaled if qc is q else ca.Function("aba_scaled", [q, dq, tau, factors, armature],
+                                                    [aba_scaled(qc, dq, tau, factors, armature)],
+                                                    ["q", "dq", "tau", "factors", "armature"], ["ddq"])
     return SymbolicDynamics(
         q=q, dq=dq, M=crba(qc), C=cor(qc, dq), g=grav(qc), kinetic_energy=energy(qc, dq),
         frame_position={f: placements[2 * k] for k, f in enumerate(spec.frames)},

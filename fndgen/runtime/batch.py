@@ -86,7 +86,7 @@ class ClosedLoop:
         self.path = library(self.ctrl.path, m).cached(f"libs/{m.name}-closed-loop")
         self._lib = ctypes.CDLL(os.fspath(self.path))
         self._fn = binding.c_function(self._lib, f"{m.name}_closed_loop_batch", ctypes.c_int,
-                                      [ctypes.c_int, *[binding.DOUBLE_P] * 4])
+                                      [ctypes.c_int, *[binding.DOUBLE_P] * 5])
         lay = layout(self.n, self.nt)
         self.param_size, self.summary_size = lay["P_SIZE"][0], lay["S_SIZE"][0]
         for what, want in (("param", self.param_size), ("summary", self.summary_size)):
@@ -94,8 +94,11 @@ class ClosedLoop:
             if got() != want:
                 raise FndgenError(f"{self.path}: {what} layout {got()} != {want}; stale closed-loop library")
 
-    def raw(self, params: np.ndarray, noise: np.ndarray | None = None, trajectory: bool = False):
-        """(summary rows (runs x S_SIZE), trajectories (runs x (steps + 1) x 3 x n: q, dq, tau) or None)."""
+    def raw(self, params: np.ndarray, noise: np.ndarray | None = None, trajectory: bool = False,
+            torque_noise: np.ndarray | None = None):
+        """(summary rows (runs x S_SIZE), trajectories (runs x (steps + 1) x 3 x n: q, dq, tau) or None);
+        noise: None or runs x (steps + 1) x 2 x n standard normal draws (q, dq); torque_noise: None or runs x
+        (steps + 1) x substeps x n, the elastic plant's torque sensor per RK4 step (equal substeps in all rows)."""
         params = np.ascontiguousarray(np.atleast_2d(params), dtype=float)
         runs = params.shape[0]
         if params.shape[1] != self.param_size:
@@ -107,10 +110,17 @@ class ClosedLoop:
             noise = np.ascontiguousarray(noise, dtype=float)
             if noise.shape != (runs, rows, 2, self.n):
                 raise FndgenError(f"closed loop: noise must have shape {(runs, rows, 2, self.n)}, got {noise.shape}")
+        if torque_noise is not None:
+            torque_noise = np.ascontiguousarray(torque_noise, dtype=float)
+            sub = params[:, layout(self.n, self.nt)["P_SUBSTEPS"][0]]
+            want = (runs, rows, int(sub[0]), self.n)
+            if np.any(sub != sub[0]) or torque_noise.shape != want:
+                raise FndgenError(f"closed loop: torque_noise must have shape {want} (the same substeps in every "
+                                  f"run), got {torque_noise.shape}")
         summary = np.zeros((runs, self.summary_size))
         traj = np.full((runs, rows, 3, self.n), np.nan) if trajectory else None
         ptr = lambda a: None if a is None else a.ctypes.data_as(binding.DOUBLE_P)  # noqa: E731
-        status = self._fn(runs, ptr(params), ptr(noise), ptr(summary), ptr(traj))
+        status = self._fn(runs, ptr(params), ptr(noise), ptr(torque_noise), ptr(summary), ptr(traj))
         if status != 0:
             raise FndgenError(f"closed loop: run {-1 - status} has parameters out of range (steps differ between "
                               f"runs, substeps < 1, delay > {MAX_DELAY}, ...)")
@@ -141,9 +151,10 @@ class ClosedLoop:
                               f"of range: NaN")
         return int(steps[0])
 
-    def run(self, params: np.ndarray, noise: np.ndarray | None = None) -> list[Summary]:
+    def run(self, params: np.ndarray, noise: np.ndarray | None = None,
+            torque_noise: np.ndarray | None = None) -> list[Summary]:
         params = np.atleast_2d(params)
-        summary, _ = self.raw(params, noise)
+        summary, _ = self.raw(params, noise, torque_noise=torque_noise)
         return [decode(s, p, self.n, self.nt, self.joint_names) for s, p in zip(summary, params)]
 
 

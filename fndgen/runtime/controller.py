@@ -234,6 +234,9 @@ class Controller:
         """q̈ from Pinocchio's aba, compiled."""
         return self.functions["forward_dynamics"](q, dq, tau)
 
-    def forward_dynamics_scaled(self, q, dq, tau, factors):
-        """q̈ of aba with body b's mass, centre of mass and I_com scaled by factors[b] (bodies x 3)."""
-        return self.functions["forward_dynamics_scaled"](q, dq, tau, np.ravel(factors))
+    def forward_dynamics_scaled(self, q, dq, tau, factors, armature=None):
+        """q̈ of aba with body b's mass, centre of mass and I_com scaled by factors[b] (bodies x 3) and rotor
+        inertia `armature` (default: the build's)."""
+        armature = self.manifest.armature() if armature is None else np.broadcast_to(np.asarray(armature, float),
+                                                                                      (self.n,))
+        return self.functions["forward_dynamics_scaled"](q, dq, tau, np.ravel(factors), armature)

@@ -19,18 +19,26 @@ from fndgen.runtime.batch import ClosedLoop
 _LOADED: dict[str, ClosedLoop] = {}
 
 
-def run_chunk(build: str, params: np.ndarray, noise_sigma_seeds=None) -> np.ndarray:
-    """Summary rows of `params` in this process (the library loaded once per process); noise_sigma_seeds:
-    None, or per run the seed of its noise draws (shape (runs,); -1: no noise)."""
+def run_chunk(build: str, params: np.ndarray, noise_sigma_seeds=None, torque_noise_seeds=None) -> np.ndarray:
+    """Summary rows of `params` in this process (the library loaded once per process); noise_sigma_seeds,
+    torque_noise_seeds: None, or per run the seed of its measurement / torque-sensor noise draws (shape
+    (runs,); -1: no noise)."""
     loop = _LOADED.get(build)
     if loop is None:
         loop = _LOADED[build] = ClosedLoop(build)
-    noise = None
-    if noise_sigma_seeds is not None:
-        rows = int(params[0, layout(loop.n, loop.nt)["P_STEPS"][0]]) + 1
-        noise = np.stack([np.random.default_rng(int(s)).standard_normal((rows, 2, loop.n)) if s >= 0
-                          else np.zeros((rows, 2, loop.n)) for s in noise_sigma_seeds])
-    return loop.raw(params, noise)[0]
+    lay = layout(loop.n, loop.nt)
+    rows = int(params[0, lay["P_STEPS"][0]]) + 1
+    noise = _draws(noise_sigma_seeds, (rows, 2, loop.n))
+    torque = _draws(torque_noise_seeds, (rows, int(params[0, lay["P_SUBSTEPS"][0]]), loop.n))
+    return loop.raw(params, noise, torque_noise=torque)[0]
+
+
+def _draws(seeds, shape) -> np.ndarray | None:
+    """Per run default_rng(seed).standard_normal(shape) (zeros for seed -1); None for no seeds."""
+    if seeds is None:
+        return None
+    return np.stack([np.random.default_rng(int(s)).standard_normal(shape) if s >= 0 else np.zeros(shape)
+                     for s in seeds])
 
 
 def dask_client(scheduler: str, timeout: float = 10):
@@ -45,8 +53,9 @@ def dask_client(scheduler: str, timeout: float = 10):
 
 
 def map_chunks(build, jobs: list, workers: int | None = None, scheduler=None, progress=None, on_result=None):
-    """Run jobs [(params, noise_seeds)] as run_chunk(build, ...) in parallel: local worker processes (default
-    os.cpu_count(); 1: in this process) or a Dask cluster (`scheduler`: an address, or a dask Client).
+    """Run jobs [(params, noise_seeds[, torque_noise_seeds])] as run_chunk(build, ...) in parallel: local
+    worker processes (default os.cpu_count(); 1: in this process) or a Dask cluster (`scheduler`: an address,
+    or a dask Client).
     on_result(index, summary_rows) as each finishes (any order); returns the results in job order.
     The library is compiled once here before the workers start."""
     build = str(Path(build if not hasattr(build, "path") else build.path).resolve())
@@ -65,7 +74,7 @@ def map_chunks(build, jobs: list, workers: int | None = None, scheduler=None, pr
         client = scheduler if hasattr(scheduler, "submit") else dask_client(scheduler)
         from dask.distributed import as_completed
 
-        futures = {client.submit(run_chunk, build, p, s, pure=False): i for i, (p, s) in enumerate(jobs)}
+        futures = {client.submit(run_chunk, build, *job, pure=False): i for i, job in enumerate(jobs)}
         try:
             for fut in as_completed(futures):
                 done(futures[fut], fut.result())
@@ -77,14 +86,14 @@ def map_chunks(build, jobs: list, workers: int | None = None, scheduler=None, pr
         return out
     workers = workers or os.cpu_count() or 1
     if workers == 1 or len(jobs) <= 1:
-        for i, (p, s) in enumerate(jobs):
-            done(i, run_chunk(build, p, s))
+        for i, job in enumerate(jobs):
+            done(i, run_chunk(build, *job))
         return out
     import multiprocessing
 
     pool = multiprocessing.get_context("fork").Pool(min(workers, len(jobs)), initializer=_ignore_sigint)
     try:
-        for i, res in pool.imap_unordered(_indexed_chunk, [(i, build, p, s) for i, (p, s) in enumerate(jobs)]):
+        for i, res in pool.imap_unordered(_indexed_chunk, [(i, build, *job) for i, job in enumerate(jobs)]):
             done(i, res)
     except BaseException:
         _stop(pool)              # Ctrl-C or a failed job: stop the workers now, not after their queue
@@ -112,8 +121,8 @@ def _stop(pool):
 
 
 def _indexed_chunk(job):
-    i, build, params, seeds = job
-    return i, run_chunk(build, params, seeds)
+    i, build, *args = job
+    return i, run_chunk(build, *args)
 
 
 def progress_bar(label: str, enabled: bool | None = None) -> Progress:

@@ -2,13 +2,14 @@
 law into one parameter row; measurement noise is drawn in Python exactly as `fndgen.sim.loop.simulate` draws it
 (numpy default_rng(noise.seed), q then dq each step) and passed in as arrays.
 
-Model error (`model_error.scale`) is the build's `forward_dynamics_scaled`: aba with each body's mass,
-centre of mass and I_com scaled by the factors `plant.perturbed` draws (`plant.model_error_factors`),
-passed per run. Elastic joints, the encoder, the differentiated velocity and the command path are in the
-C path (`hardware_row`; the RK4 step is checked against the springs at the build's M(q(0))). Not in the C
-path (`encode` refuses such scenarios): a `model_error.plant_urdf`, external disturbances, the observer
-and F_ext feedback, torque-limited controllers, `hold: continuous`, `plant: mujoco` and the torque
-sensor's noise.
+Model error (`model_error.scale`, `model_error.armature`) is the build's `forward_dynamics_scaled`: aba
+with each body's mass, centre of mass and I_com scaled by the factors `plant.perturbed` draws
+(`plant.model_error_factors`, all 1 without a scale) and the plant's rotor inertia, passed per run. Elastic
+joints (with the torque sensor's noise, drawn like the measurement noise: `torque_noise_draws`), the encoder,
+the differentiated velocity and the command path are in the C path (`hardware_row`; the RK4 step is checked
+against the springs at the build's M(q(0))). Not in the C path (`encode` refuses such scenarios): a
+`model_error.plant_urdf`, external disturbances, the observer and F_ext feedback, torque-limited
+controllers, `hold: continuous` and `plant: mujoco`.
 
 This is also the public `fndgen.closed_loop`: `ClosedLoop(build).run(rows)` returns one `Summary` per run,
 `map_chunks` spreads rows over local worker processes or a Dask cluster.
@@ -21,7 +22,7 @@ import math
 import numpy as np
 
 from fndgen import controllers
-from fndgen.codegen.closed_loop import LAWS, LOOPS, MAX_DELAY, MAX_TERMS, layout
+from fndgen.codegen.closed_loop import LAWS, LOOPS, MAX_DELAY, MAX_TERMS, layout, scaled_inputs
 from fndgen.errors import FndgenError
 from fndgen.runtime.batch import ClosedLoop, Summary, decode  # noqa: F401  (the public fndgen.closed_loop)
 from fndgen.runtime.parallel import dask_client, map_chunks, progress_bar, run_chunk  # noqa: F401
@@ -41,8 +42,7 @@ def _check_modelled(sc: Scenario, controller: str) -> None:
         ("model_error.plant_urdf", sc.model_error is not None and sc.model_error.plant_urdf is not None),
         ("disturbance", sc.disturbance is not None and (sc.disturbance.wrenches or sc.disturbance.joint_torques)),
         ("observer", sc.observer is not None), ("hold: continuous", sc.hold == "continuous"),
-        (f"plant: {sc.plant}", sc.plant != "pinocchio"),
-        ("sensors.torque_noise", sc.sensors is not None and sc.sensors.torque_noise is not None)) if present]
+        (f"plant: {sc.plant}", sc.plant != "pinocchio")) if present]
     if unsupported:
         raise FndgenError(f"{where}: the C closed loop does not model {', '.join(unsupported)} (its plant is the "
                           f"build's own aba); remove it or use fndgen simulate")
@@ -109,21 +109,20 @@ def encode(ctrl, sc: Scenario, controller: str = "fnd", setup: Setup | None = No
     for key, value in hardware_row(ctrl, sc, st).items():
         put(key, value)
     me = sc.model_error
-    if me is not None and me.armature is not None:
-        if me.scale > 0:
-            raise FndgenError(f"{where}: the C closed loop takes model_error.armature or model_error.scale, not "
-                              "both (its rotor-inertia correction uses the build's M); use fndgen simulate")
-        delta = plant_armature(ctrl.manifest, me, where) - ctrl.manifest.armature()
-        if np.any(delta != 0):
-            put("ARMATURE", 1.0)
-            put("D_ARMATURE", delta)
-    if me is not None and me.scale > 0:
-        if "forward_dynamics_scaled" not in ctrl.functions:
-            raise FndgenError(f"{where}: model_error.scale needs the build's forward_dynamics_scaled (rebuild "
+    armature = ctrl.manifest.armature() if me is None else plant_armature(ctrl.manifest, me, where)
+    scaled = me is not None and me.scale > 0
+    other = bool(np.any(armature != ctrl.manifest.armature()))
+    if scaled or other:
+        inputs = scaled_inputs(ctrl.manifest)
+        if not inputs or (other and "armature" not in inputs):
+            what = "model_error.armature" if other else "model_error.scale"
+            raise FndgenError(f"{where}: {what} needs the build's forward_dynamics_scaled with "
+                              f"{'the rotor inertia as an input' if other else 'body factors'} (rebuild "
                               f"{ctrl.path.name} with this fndgen)")
         seed = me.seed if model_error_seed is None else model_error_seed
         put("SCALED", 1.0)
-        put("FACTORS", plants.model_error_factors(me.scale, seed, n).ravel())
+        put("FACTORS", plants.model_error_factors(me.scale, seed, n).ravel() if scaled else np.ones(3 * n))
+        put("PLANT_ARMATURE", armature)
     return p
 
 
@@ -139,6 +138,8 @@ def hardware_row(ctrl, sc: Scenario, st: Setup) -> dict:
         out.update(ELASTIC=1.0, K_J=e.stiffness, D_J=e.damping, B_MOTOR=e.motor_inertia,
                    RATIO=e.motor_inertia / e.shaped, K_T=e.torque_gain, D_T=e.torque_damping)
     s = st.sensors
+    if s is not None and s.torque_noise is not None:
+        out["TORQUE_NOISE"] = s.torque_noise
     if s is not None and s.encoder_resolution is not None:
         out["RESOLUTION"] = s.encoder_resolution
     if s is not None and s.velocity_cutoff_hz is not None:
@@ -155,7 +156,19 @@ def noise_draws(sc: Scenario, n: int, seed: int | None = None) -> np.ndarray | N
     """(steps + 1, 2, n) standard normal draws in the order sim.simulate makes them (None: no noise)."""
     if sc.noise is None:
         return None
-    rows = int(round(sc.duration / sc.control_period)) + 1
-    return np.random.default_rng(sc.noise.seed if seed is None else seed).standard_normal((rows, 2, n))
+    return np.random.default_rng(sc.noise.seed if seed is None else seed).standard_normal((_rows(sc), 2, n))
+
+
+def torque_noise_draws(sc: Scenario, n: int, seed: int | None = None) -> np.ndarray | None:
+    """(steps + 1, substeps, n) standard normal draws of the torque sensor, in the order sim.simulate makes
+    them (one row per RK4 step, drawn at each sample; None: no torque noise)."""
+    s = sc.sensors
+    if s is None or s.torque_noise is None:
+        return None
+    return np.random.default_rng(s.seed if seed is None else seed).standard_normal((_rows(sc), sc.substeps, n))
+
+
+def _rows(sc: Scenario) -> int:
+    return int(round(sc.duration / sc.control_period)) + 1
 
 

@@ -5,8 +5,8 @@
   nominal gains, by robustness.sweep in the C batch loop;
 - the joint torque controller's gains on the elastic plant: torque gain K_T x damping ratio ζ_T of the
   clamped-link torque loop (docs/elastic.md: ω_n = √(K_J(1 + K_T)/B_θ), D_T = 2ζ_T(1 + K_T)/ω_n), in the
-  Python loop (`sim.simulate`), since the C loop takes the elastic plant's rotor inertia on the motors
-  (`model_error.armature: 0`) but not together with the scenario's body-scaled model error.
+  C batch loop with everything the scenario has (rotors on the motors: `model_error.armature: 0` together
+  with its body-scaled model error; the torque sensor's noise).
 
 Runs per cell as in fndgen.studies.robustness: run r starts at the scenario's q(0) plus a joint offset drawn
 uniformly in [-spread, spread] from default_rng([seed, r]), then its noise and model-error seeds from the
@@ -18,14 +18,13 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 import math
-import multiprocessing
-import os
 import time
 
 import numpy as np
 
 from fndgen.controllers import LABELS, TABLE_I as ORDER
-from fndgen.runtime.controller import Controller
+from fndgen.errors import FndgenError
+from fndgen.sim import batch as closed_loop
 from fndgen.sim import loop as sim
 from fndgen.sim import scenario
 from fndgen.sim.plants import elastic as elastic_plant
@@ -99,19 +98,6 @@ def _substeps(ctrl, sc: scenario.Scenario, margin: float = 1.1) -> int:
     return max(sc.substeps, elastic_plant.needed_substeps(margin * omega, sc.control_period))
 
 
-_JOBS: list = []
-_LOADED: dict = {}
-
-
-def _run(i: int):
-    """(stable, stop note) of job i of _JOBS, in this process (a forked worker)."""
-    path, sc, name, setup = _JOBS[i]
-    if path not in _LOADED:
-        _LOADED[path] = Controller(path)
-    r = sim.simulate(_LOADED[path], sc, name, setup=setup, progress=False, record="lean")
-    return i, not r.ended_early, r.stop_note
-
-
 def _cell_runs(ctrl, sc: scenario.Scenario, runs: int, spread: float, seed: int = 0) -> list:
     """(scenario, setup) of the cell's runs: offsets, noise and model-error seeds as robustness.sweep draws them."""
     st0 = scenario.resolve(ctrl, sc)
@@ -128,32 +114,45 @@ def _cell_runs(ctrl, sc: scenario.Scenario, runs: int, spread: float, seed: int 
     return out
 
 
-def elastic_gains(ctrl, sc: scenario.Scenario, grid: ElasticGains, workers: int | None = None) -> dict:
-    """Share of stable runs per law over K_T x ζ_T of the elastic scenario `sc` (Python loop, `workers`
-    forked processes, default os.cpu_count())."""
+def _job(ctrl, law: str, runs: list) -> tuple:
+    """One map_chunks job: the C loop's rows of `runs` [(scenario, setup)] under `law`, with their noise and
+    torque-sensor seeds (-1: none)."""
+    rows = np.array([closed_loop.encode(ctrl, v, law, setup=st) for v, st in runs])
+    seeds = [[v.noise.seed if v.noise is not None else -1 for v, _ in runs],
+             [v.sensors.seed if v.sensors is not None and v.sensors.torque_noise is not None else -1 for v, _ in runs]]
+    return rows, *(np.array(x) if max(x) >= 0 else None for x in seeds)
+
+
+def elastic_gains(ctrl, sc: scenario.Scenario, grid: ElasticGains, workers: int | None = None, names=ORDER,
+                  seed: int = 0, scheduler=None, progress=None) -> dict:
+    """Share of stable runs of the laws `names` over K_T x ζ_T of the elastic scenario `sc` (the C batch loop
+    in `workers` local processes, default os.cpu_count(), or on a Dask `scheduler`)."""
     gains, ratios, runs, spread, duration = grid.gains, grid.ratios, grid.runs, grid.spread, grid.duration
+    if sc.elastic is None:
+        raise FndgenError(f"{sc.where}: the torque-controller map needs elastic joints (an `elastic:` section)")
+    robustness.check_duration(sc, duration)
+    if runs < 1 or not (spread >= 0 and math.isfinite(spread)):
+        raise FndgenError(f"the map needs runs >= 1 and a finite spread >= 0, got {runs} and {spread}")
+    robustness.check_size(ctrl, sc.with_(duration=duration), len(ratios) * len(gains) * len(names) * runs)
     start = time.perf_counter()
-    cells = []
+    cells, jobs = [], []
     for j, ratio in enumerate(ratios):
         for k, gain in enumerate(gains):
             v = sc.with_(elastic=tuned(sc.elastic, gain, ratio), duration=duration)
             v = v.with_(substeps=_substeps(ctrl, v))
-            cells += [(j, k, c, run) for c in ORDER for run in _cell_runs(ctrl, v, runs, spread)]
-    _JOBS[:] = [(str(ctrl.path), v, c, st) for _, _, c, (v, st) in cells]
-    workers = min(workers or os.cpu_count() or 1, len(_JOBS))
-    if workers == 1:
-        found = [_run(i) for i in range(len(_JOBS))]
-    else:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
-            found = list(pool.imap_unordered(_run, range(len(_JOBS))))
-    share = {c: np.zeros((len(ratios), len(gains))) for c in ORDER}
+            for c in names:
+                cells.append((j, k, c))
+                jobs.append(_job(ctrl, c, _cell_runs(ctrl, v, runs, spread, seed)))
+    found = closed_loop.map_chunks(ctrl.path, jobs, workers=workers, scheduler=scheduler, progress=progress)
+    share = {c: np.zeros((len(ratios), len(gains))) for c in names}
     notes = {}
-    for i, stable, note in found:
-        j, k, c, _ = cells[i]
-        share[c][j, k] += stable / runs
-        if not stable:
-            notes.setdefault(c, []).append(note)
-    _JOBS.clear()
+    for (j, k, c), summary, (rows, *_) in zip(cells, found, jobs):
+        for row, p in zip(summary, rows):
+            s = closed_loop.decode(row, p, ctrl.n, len(ctrl.task_names), [x["name"] for x in ctrl.manifest.joints])
+            share[c][j, k] += s.stable / runs
+            if not s.stable:
+                kind = "e-stop" if s.stopped else "diverged"
+                notes.setdefault(c, []).append(f"{kind} at t = {s.t_end:.3f} s ({s.reason})")
     return {"x": [float(g) for g in gains], "y": [float(r) for r in ratios], "share": share, "notes": notes,
             "runs": runs, "duration": duration, "spread": spread, "wall_s": time.perf_counter() - start}
 
@@ -162,11 +161,12 @@ def plot(res: dict, path, xlabel: str, ylabel: str, title: str, xlog: bool = Tru
     """One heat map (share stable) per law, side by side; rows of res["share"][law] are res["y"]."""
     plt = pyplot()
     x, y = np.array(res["x"]), np.array(res["y"])
-    fig, axes = plt.subplots(1, len(ORDER), figsize=(3.0 * len(ORDER) + 1.2, 3.3), sharey=True, squeeze=False,
+    names = list(res["share"])
+    fig, axes = plt.subplots(1, len(names), figsize=(3.0 * len(names) + 1.2, 3.3), sharey=True, squeeze=False,
                              layout="constrained")
     cmap = plt.colormaps["RdYlGn"]
     mesh = None
-    for ax, c in zip(axes[0], ORDER):
+    for ax, c in zip(axes[0], names):
         mesh = ax.pcolormesh(np.arange(len(x) + 1), np.arange(len(y) + 1), res["share"][c], cmap=cmap, vmin=0, vmax=1)
         for j in range(len(y)):
             for k in range(len(x)):
@@ -186,14 +186,14 @@ def share_table(res: dict, row: str, col: str) -> str:
     """Per law and row value: the shares along the columns."""
     lines = [f"| law | {row} | " + " | ".join(f"{col} {v:.3g}" for v in res["x"]) + " |",
              "|---|---:|" + "---:|" * len(res["x"])]
-    for c in ORDER:
+    for c in res["share"]:
         for j, v in enumerate(res["y"]):
             lines.append(f"| {LABELS[c]} | {v:g} | " + " | ".join(f"{s:.2g}" for s in res["share"][c][j]) + " |")
     return "\n".join(lines)
 
 
 def _stable_everywhere(res: dict) -> list[str]:
-    return [LABELS[c] for c in ORDER if np.all(res["share"][c] >= robustness.STABLE_SHARE)]
+    return [LABELS[c] for c in res["share"] if np.all(res["share"][c] >= robustness.STABLE_SHARE)]
 
 
 def sensitivity_reading(res: dict) -> str:
@@ -243,8 +243,8 @@ def section(sens: dict | None, elastic: dict | None, sc_elastic=None) -> str:
               f"its torque gain K_T and the damping ratio ζ_T of the clamped-link torque loop "
               f"(D_T = 2ζ_T(1 + K_T)/ω_n, ω_n = √(K_J(1 + K_T)/B)) varied; {elastic['runs']} runs per cell of "
               f"{elastic['duration']:g} s, initial offsets ±{elastic['spread']:g}; "
-              f"{len(elastic['y']) * len(elastic['x']) * len(ORDER)} cells in {elastic['wall_s']:.0f} s (Python loop: "
-              "the C batch loop's plant carries the build's rotor inertia on the links).", "",
+              f"{len(elastic['y']) * len(elastic['x']) * len(elastic['share'])} cells in {elastic['wall_s']:.0f} s "
+              "(C batch loop).", "",
               "![torque controller gains](stability_maps/upper17_elastic_gains.png)", "",
               share_table(elastic, "ζ_T", "K_T"), "", elastic_reading(elastic), ""]
     return "\n".join(L)

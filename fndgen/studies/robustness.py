@@ -87,6 +87,10 @@ def with_nominal(scales: np.ndarray) -> np.ndarray:
 def base_scenario(sc: Scenario, duration: float | None, model_error: float | None = None):
     """(scenario for the map, names of the sections the C path drops, torque loop type, damping);
     model_error: the scale of the map's model error (None: the scenario's model_error.scale)."""
+    if sc.elastic is not None:
+        raise FndgenError(f"{sc.where}: the map sweeps the torque-loop bandwidth of a rigid plant; this scenario has "
+                          "elastic joints under a joint torque controller (their K_T x ζ_T map: "
+                          "plant_maps.elastic_gains)")
     dropped = [k for k in ("disturbance", "observer") if getattr(sc, k) is not None]
     changes = {k: None for k in dropped}
     me = sc.model_error
@@ -108,22 +112,27 @@ def base_scenario(sc: Scenario, duration: float | None, model_error: float | Non
     if sc.hold != "zoh":
         raise FndgenError(f"{sc.where}: the stability map samples the law (hold: zoh), not hold: {sc.hold}")
     if duration is not None:
-        if not (math.isfinite(duration) and duration > 0):
-            raise FndgenError(f"--duration must be positive and finite, got {duration}")
-        if duration < sc.control_period:
-            raise FndgenError(f"--duration must be at least one control period ({sc.control_period:g} s), got {duration}")
-        if duration / sc.control_period > MAX_STEPS:
-            raise FndgenError(f"--duration {duration:g} s is {duration / sc.control_period:.3g} control periods; a run "
-                              f"has at most {MAX_STEPS:.0e}")
+        check_duration(sc, duration)
         changes["duration"] = duration
     return sc.with_(**changes), dropped, kind, damping
+
+
+def check_duration(sc: Scenario, duration: float) -> None:
+    """FndgenError for a --duration that is not a run of `sc` in the C loop."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise FndgenError(f"--duration must be positive and finite, got {duration}")
+    if duration < sc.control_period:
+        raise FndgenError(f"--duration must be at least one control period ({sc.control_period:g} s), got {duration}")
+    if duration / sc.control_period > MAX_STEPS:
+        raise FndgenError(f"--duration {duration:g} s is {duration / sc.control_period:.3g} control periods; a run "
+                          f"has at most {MAX_STEPS:.0e}")
 
 
 #: RK4 steps a map may take in all: about a CPU day for upper17 at its 19 µs per step (docs/robustness.md).
 MAX_RK4_STEPS = 5e9
 
 
-def _check_size(ctrl, sc: Scenario, total: int) -> None:
+def check_size(ctrl, sc: Scenario, total: int) -> None:
     """Refuse a map whose rows cannot fit in memory or whose RK4 steps exceed MAX_RK4_STEPS, before any row is made."""
     lay = cl_emit.layout(ctrl.n, len(ctrl.task_names))
     what = f"the map's {total} closed loops"
@@ -146,7 +155,7 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
         raise FndgenError(f"--initial-spread must be non-negative, got {spread}")
     base, dropped, kind, damping = base_scenario(sc, duration, model_error)
     gain_scales = with_nominal(np.asarray(gain_scales, float))
-    _check_size(ctrl, base, len(names) * len(delay_list) * len(bandwidths) * len(gain_scales) * runs)
+    check_size(ctrl, base, len(names) * len(delay_list) * len(bandwidths) * len(gain_scales) * runs)
     st0 = resolve(ctrl, base)
     draws = [np.random.default_rng([seed, r]) for r in range(runs)]
     offsets = [g.uniform(-spread, spread, ctrl.n) for g in draws]

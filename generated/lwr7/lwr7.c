@@ -512,20 +512,22 @@ int lwr7_forward_dynamics(const double q[7], const double dq[7], const double ta
   return lwr7_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
-int lwr7_forward_dynamics_scaled(const double q[7], const double dq[7], const double tau[7], const double factors[21], double ddq[7]) {
-  const casadi_real* arg[4];
+int lwr7_forward_dynamics_scaled(const double q[7], const double dq[7], const double tau[7], const double factors[21], const double armature[7], double ddq[7]) {
+  const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[200];
+  casadi_real w[199];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = tau;
   arg[3] = factors;
+  arg[4] = armature;
   res[0] = ddq;
   if (!(all_finite(q, 7) &&
       all_finite(dq, 7) &&
       all_finite(tau, 7) &&
-      all_finite(factors, 21))) {
+      all_finite(factors, 21) &&
+      all_finite(armature, 7))) {
     fill_nan(ddq, 7);
     return LWR7_NONFINITE_INPUT;
   }
@@ -631,4 +633,4 @@ void lwr7_default_gains(double K[49], double D[49]) {
   for (i = 0; i < 49; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
 }
 
-const char* lwr7_build_id(void) { return "def399103eaefc67"; }
+const char* lwr7_build_id(void) { return "f2530b4583d6fe2f"; }

@@ -183,13 +183,14 @@ int lwr7_storage(const double q[7], const double dq[7], const double x_d[7], con
 /*   ddq: joint accelerations */
 int lwr7_forward_dynamics(const double q[7], const double dq[7], const double tau[7], double ddq[7]);
 
-/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled (for simulation). */
+/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled and the plant's rotor inertia (for simulation). */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */
 /*   tau: joint torques */
 /*   factors: per body (joint order): mass, centre-of-mass and I_com factors (3 n) */
+/*   armature: the plant's rotor inertia per joint [kg m^2 | kg] */
 /*   ddq: joint accelerations */
-int lwr7_forward_dynamics_scaled(const double q[7], const double dq[7], const double tau[7], const double factors[21], double ddq[7]);
+int lwr7_forward_dynamics_scaled(const double q[7], const double dq[7], const double tau[7], const double factors[21], const double armature[7], double ddq[7]);
 
 /* OSQP data of the torque-limited QP, W = Omega_d, FND target acceleration of (28)/(29) (docs/qp.md). */
 /*   q: joint positions [rad | m] */
@@ -236,7 +237,7 @@ int lwr7_qp_identity_data(const double q[7], const double dq[7], const double x_
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void lwr7_default_gains(double K[49], double D[49]);
 
-/* The build id of manifest.json, "def399103eaefc67": fndgen.load runs this library only with that manifest. */
+/* The build id of manifest.json, "f2530b4583d6fe2f": fndgen.load runs this library only with that manifest. */
 const char* lwr7_build_id(void);
 
 #ifdef __cplusplus

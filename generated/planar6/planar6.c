@@ -512,20 +512,22 @@ int planar6_forward_dynamics(const double q[6], const double dq[6], const double
   return planar6_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
-int planar6_forward_dynamics_scaled(const double q[6], const double dq[6], const double tau[6], const double factors[18], double ddq[6]) {
-  const casadi_real* arg[4];
+int planar6_forward_dynamics_scaled(const double q[6], const double dq[6], const double tau[6], const double factors[18], const double armature[6], double ddq[6]) {
+  const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[61];
+  casadi_real w[67];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = tau;
   arg[3] = factors;
+  arg[4] = armature;
   res[0] = ddq;
   if (!(all_finite(q, 6) &&
       all_finite(dq, 6) &&
       all_finite(tau, 6) &&
-      all_finite(factors, 18))) {
+      all_finite(factors, 18) &&
+      all_finite(armature, 6))) {
     fill_nan(ddq, 6);
     return PLANAR6_NONFINITE_INPUT;
   }
@@ -631,4 +633,4 @@ void planar6_default_gains(double K[36], double D[36]) {
   for (i = 0; i < 36; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
 }
 
-const char* planar6_build_id(void) { return "9f344862eba5e0c6"; }
+const char* planar6_build_id(void) { return "f5458a4071e6cea5"; }

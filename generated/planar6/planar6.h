@@ -185,13 +185,14 @@ int planar6_storage(const double q[6], const double dq[6], const double x_d[6], 
 /*   ddq: joint accelerations */
 int planar6_forward_dynamics(const double q[6], const double dq[6], const double tau[6], double ddq[6]);
 
-/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled (for simulation). */
+/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled and the plant's rotor inertia (for simulation). */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */
 /*   tau: joint torques */
 /*   factors: per body (joint order): mass, centre-of-mass and I_com factors (3 n) */
+/*   armature: the plant's rotor inertia per joint [kg m^2 | kg] */
 /*   ddq: joint accelerations */
-int planar6_forward_dynamics_scaled(const double q[6], const double dq[6], const double tau[6], const double factors[18], double ddq[6]);
+int planar6_forward_dynamics_scaled(const double q[6], const double dq[6], const double tau[6], const double factors[18], const double armature[6], double ddq[6]);
 
 /* OSQP data of the torque-limited QP, W = Omega_d, FND target acceleration of (28)/(29) (docs/qp.md). */
 /*   q: joint positions [rad | m] */
@@ -238,7 +239,7 @@ int planar6_qp_identity_data(const double q[6], const double dq[6], const double
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void planar6_default_gains(double K[36], double D[36]);
 
-/* The build id of manifest.json, "9f344862eba5e0c6": fndgen.load runs this library only with that manifest. */
+/* The build id of manifest.json, "f5458a4071e6cea5": fndgen.load runs this library only with that manifest. */
 const char* planar6_build_id(void);
 
 #ifdef __cplusplus

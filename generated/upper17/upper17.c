@@ -512,20 +512,22 @@ int upper17_forward_dynamics(const double q[17], const double dq[17], const doub
   return upper17_forward_dynamics_kernel(arg, res, iw, w, 0);
 }
 
-int upper17_forward_dynamics_scaled(const double q[17], const double dq[17], const double tau[17], const double factors[51], double ddq[17]) {
-  const casadi_real* arg[4];
+int upper17_forward_dynamics_scaled(const double q[17], const double dq[17], const double tau[17], const double factors[51], const double armature[17], double ddq[17]) {
+  const casadi_real* arg[5];
   casadi_real* res[1];
   casadi_int iw[1];
-  casadi_real w[362];
+  casadi_real w[361];
   arg[0] = q;
   arg[1] = dq;
   arg[2] = tau;
   arg[3] = factors;
+  arg[4] = armature;
   res[0] = ddq;
   if (!(all_finite(q, 17) &&
       all_finite(dq, 17) &&
       all_finite(tau, 17) &&
-      all_finite(factors, 51))) {
+      all_finite(factors, 51) &&
+      all_finite(armature, 17))) {
     fill_nan(ddq, 17);
     return UPPER17_NONFINITE_INPUT;
   }
@@ -631,4 +633,4 @@ void upper17_default_gains(double K[289], double D[289]) {
   for (i = 0; i < 289; ++i) { K[i] = K0[i]; D[i] = D0[i]; }
 }
 
-const char* upper17_build_id(void) { return "3d5e8b09cd075950"; }
+const char* upper17_build_id(void) { return "1eb049ce9dce6850"; }

@@ -187,13 +187,14 @@ int upper17_storage(const double q[17], const double dq[17], const double x_d[17
 /*   ddq: joint accelerations */
 int upper17_forward_dynamics(const double q[17], const double dq[17], const double tau[17], double ddq[17]);
 
-/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled (for simulation). */
+/* Forward dynamics (1) of a model-error plant: aba with each body's mass, centre of mass and inertia about it scaled and the plant's rotor inertia (for simulation). */
 /*   q: joint positions [rad | m] */
 /*   dq: joint velocities [rad/s | m/s] */
 /*   tau: joint torques */
 /*   factors: per body (joint order): mass, centre-of-mass and I_com factors (3 n) */
+/*   armature: the plant's rotor inertia per joint [kg m^2 | kg] */
 /*   ddq: joint accelerations */
-int upper17_forward_dynamics_scaled(const double q[17], const double dq[17], const double tau[17], const double factors[51], double ddq[17]);
+int upper17_forward_dynamics_scaled(const double q[17], const double dq[17], const double tau[17], const double factors[51], const double armature[17], double ddq[17]);
 
 /* OSQP data of the torque-limited QP, W = Omega_d, FND target acceleration of (28)/(29) (docs/qp.md). */
 /*   q: joint positions [rad | m] */
@@ -240,7 +241,7 @@ int upper17_qp_identity_data(const double q[17], const double dq[17], const doub
 /* Default gains K, D from the tasks file (block-diagonal, column-major n x n). */
 void upper17_default_gains(double K[289], double D[289]);
 
-/* The build id of manifest.json, "3d5e8b09cd075950": fndgen.load runs this library only with that manifest. */
+/* The build id of manifest.json, "1eb049ce9dce6850": fndgen.load runs this library only with that manifest. */
 const char* upper17_build_id(void);
 
 #ifdef __cplusplus

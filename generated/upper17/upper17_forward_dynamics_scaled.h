@@ -31,7 +31,7 @@ const casadi_int* upper17_forward_dynamics_scaled_kernel_sparsity_in(casadi_int 
 const casadi_int* upper17_forward_dynamics_scaled_kernel_sparsity_out(casadi_int i);
 int upper17_forward_dynamics_scaled_kernel_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int upper17_forward_dynamics_scaled_kernel_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define upper17_forward_dynamics_scaled_kernel_SZ_ARG 4
+#define upper17_forward_dynamics_scaled_kernel_SZ_ARG 5
 #define upper17_forward_dynamics_scaled_kernel_SZ_RES 1
 #define upper17_forward_dynamics_scaled_kernel_SZ_IW 0
 #define upper17_forward_dynamics_scaled_kernel_SZ_W 0

@@ -73,3 +73,8 @@ def test_forward_dynamics_is_pinocchio_aba(controller, reference):
         want = ref.aba_scaled(q, dq, tau, factors)
         got = ctrl.forward_dynamics_scaled(q, dq, tau, factors)
         assert np.abs(got - want).max() <= 1e-9 * max(1.0, np.abs(want).max())
+        armature = factor_rng.uniform(0.0, 0.5, ref.n)
+        want = ref.aba_scaled(q, dq, tau, factors, armature)
+        got = ctrl.forward_dynamics_scaled(q, dq, tau, factors, armature)
+        assert np.abs(got - want).max() <= 1e-9 * max(1.0, np.abs(want).max())
+        assert np.abs(want - ref.aba_scaled(q, dq, tau, factors)).max() > 1e-3 * np.abs(want).max()

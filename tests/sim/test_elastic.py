@@ -241,6 +241,12 @@ C_CASES = {
                    "command": {"low_pass_hz": 100, "rate_limit": 200}},
     "elastic, link-side rotor inertia": {"elastic": ELASTIC,
                                          "model_error": {"armature": [0.3, 0.2, 0.1, 0.05, 0.02, 0.01]}},
+    "elastic, model error and torque noise": {
+        "elastic": {**ELASTIC, "damping": 0.0},
+        "model_error": {"scale": 0.1, "seed": 4, "armature": [0.02, 0.02, 0.01, 0.01, 0, 0]},
+        "sensors": {"torque_noise": [0.05, 0.05, 0.02, 0.02, 0.01, 0.01], "seed": 6},
+        "command": {"low_pass_hz": 100, "rate_limit": 1000}, "actuation": {"delay": 1, "saturation": {"scale": 0.5}},
+        "noise": {"q": 1e-5, "dq": 1e-3, "seed": 1}},
     "rigid, sensors and command": {"sensors": {"encoder_resolution": 2e-5, "velocity": {"cutoff_hz": 150}},
                                    "command": {"low_pass_hz": 80, "rate_limit": 100},
                                    "actuation": {"torque_loop": {"type": "second_order", "bandwidth_hz": 40}}},
@@ -258,9 +264,10 @@ def test_c_batch_loop_agrees_with_simulate(ctrl, loop, tmp_path, case, name):
     """Sim #2 for 0.3 s at 4 substeps ("everything" e-stops early: the stop is compared too): the C loop's
     trajectory (q, q̇, τ) and final storage equal sim.simulate's to 1e-12 of their magnitude."""
     sc = scenario.Scenario.load(write(tmp_path, duration=0.3, substeps=4, **C_CASES[case]))
-    noise = cl.noise_draws(sc, ctrl.n)
+    noise, torque = cl.noise_draws(sc, ctrl.n), cl.torque_noise_draws(sc, ctrl.n)
     row = cl.encode(ctrl, sc, name)
-    summary, traj = loop.raw(row, None if noise is None else noise[None], trajectory=True)
+    summary, traj = loop.raw(row, None if noise is None else noise[None], trajectory=True,
+                             torque_noise=None if torque is None else torque[None])
     s = cl.decode(summary[0], row, ctrl.n, len(ctrl.task_names), loop.joint_names)
     r = sim.simulate(ctrl, sc, name, progress=False)
     assert s.rows == len(r.t) and s.stopped == r.estop and (s.state == "diverged") == r.diverged
@@ -273,10 +280,7 @@ def test_c_batch_loop_agrees_with_simulate(ctrl, loop, tmp_path, case, name):
     assert max(worst) < 1e-12
 
 
-def test_c_batch_loop_refuses_torque_noise_and_unresolved_springs(ctrl, tmp_path):
-    sc = scenario.Scenario.load(write(tmp_path, elastic=ELASTIC, sensors={"torque_noise": 0.1}))
-    with pytest.raises(FndgenError, match="does not model sensors.torque_noise"):
-        cl.encode(ctrl, sc, "fnd")
+def test_c_batch_loop_refuses_unresolved_springs(ctrl, tmp_path):
     sc = scenario.Scenario.load(write(tmp_path, elastic={**ELASTIC, "stiffness": 1e5}, substeps=4))
     with pytest.raises(FndgenError, match="use substeps >= 12"):
         cl.encode(ctrl, sc, "fnd")

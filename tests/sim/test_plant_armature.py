@@ -104,19 +104,13 @@ def test_c_loop_runs_the_builds_armature(ctrl, tmp_path):
     compare(ctrl, loop, make(tmp_path, model_error={"scale": 0.2, "seed": 5}), "fnd")
 
 
-@pytest.mark.parametrize("armature", [0.1, {"j2": 0.0, "j5": 0.3}])
-def test_c_loop_runs_model_error_armature(ctrl, tmp_path, armature):
-    """model_error.armature in the C loop ((M + diag(dA)) ddq' = M ddq on the build's aba): the trajectories of
-    sim.simulate's Pinocchio plant with that armature, to 1e-9."""
-    compare(ctrl, cl.ClosedLoop(ctrl), make(tmp_path, model_error={"armature": armature}), "fnd")
-
-
-def test_c_loop_refuses_model_error_armature_with_scale(ctrl, tmp_path):
-    sc = _scenario(tmp_path, {"armature": 0.1, "scale": 0.1, "seed": 1})
-    with pytest.raises(FndgenError) as e:
-        cl.encode(ctrl, sc, "fnd")
-    assert str(e.value) == (f"{sc.where}: the C closed loop takes model_error.armature or model_error.scale, not "
-                            "both (its rotor-inertia correction uses the build's M); use fndgen simulate")
+@pytest.mark.parametrize("model_error", [{"armature": 0.1}, {"armature": {"j2": 0.0, "j5": 0.3}},
+                                         {"armature": 0.0, "scale": 0.2, "seed": 5},
+                                         {"armature": [0.3, 0.0, 0.2, 0.0, 0.1, 0.05], "scale": 0.1, "seed": 2}])
+def test_c_loop_runs_model_error_armature(ctrl, tmp_path, model_error):
+    """model_error.armature in the C loop (the build's forward_dynamics_scaled with the plant's rotor inertia,
+    alone or with body-scaled model error): the trajectories of sim.simulate's Pinocchio plant, to 1e-9."""
+    compare(ctrl, cl.ClosedLoop(ctrl), make(tmp_path, model_error=model_error), "fnd")
 
 
 def test_reference_takes_the_armature(tmp_path):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, sim2_file
+from fndgen import cli
 from fndgen.controllers import LABELS, TABLE_I
 from fndgen.model import spec as robot_spec
 from fndgen.sim import loop as sim
@@ -65,11 +66,13 @@ def test_tuned_torque_loop_has_the_asked_damping_ratio():
 
 
 def test_elastic_gains_cells_are_the_runs_of_sim_simulate(controller, tmp_path):
-    """Each cell's share is the share of its runs (drawn as robustness.sweep draws them) that sim.simulate
-    finishes; the same in 1 and 2 worker processes; a torque loop that diverges shows as unstable."""
+    """Each cell's share (the C batch loop) is the share of its runs (drawn as robustness.sweep draws them)
+    that sim.simulate finishes; the same in 1 and 2 worker processes; a torque loop that diverges shows as
+    unstable."""
     ctrl = controller("planar6")
     sc = scenario.Scenario.load(sim2_file(tmp_path, 0.15, elastic=ELASTIC, actuation={"delay": 1},
-                                          emergency_stop=True, model_error={"scale": 0.1, "seed": 1}))
+                                          emergency_stop=True, model_error={"scale": 0.1, "seed": 1, "armature": 0.01},
+                                          sensors={"torque_noise": 0.02, "seed": 3}))
     grid = plant_maps.ElasticGains(gains=(2.0,), ratios=(-0.5, 0.7), runs=2, spread=0.05, duration=0.15)
     res = plant_maps.elastic_gains(ctrl, sc, grid, workers=1)
     assert set(res["share"]) == set(TABLE_I)
@@ -140,3 +143,28 @@ def test_write_json_keeps_the_shares(tmp_path):
     plant_maps.write_json(res, tmp_path / "m.json")
     back = json.loads((tmp_path / "m.json").read_text())
     assert back["share"]["fnd"] == [[0.25, 1.0]] and back["x"] == [1.0, 2.0]
+
+
+def test_robustness_of_an_elastic_scenario_is_its_torque_controller_map(built, controller, tmp_path, capsys):
+    """`fndgen robustness` on an elastic scenario writes plant_maps.elastic_gains' map (K_T x ζ_T); the axes of
+    the other plant are refused in one line."""
+    path = sim2_file(tmp_path, 0.1, elastic=ELASTIC, emergency_stop=True, sensors={"torque_noise": 0.02, "seed": 1})
+    out = tmp_path / "m.json"
+    args = ["robustness", str(built("planar6")), "--scenario", str(path), "--torque-gain", "1:4:2",
+            "--damping-ratio", "0.7:0.7:1", "--runs-per-cell", "2", "--controllers", "fnd,pdplus", "-q"]
+    assert cli.main([*args, "--json", str(out), "--workers", "1"]) == 0
+    printed = capsys.readouterr().out
+    got = json.loads(out.read_text())
+    grid = plant_maps.ElasticGains(gains=(1.0, 4.0), ratios=(0.7,), runs=2, spread=0.05, duration=0.1)
+    ref = plant_maps.elastic_gains(controller("planar6"), scenario.Scenario.load(path), grid, workers=2,
+                                   names=("fnd", "pdplus"))
+    assert got["x"] == [1.0, 4.0] and got["y"] == [0.7] and set(got["share"]) == {"fnd", "pdplus"}
+    assert all(np.array_equal(got["share"][c], ref["share"][c]) for c in ("fnd", "pdplus"))
+    assert plant_maps.share_table(ref, "ζ_T", "K_T") in printed
+    assert cli.main([*args, "--bandwidth", "10:40:2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--bandwidth does not apply" in err and "--torque-gain x --damping-ratio" in err
+    rigid = ["robustness", str(built("planar6")), "--scenario", str(sim2_file(tmp_path, 0.1)), "--torque-gain", "1:2:2"]
+    assert cli.main(rigid) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--torque-gain does not apply" in err and "--bandwidth x --gain-scale" in err

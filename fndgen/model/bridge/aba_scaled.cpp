@@ -9,7 +9,7 @@ namespace fndgen_bridge
     ADModel scaled = model;
     const int bodies = static_cast<int>(model.njoints) - 1;
     SX q = SX::sym("q", model.nq), dq = SX::sym("dq", model.nv), tau = SX::sym("tau", model.nv);
-    SX factors = SX::sym("factors", 3 * bodies);
+    SX factors = SX::sym("factors", 3 * bodies), armature = SX::sym("armature", model.nv);
     for (int b = 0; b < bodies; ++b)
     {
       const pinocchio::InertiaTpl<SX> & I = model.inertias[b + 1];
@@ -17,9 +17,11 @@ namespace fndgen_bridge
       scaled.inertias[b + 1] = pinocchio::InertiaTpl<SX>(
         I.mass() * fm, I.lever() * fc, I.inertia().matrix() * fi);
     }
+    scaled.armature = to_eigen(armature);
     ADData data(scaled);
     pinocchio::aba(scaled, data, to_eigen(q), to_eigen(dq), to_eigen(tau));
     return casadi::Function(
-      "aba_scaled", {q, dq, tau, factors}, {to_casadi(data.ddq)}, {"q", "dq", "tau", "factors"}, {"ddq"});
+      "aba_scaled", {q, dq, tau, factors, armature}, {to_casadi(data.ddq)},
+      {"q", "dq", "tau", "factors", "armature"}, {"ddq"});
   }
 } // namespace fndgen_bridge

@@ -84,8 +84,8 @@ namespace fndgen_bridge
   casadi::Function make_gravity(const ADModel & model);
   /// (q, dq, tau) -> ddq of aba (forward dynamics).
   casadi::Function make_aba(const ADModel & model);
-  /// (q, dq, tau, factors) -> ddq of aba with body b's mass, centre of mass and inertia about it scaled
-  /// by factors(3b), factors(3b + 1), factors(3b + 2) (plant.perturbed's model error).
+  /// (q, dq, tau, factors, armature) -> ddq of aba with body b's mass, centre of mass and inertia about it
+  /// scaled by factors(3b), factors(3b + 1), factors(3b + 2) and the rotor inertia `armature` (model error).
   casadi::Function make_aba_scaled(const ADModel & model);
   /// (q, dq) -> T = dq^T M dq / 2 of computeKineticEnergy (body velocities of forwardKinematics, armature).
   casadi::Function make_energy(const ADModel & model);
