@@ -68,7 +68,7 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
     estimator: for ext_feedback controllers, an object with reset(q, dq) and step(q, dq, tau_applied)
     -> (tau_ext_hat, F_ext_hat); None: the build's momentum observer if the scenario has an `observer`
     section, else the true external forces.
-    record: "full" (default) or "lean" (V, S_max and the dissipation are not computed; NaN).
+    record: "full" (default) or "lean" (V, S_max, the dissipation and σ_min(J) are not computed; NaN).
     """
     hold = hold or sc.hold
     if hold not in HOLDS:
@@ -164,6 +164,7 @@ class ControlStep:
             del self.statuses[:]           # only the latest is needed (continuous hold calls it per stage)
         if not self.lean:
             s.V, S = self.storage(q, dq, x_d, dx_d), self.scaling(q)
+            s.sigma_min = float(np.linalg.svd(J, compute_uv=False)[-1])
         s.tau_applied = self.chain.command(s.tau, q, dq)
         self.tau_applied = self.chain.sensed
         if self.st.elastic is not None:

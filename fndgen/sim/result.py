@@ -15,7 +15,7 @@ from fndgen import controllers
 
 _ARRAYS = ("t", "q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "V", "S_max", "dissipation")
 _OPTIONAL = ("tau_applied", "tau_ext", "q_meas", "dq_meas", "tau_ext_fed", "F_ext_fed", "tau_min", "tau_max",
-             "qp_status", "theta", "dtheta")
+             "qp_status", "theta", "dtheta", "sigma_min")
 
 
 @dataclass
@@ -60,6 +60,7 @@ class SimResult:
     solver: str = ""                       # "embedded C", "python OSQP", "clip" or ""
     theta: np.ndarray | None = None        # elastic joints: motor positions and rates at t_k
     dtheta: np.ndarray | None = None
+    sigma_min: np.ndarray | None = None    # smallest singular value of the task Jacobian J(q) at t_k (NaN: lean)
 
     @property
     def label(self) -> str:
@@ -180,6 +181,7 @@ class Sample:
     status: int | None = None      # solver status of a torque-limited law
     theta: np.ndarray | None = None  # elastic joints: the motor state
     dtheta: np.ndarray | None = None
+    sigma_min: float | None = None   # of the task Jacobian at the true q
 
 
 class Recorder:
@@ -198,6 +200,7 @@ class Recorder:
         self.arrays = {k: np.full((rows, ctrl.n), np.nan) for k in keys}
         self.V = np.full((rows, len(ctrl.task_names)), np.nan)
         self.S_max, self.dissipation = np.full(rows, np.nan), np.full(rows, np.nan)
+        self.sigma_min = np.full(rows, np.nan)
         self.t = np.arange(rows) * dt
         self.status = np.full(rows, -2, dtype=int) if statuses else None
 
@@ -206,6 +209,8 @@ class Recorder:
             arr[k] = getattr(s, key)
         if s.V is not None:
             self.V[k], self.S_max[k], self.dissipation[k] = s.V, s.S_max, s.dissipation
+        if s.sigma_min is not None:
+            self.sigma_min[k] = s.sigma_min
         if s.status is not None:
             self.status[k] = s.status
 
@@ -215,5 +220,5 @@ class Recorder:
         return SimResult(task_names=list(ctrl.task_names), coord_names=_coord_names(ctrl),
                          joint_names=[j["name"] for j in ctrl.manifest.joints], t=self.t[cut],
                          **{k: v[cut] for k, v in self.arrays.items()}, V=self.V[cut], S_max=self.S_max[cut],
-                         dissipation=self.dissipation[cut],
+                         dissipation=self.dissipation[cut], sigma_min=self.sigma_min[cut],
                          qp_status=None if self.status is None else self.status[cut].copy(), **run)

@@ -136,6 +136,23 @@ def test_scenarios_run_for_all_controllers(ctrl, path, tmp_path):
         assert (tmp_path / f).stat().st_size > 0
     back = sim.load_result(tmp_path / f"{sc.name}_id2.npz")
     np.testing.assert_array_equal(back.tau, results["id2"].tau)
+    np.testing.assert_array_equal(back.sigma_min, results["id2"].sigma_min)
+
+
+def test_sigma_min_is_that_of_pinocchios_task_jacobian(ctrl, reference, sim2, tmp_path):
+    """The recorded σ_min(J) is the smallest singular value of the reference's J at the run's q (1e-9), and
+    the summary's table names each law's minimum and when; a lean record computes none."""
+    ref = reference("planar6")
+    r = sim.simulate(ctrl, sim2.with_(duration=0.2), "fnd", progress=False)
+    for k in (0, 57, len(r.t) - 1):
+        want = np.linalg.svd(ref.tasks_full(r.q[k], r.dq[k])[1], compute_uv=False)[-1]
+        assert abs(r.sigma_min[k] - want) <= 1e-9 * want
+    k = int(np.argmin(r.sigma_min))
+    text = report.write_simulation(ctrl, {"fnd": r}, tmp_path, "s")
+    assert f"| FND | {r.sigma_min[0]:.3g} | {r.sigma_min[k]:.3g} | {r.t[k]:.3f} |" in text
+    assert "no singularity fade" in text
+    lean = sim.simulate(ctrl, sim2.with_(duration=0.01), "fnd", progress=False, record="lean")
+    assert np.all(np.isnan(lean.sigma_min))
 
 
 def test_sim2_initial_errors(ctrl, sim2):
