@@ -131,8 +131,10 @@ def elastic_gains(ctrl, sc: scenario.Scenario, grid: ElasticGains, workers: int 
     if sc.elastic is None:
         raise FndgenError(f"{sc.where}: the torque-controller map needs elastic joints (an `elastic:` section)")
     robustness.check_duration(sc, duration)
-    if runs < 1 or not (spread >= 0 and math.isfinite(spread)):
-        raise FndgenError(f"the map needs runs >= 1 and a finite spread >= 0, got {runs} and {spread}")
+    if runs < 1:
+        raise FndgenError("--runs-per-cell must be positive")
+    if not (spread >= 0 and math.isfinite(spread)):
+        raise FndgenError(f"--initial-spread must be non-negative, got {spread}")
     robustness.check_size(ctrl, sc.with_(duration=duration), len(ratios) * len(gains) * len(names) * runs)
     start = time.perf_counter()
     cells, jobs = [], []
@@ -212,7 +214,7 @@ def elastic_reading(res: dict) -> str:
     every = _stable_everywhere(res)
     return ("Stable (≥ 95 %) in every cell: " + (", ".join(every) if every else "none") + ". "
             + "; ".join(f"{LABELS[c]}: {len(v)} runs stopped, first {cell(v[0])}" for c, v in res["notes"].items()
-                        if v) + ("." if res["notes"] else ""))
+                        if v) + ("." if res["notes"] else "")).rstrip()
 
 
 def hz(v) -> str:
