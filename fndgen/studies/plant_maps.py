@@ -45,13 +45,14 @@ class Sensitivity:
 
 @dataclass(frozen=True)
 class ElasticGains:
-    """The elastic map's grid: torque gains K_T x damping ratios ζ_T."""
+    """The elastic map's grid: torque gains K_T x damping ratios ζ_T (default: the whole 3 s of Exp. #1, whose
+    runs may stop late, docs/experiments.md)."""
 
     gains: tuple = (0.5, 2.0, 8.0)
     ratios: tuple = (0.35, 0.7, 1.4)
-    runs: int = 2
+    runs: int = 4
     spread: float = 0.02
-    duration: float = 1.0
+    duration: float = 3.0
 
 
 def armature_sensitivity(builds, sc: scenario.Scenario, grid: Sensitivity, key: str = "table_iv", workers=None) -> dict:
