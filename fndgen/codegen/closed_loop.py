@@ -53,6 +53,7 @@ def layout(n: int, nt: int):
               ("PLANT_ARMATURE", n),
               *hardware_params(n)]
     summary = [("STATE", 1), ("REASON", 1), ("INDEX", 1), ("VALUE", 1), ("BOUND", 1), ("T_END", 1), ("ROWS", 1),
+               ("SIGMA_MIN", 1), ("T_SIGMA_MIN", 1),
                ("TAU_MAX", n), ("ERR_MAX", nt), ("V_FINAL", nt), ("E_FINAL", n), ("Q_FINAL", n), ("DQ_FINAL", n)]
     out = {}
     for prefix, fields in (("P", params), ("S", summary)):

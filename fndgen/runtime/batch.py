@@ -4,6 +4,7 @@ in, one `Summary` per run out (and optionally the trajectories)."""
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 from dataclasses import dataclass
 
@@ -33,6 +34,8 @@ class Summary:
     q_final: np.ndarray
     dq_final: np.ndarray
     estop_enabled: bool = False
+    sigma_est_min: float = math.inf  # min over the recorded steps of 1/||J^-1||_F (0: singular J), and when
+    t_sigma_min: float = math.nan
 
     @property
     def stopped(self) -> bool:
@@ -64,7 +67,8 @@ def decode(row: np.ndarray, params: np.ndarray, n: int, nt: int, joint_names: li
     elif code:
         reason = LOOP_REASONS[code][1]
     return Summary(state, reason, num("T_END"), int(num("ROWS")), vec("TAU_MAX"), vec("ERR_MAX"), vec("V_FINAL"),
-                   vec("E_FINAL"), vec("Q_FINAL"), vec("DQ_FINAL"), bool(params[lay["P_ESTOP"][0]]))
+                   vec("E_FINAL"), vec("Q_FINAL"), vec("DQ_FINAL"), bool(params[lay["P_ESTOP"][0]]),
+                   num("SIGMA_MIN"), num("T_SIGMA_MIN") if math.isfinite(num("SIGMA_MIN")) else math.nan)
 
 
 #: A run's limits: 1e7 control steps (2.8 h at 1 kHz) and 1000 RK4 substeps per period.

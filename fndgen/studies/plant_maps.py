@@ -77,7 +77,8 @@ def armature_sensitivity(builds, sc: scenario.Scenario, grid: Sensitivity, key: 
 
 def write_json(res: dict, path) -> None:
     """res (either map) as JSON: the shares as nested lists, rows res["y"], columns res["x"]."""
-    robustness.write_json(dict(res, share={c: v.tolist() for c, v in res["share"].items()}), path)
+    grids = {k: {c: v.tolist() for c, v in res[k].items()} for k in ("share", "min_sigma_est") if k in res}
+    robustness.write_json(dict(res, **grids), path)
 
 
 def tuned(el: scenario.Elastic, gain: float, ratio: float) -> scenario.Elastic:
@@ -148,16 +149,20 @@ def elastic_gains(ctrl, sc: scenario.Scenario, grid: ElasticGains, workers: int 
                 jobs.append(_job(ctrl, c, _cell_runs(ctrl, v, runs, spread, seed)))
     found = closed_loop.map_chunks(ctrl.path, jobs, workers=workers, scheduler=scheduler, progress=progress)
     share = {c: np.zeros((len(ratios), len(gains))) for c in names}
+    sigma = {c: np.full((len(ratios), len(gains)), np.inf) for c in names}
     notes = {}
     for (j, k, c), summary, (rows, *_) in zip(cells, found, jobs):
         for row, p in zip(summary, rows):
             s = closed_loop.decode(row, p, ctrl.n, len(ctrl.task_names), [x["name"] for x in ctrl.manifest.joints])
             share[c][j, k] += s.stable / runs
+            sigma[c][j, k] = min(sigma[c][j, k], s.sigma_est_min)
             if not s.stable:
                 kind = "e-stop" if s.stopped else "diverged"
-                notes.setdefault(c, []).append(f"{kind} at t = {s.t_end:.3f} s ({s.reason})")
-    return {"x": [float(g) for g in gains], "y": [float(r) for r in ratios], "share": share, "notes": notes,
-            "runs": runs, "duration": duration, "spread": spread, "wall_s": time.perf_counter() - start}
+                notes.setdefault(c, []).append(f"{kind} at t = {s.t_end:.3f} s ({s.reason}; σ_est(J) down to "
+                                               f"{s.sigma_est_min:.2g} at {s.t_sigma_min:.3f} s)")
+    return {"x": [float(g) for g in gains], "y": [float(r) for r in ratios], "share": share,
+            "min_sigma_est": sigma, "notes": notes, "runs": runs, "duration": duration, "spread": spread,
+            "wall_s": time.perf_counter() - start}
 
 
 def plot(res: dict, path, xlabel: str, ylabel: str, title: str, xlog: bool = True) -> None:

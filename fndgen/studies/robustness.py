@@ -185,9 +185,11 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
                 reasons[s.reason.split(" = ")[0]] += 1
         t_end = summary[:, lay["S_T_END"][0]]
         stopped = t_end[np.isfinite(t_end)]
+        sigma = float(np.min(summary[:, lay["S_SIGMA_MIN"][0]]))
         done[i] = dict(cells[i], runs=runs, stable=int(np.sum(states == 0)), share=float(np.mean(states == 0)),
                        stop_reasons=dict(reasons.most_common()),
-                       median_t_stop=float(np.median(stopped)) if len(stopped) else None)
+                       median_t_stop=float(np.median(stopped)) if len(stopped) else None,
+                       min_sigma_est=sigma if math.isfinite(sigma) else None)
 
     start = time.perf_counter()
     interrupted = False

@@ -160,6 +160,8 @@ def test_robustness_of_an_elastic_scenario_is_its_torque_controller_map(built, c
                                    names=("fnd", "pdplus"))
     assert got["x"] == [1.0, 4.0] and got["y"] == [0.7] and set(got["share"]) == {"fnd", "pdplus"}
     assert all(np.array_equal(got["share"][c], ref["share"][c]) for c in ("fnd", "pdplus"))
+    assert all(np.array_equal(got["min_sigma_est"][c], ref["min_sigma_est"][c]) for c in ("fnd", "pdplus"))
+    assert 0 < np.min(ref["min_sigma_est"]["fnd"]) < np.inf
     assert plant_maps.share_table(ref, "ζ_T", "K_T") in printed
     assert cli.main([*args, "--bandwidth", "10:40:2"]) == 2
     err = capsys.readouterr().err

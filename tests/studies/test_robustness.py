@@ -38,12 +38,15 @@ def test_cells_agree_with_simulate(ctrl):
     st0 = scenario.resolve(ctrl, base)
     for cell in res["cells"]:
         cell_sc = base.with_(actuation=scenario.Actuation(scenario.TorqueLoop(kind, cell["bandwidth_hz"], damping), 1))
-        stable = 0
+        stable, sigma = 0, np.inf
         for r in range(runs):
             off = np.random.default_rng([seed, r]).uniform(-spread, spread, ctrl.n)
             st = dataclasses.replace(st0, q_init=st0.q_init + off)
-            stable += not sim.simulate(ctrl, cell_sc, "fnd", setup=st, progress=False).estop
+            run = sim.simulate(ctrl, cell_sc, "fnd", setup=st, progress=False)
+            stable += not run.estop
+            sigma = min(sigma, *(1 / np.linalg.norm(np.linalg.inv(ctrl.tasks(q, dq)[1])) for q, dq in zip(run.q, run.dq)))
         assert cell["stable"] == stable
+        assert cell["min_sigma_est"] == pytest.approx(sigma, rel=1e-9)
     shares = [c["share"] for c in res["cells"]]
     assert shares[0] < 0.95 <= shares[1]                       # the grid brackets the threshold here
     assert res["lowest_stable_bandwidth_hz"]["fnd"]["1"] == 120.0
