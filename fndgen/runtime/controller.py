@@ -170,6 +170,14 @@ class Controller:
         """(x, J, J̇q̇) of (2)-(4)."""
         return self.functions["tasks"](q, dq)
 
+    def jacobian_sigmas(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(σ_min(J), σ_est = 1/‖J⁻¹‖_F) of the task Jacobian at every row of q (0 where J is singular)."""
+        _, J, _ = self.functions["tasks"].batch(q, np.zeros(self.n))
+        s = np.linalg.svd(J, compute_uv=False)
+        with np.errstate(divide="ignore"):
+            est = np.where(s[:, -1] > 0, 1 / np.sqrt(np.sum(1 / np.maximum(s, 1e-300) ** 2, axis=1)), 0.0)
+        return s[:, -1], est
+
     def inertia(self, q):
         """(Ω, Ω_d) of (15), (19)."""
         return self.functions["inertia"](q)

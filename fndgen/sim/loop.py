@@ -82,7 +82,8 @@ def simulate(ctrl, sc: Scenario, controller: str = "fnd", urdf=None, plant: Plan
     sub = substeps or sc.substeps
     step = ControlStep(ctrl, sc, st, info, rigid, dt, sub, hold, estimator, record == "lean")
     rows = int(round(sc.duration / dt)) + 1
-    rec = Recorder(ctrl, rows, dt, step.measured, info.ext_feedback, step.statuses is not None, st.elastic is not None)
+    rec = Recorder(ctrl, rows, dt, step.measured, info.ext_feedback, step.statuses is not None, st.elastic is not None,
+                   record == "lean")
     bar = Progress(f"{sc.name} {controller}", sys.stderr.isatty() if progress is None else progress)
     q, dq = st.q_init.astype(float).copy(), st.dq_init.astype(float).copy()
     stop = None
@@ -164,7 +165,6 @@ class ControlStep:
             del self.statuses[:]           # only the latest is needed (continuous hold calls it per stage)
         if not self.lean:
             s.V, S = self.storage(q, dq, x_d, dx_d), self.scaling(q)
-            s.sigma_min = float(np.linalg.svd(J, compute_uv=False)[-1])
         s.tau_applied = self.chain.command(s.tau, q, dq)
         self.tau_applied = self.chain.sensed
         if self.st.elastic is not None:

@@ -181,17 +181,16 @@ class Sample:
     status: int | None = None      # solver status of a torque-limited law
     theta: np.ndarray | None = None  # elastic joints: the motor state
     dtheta: np.ndarray | None = None
-    sigma_min: float | None = None   # of the task Jacobian at the true q
 
 
 class Recorder:
     """The arrays of a run, one row per control step k = 0..rows-1, NaN (status -2) until recorded:
     the measured state only with sensor noise or a sensor path, the fed external forces only for
     ext_feedback controllers, the solver status only for torque-limited ones, the motor state only with
-    elastic joints."""
+    elastic joints; σ_min(J) from the recorded q at the end, not in a lean record."""
 
     def __init__(self, ctrl, rows: int, dt: float, noisy: bool, ext_feedback: bool, statuses: bool,
-                 elastic: bool = False):
+                 elastic: bool = False, lean: bool = False):
         keys = ["q", "dq", "tau", "x", "x_d", "dx_d", "e", "de", "tau_applied", "tau_ext"]
         keys += ["q_meas", "dq_meas"] if noisy else []
         keys += ["tau_ext_fed", "F_ext_fed"] if ext_feedback else []
@@ -200,7 +199,7 @@ class Recorder:
         self.arrays = {k: np.full((rows, ctrl.n), np.nan) for k in keys}
         self.V = np.full((rows, len(ctrl.task_names)), np.nan)
         self.S_max, self.dissipation = np.full(rows, np.nan), np.full(rows, np.nan)
-        self.sigma_min = np.full(rows, np.nan)
+        self.lean = lean
         self.t = np.arange(rows) * dt
         self.status = np.full(rows, -2, dtype=int) if statuses else None
 
@@ -209,16 +208,16 @@ class Recorder:
             arr[k] = getattr(s, key)
         if s.V is not None:
             self.V[k], self.S_max[k], self.dissipation[k] = s.V, s.S_max, s.dissipation
-        if s.sigma_min is not None:
-            self.sigma_min[k] = s.sigma_min
         if s.status is not None:
             self.status[k] = s.status
 
     def result(self, rows: int, **run) -> SimResult:
         """The first `rows` rows; `run`: the other fields of SimResult (controller, flags, settings)."""
         ctrl, cut = self.ctrl, slice(0, rows)
+        q = self.arrays["q"][cut]
+        sigma_min = np.full(rows, np.nan) if self.lean or rows == 0 else ctrl.jacobian_sigmas(q)[0]
         return SimResult(task_names=list(ctrl.task_names), coord_names=_coord_names(ctrl),
                          joint_names=[j["name"] for j in ctrl.manifest.joints], t=self.t[cut],
                          **{k: v[cut] for k, v in self.arrays.items()}, V=self.V[cut], S_max=self.S_max[cut],
-                         dissipation=self.dissipation[cut], sigma_min=self.sigma_min[cut],
+                         dissipation=self.dissipation[cut], sigma_min=sigma_min,
                          qp_status=None if self.status is None else self.status[cut].copy(), **run)

@@ -28,15 +28,6 @@ CONTROLLERS = ("fnd", "id1", "pdplus")
 CLIP_ERROR, CLIP_TAU = 0.5, 1.5
 
 
-def jacobian_sigmas(ctrl: Controller, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(σ_min(J), σ_est = 1/‖J⁻¹‖_F) at every recorded q (0 where J is singular)."""
-    _, J, _ = ctrl.functions["tasks"].batch(q, np.zeros(ctrl.n))
-    s = np.linalg.svd(J, compute_uv=False)
-    with np.errstate(divide="ignore"):
-        est = np.where(s[:, -1] > 0, 1 / np.sqrt(np.sum(1 / np.maximum(s, 1e-300) ** 2, axis=1)), 0.0)
-    return s[:, -1], est
-
-
 def run(ctrls: dict[str, Controller], sc: scenario.Scenario, controllers=CONTROLLERS) -> dict:
     """{(build, controller): SimResult} for every build of `ctrls` ("plain", "robust")."""
     return {(b, c): r for b, ctrl in ctrls.items()
@@ -46,7 +37,7 @@ def run(ctrls: dict[str, Controller], sc: scenario.Scenario, controllers=CONTROL
 def summary(ctrl: Controller, r, band: float, moving: str = "T1") -> dict:
     """The table row of run r: ended, max |τ_j|/effort, the held tasks' (all but `moving`) largest error
     before σ_est first drops below `band`, while below it, and after it, the final error and min σ_min(J)."""
-    sigma, est = jacobian_sigmas(ctrl, r.q)
+    sigma, est = ctrl.jacobian_sigmas(r.q)
     held = np.ones(ctrl.n, dtype=bool)
     for t in ctrl.manifest.tasks:
         if t["name"] == moving:
@@ -85,7 +76,7 @@ def plot(ctrls: dict[str, Controller], results: dict, png: Path, title: str) -> 
     curves = {}
     for (b, _), r in results.items():
         effort = ctrls[b].manifest.joint_limits("effort", np.inf)
-        curves[id(r)] = (jacobian_sigmas(ctrls[b], r.q)[0], np.minimum(np.linalg.norm(r.e, axis=1), CLIP_ERROR),
+        curves[id(r)] = (ctrls[b].jacobian_sigmas(r.q)[0], np.minimum(np.linalg.norm(r.e, axis=1), CLIP_ERROR),
                          np.minimum(np.max(np.abs(r.tau) / effort, axis=1), CLIP_TAU))
     stacked(runs, png, lambda r, i: curves[id(r)][i],
             ["σ_min(J)", f"‖x̃‖ (≤ {CLIP_ERROR:g} shown)", f"max |τ_j| / effort (≤ {CLIP_TAU:g} shown)"],

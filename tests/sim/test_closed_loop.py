@@ -64,7 +64,7 @@ def compare(ctrl, loop, sc, name):
     np.testing.assert_allclose(s.err_max, [r.task_error(i).max() for i in range(len(r.task_names))], rtol=0, atol=1e-9)
     np.testing.assert_allclose(s.V_final, r.V[-1], rtol=0, atol=1e-9)
     np.testing.assert_allclose(s.e_final, r.e[-1], rtol=0, atol=1e-9)
-    est = [1.0 / np.linalg.norm(np.linalg.inv(ctrl.tasks(q, dq)[1])) for q, dq in zip(r.q, r.dq)]
+    est = ctrl.jacobian_sigmas(r.q)[1]
     k = int(np.argmin(est))
     assert s.sigma_est_min == pytest.approx(est[k], rel=1e-9) and s.t_sigma_min == pytest.approx(r.t[k], abs=1e-12)
     assert r.sigma_min[k] / math.sqrt(ctrl.n) <= s.sigma_est_min * (1 + 1e-9) <= r.sigma_min[k] * (1 + 1e-9)

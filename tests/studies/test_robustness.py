@@ -44,7 +44,7 @@ def test_cells_agree_with_simulate(ctrl):
             st = dataclasses.replace(st0, q_init=st0.q_init + off)
             run = sim.simulate(ctrl, cell_sc, "fnd", setup=st, progress=False)
             stable += not run.estop
-            sigma = min(sigma, *(1 / np.linalg.norm(np.linalg.inv(ctrl.tasks(q, dq)[1])) for q, dq in zip(run.q, run.dq)))
+            sigma = min(sigma, np.min(ctrl.jacobian_sigmas(run.q)[1]))
         assert cell["stable"] == stable
         assert cell["min_sigma_est"] == pytest.approx(sigma, rel=1e-9)
     shares = [c["share"] for c in res["cells"]]

@@ -38,7 +38,7 @@ def test_the_plain_law_stops_and_the_robust_law_passes(runs):
 def test_jacobian_sigmas_against_numpy(runs):
     ctrls, results = runs
     q = results["robust", "fnd"].q[::200]
-    sigma, est = singularity.jacobian_sigmas(ctrls["robust"], q)
+    sigma, est = ctrls["robust"].jacobian_sigmas(q)
     for qk, s, e in zip(q, sigma, est):
         J = ctrls["robust"].tasks(qk, np.zeros(len(qk)))[1]
         assert s == pytest.approx(np.linalg.svd(J, compute_uv=False)[-1], rel=1e-9)
