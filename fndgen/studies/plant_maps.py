@@ -133,10 +133,7 @@ def elastic_gains(ctrl, sc: scenario.Scenario, grid: ElasticGains, workers: int 
     if sc.elastic is None:
         raise FndgenError(f"{sc.where}: the torque-controller map needs elastic joints (an `elastic:` section)")
     robustness.check_duration(sc, duration)
-    if runs < 1:
-        raise FndgenError("--runs-per-cell must be positive")
-    if not (spread >= 0 and math.isfinite(spread)):
-        raise FndgenError(f"--initial-spread must be non-negative, got {spread}")
+    robustness.check_runs(runs, spread)
     robustness.check_size(ctrl, sc.with_(duration=duration), len(ratios) * len(gains) * len(names) * runs)
     start = time.perf_counter()
     cells, jobs = [], []

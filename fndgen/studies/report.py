@@ -57,11 +57,13 @@ def scaling_table(results: dict) -> str:
 def singularity_table(results: dict, singularity: dict | None) -> str:
     """σ_min(J) at t = 0, its minimum over the run and when: how close each run came to a singular
     configuration, where J⁻¹ in (15)-(25) grows as 1/σ_min; and whether the build fades the laws there."""
+    def g(v):
+        return "–" if v is None or not np.isfinite(v) else f"{v:.3g}"
+
     lines = ["| Controller | σ_min(J) at t = 0 | min σ_min(J) over the run | at t [s] |", "|---|---:|---:|---:|"]
     for r in ordered(results):
         s = r.sigma_min if r.sigma_min is not None else np.full(len(r.t), np.nan)
         k = int(np.nanargmin(s)) if np.any(np.isfinite(s)) else None
-        g = lambda v: "–" if v is None or not np.isfinite(v) else f"{v:.3g}"  # noqa: E731
         lines.append(f"| {r.label} | {g(s[0] if len(s) else None)} | {g(None if k is None else s[k])} | "
                      f"{_fmt(None if k is None else r.t[k], 3)} |")
     fade = ("The build fades every law into J-transpose control from σ_est = 2 σ_min = "

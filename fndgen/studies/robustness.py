@@ -117,6 +117,14 @@ def base_scenario(sc: Scenario, duration: float | None, model_error: float | Non
     return sc.with_(**changes), dropped, kind, damping
 
 
+def check_runs(runs: int, spread: float) -> None:
+    """FndgenError for a map's runs per cell below 1 or an initial spread that is negative or not finite."""
+    if runs < 1:
+        raise FndgenError("--runs-per-cell must be positive")
+    if not (spread >= 0 and math.isfinite(spread)):
+        raise FndgenError(f"--initial-spread must be non-negative, got {spread}")
+
+
 def check_duration(sc: Scenario, duration: float) -> None:
     """FndgenError for a --duration that is not a run of `sc` in the C loop."""
     if not (math.isfinite(duration) and duration > 0):
@@ -149,10 +157,7 @@ def sweep(ctrl, sc: Scenario, bandwidths, gain_scales, delay_list, names, runs: 
           progress=None, model_error: float | None = None) -> dict:
     """The map as a JSON-ready dict (docs/robustness.md); a KeyboardInterrupt returns the finished cells
     with `interrupted: true`."""
-    if runs < 1:
-        raise FndgenError("--runs-per-cell must be positive")
-    if not (spread >= 0 and math.isfinite(spread)):
-        raise FndgenError(f"--initial-spread must be non-negative, got {spread}")
+    check_runs(runs, spread)
     base, dropped, kind, damping = base_scenario(sc, duration, model_error)
     gain_scales = with_nominal(np.asarray(gain_scales, float))
     check_size(ctrl, base, len(names) * len(delay_list) * len(bandwidths) * len(gain_scales) * runs)
