@@ -5,6 +5,8 @@ sweep keeps its finished cells."""
 import dataclasses
 import json
 import math
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -141,6 +143,26 @@ def test_model_error_seed_per_run_agrees_with_simulate(ctrl, tmp_path):
     assert res["not_modelled"] == ["model_error.plant_urdf"] and res["model_error"] == 0.0
 
 
+def _wait_for_workers(proc, count: int, timeout: float = 120) -> None:
+    """Until `proc` has `count` forked children running its own program (the pool's workers, which start when
+    the rows are encoded and the sweep begins), so that a signal lands inside the sweep."""
+
+    def comm(pid):
+        try:
+            return Path(f"/proc/{pid}/comm").read_text()
+        except OSError:
+            return None
+
+    own = comm(proc.pid)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        kids = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+        if sum(comm(k) == own for k in kids) >= count:
+            return
+        time.sleep(0.05)
+    pytest.fail(f"the sweep's {count} workers did not start within {timeout:g} s (exit {proc.poll()})")
+
+
 def test_ctrl_c_on_the_process_group_keeps_finished_cells(ctrl, built, tmp_path):
     """A real Ctrl-C (SIGINT to the whole process group, workers included) during a long local-pool sweep:
     exit 130 at once, one line on stderr, the finished cells in the JSON, no worker left behind."""
@@ -148,15 +170,15 @@ def test_ctrl_c_on_the_process_group_keeps_finished_cells(ctrl, built, tmp_path)
     import signal
     import subprocess
     import sys
-    import time
 
-    cl.ClosedLoop(ctrl)                               # the library is cached before the timer starts
+    cl.ClosedLoop(ctrl)                               # the library is cached before the sweep starts
     out = tmp_path / "m.json"
     proc = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "robustness", str(built("planar6")), "--scenario",
                              str(SIM2), "--workers", "2", "--json", str(out), "-q"],
                             start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(8)
+    _wait_for_workers(proc, 2)
+    time.sleep(3)                                     # some of its cells finish meanwhile
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
